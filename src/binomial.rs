@@ -1,0 +1,158 @@
+//! Exact binomial sampling driven by one 64-bit draw.
+//!
+//! A site consumes exactly one value of its deposition lane whatever its
+//! number of flowing grains. Small means are sampled by inversion of that
+//! draw; large means (up to `n = 10^12` and beyond) by Hörmann's BTRS
+//! transformed rejection, fed by a private substream seeded from the draw.
+//!
+//! Why not `rand_distr::Binomial`: its float math goes through `num-traits`,
+//! which switches to the platform's `std` math whenever any crate in the
+//! build graph enables `num-traits/std` (criterion does, in test and bench
+//! builds). The same scene would then give different values in `cargo test`
+//! and in the release binary. Here every transcendental is `libm`.
+
+use crate::metropolis::Accept;
+use crate::rng::{substream, unit, unit_open0};
+use rand::Rng;
+
+/// Below this mean (of the rarer outcome) inversion is used: its expected
+/// cost is about `mean + 1` iterations.
+const INVERSION_MEAN: f64 = 10.0;
+
+/// Number of successes in `n` trials of probability `a.p`, from one draw.
+#[inline]
+pub fn sample(n: u64, a: Accept, draw: u64) -> u64 {
+    if n == 0 || a.p == 0.0 {
+        return 0;
+    }
+    if a.q == 0.0 {
+        return n;
+    }
+    // Sample the rarer outcome; both p and q are accurate (see Accept).
+    let (s, flip) = if a.p <= 0.5 { (a.p, false) } else { (a.q, true) };
+    let k = if (n as f64) * s < INVERSION_MEAN { inversion(n, s, unit(draw)) } else { btrs(n, s, draw) };
+    if flip { n - k } else { k }
+}
+
+/// Sequential search of the CDF. `s <= 0.5` and `n·s < 10`.
+fn inversion(n: u64, s: f64, u: f64) -> u64 {
+    let nf = n as f64;
+    let mut f = libm::exp(nf * libm::log1p(-s)); // P(X = 0)
+    let mut cdf = f;
+    let ratio = s / (1.0 - s);
+    let mean = nf * s;
+    let mut k: u64 = 0;
+    while u >= cdf && k < n {
+        f *= (nf - k as f64) / (k as f64 + 1.0) * ratio;
+        k += 1;
+        cdf += f;
+        // Past the mean the terms fall faster than geometrically; once they
+        // are below the draw's 2^-53 resolution the remaining mass cannot
+        // change the outcome except through rounding of `cdf` itself.
+        if k as f64 > mean && f < 1e-17 {
+            break;
+        }
+    }
+    k
+}
+
+/// `ln k! - [(k + 1/2) ln(k + 1) - (k + 1) + ln √(2π)]`, the Stirling
+/// remainder used by BTRS, exact for small k and by its series otherwise.
+fn stirling_tail(k: f64) -> f64 {
+    const HALF_LN_2PI: f64 = 0.918_938_533_204_672_8;
+    if k < 10.0 {
+        let mut ln_fact = 0.0;
+        let mut i = 2.0;
+        while i <= k {
+            ln_fact += libm::log(i);
+            i += 1.0;
+        }
+        let kp1 = k + 1.0;
+        ln_fact - ((k + 0.5) * libm::log(kp1) - kp1 + HALF_LN_2PI)
+    } else {
+        let kp1 = k + 1.0;
+        let r = 1.0 / kp1;
+        let r2 = r * r;
+        (1.0 / 12.0 - (1.0 / 360.0 - r2 / 1260.0) * r2) * r
+    }
+}
+
+/// Hörmann (1993), "The generation of binomial random variates", algorithm
+/// BTRS. Exact; requires `s <= 0.5` and `n·s >= 10`.
+fn btrs(n: u64, s: f64, draw: u64) -> u64 {
+    let mut g = substream(draw);
+    let nf = n as f64;
+    let spq = libm::sqrt(nf * s * (1.0 - s));
+    let b = 1.15 + 2.53 * spq;
+    let a = -0.0873 + 0.0248 * b + 0.01 * s;
+    let c = nf * s + 0.5;
+    let v_r = 0.92 - 4.2 / b;
+    let r = s / (1.0 - s);
+    let alpha = (2.83 + 5.1 / b) * spq;
+    let m = libm::floor((nf + 1.0) * s);
+    let lr = libm::log(r);
+    let tail_m = stirling_tail(m) + stirling_tail(nf - m);
+    loop {
+        let u = unit(g.next_u64()) - 0.5;
+        let v = unit_open0(g.next_u64());
+        let us = 0.5 - u.abs();
+        let kf = libm::floor((2.0 * a / us + b) * u + c);
+        if kf < 0.0 || kf > nf {
+            continue;
+        }
+        if us >= 0.07 && v <= v_r {
+            return kf as u64;
+        }
+        let lhs = libm::log(v * alpha / (a / (us * us) + b));
+        // log of f(k)/f(m) via Stirling, written to avoid cancellation.
+        let rhs = (m + 0.5) * libm::log((m + 1.0) / (r * (nf - m + 1.0)))
+            + (nf + 1.0) * libm::log((nf - m + 1.0) / (nf - kf + 1.0))
+            + (kf + 0.5) * (lr + libm::log((nf - kf + 1.0) / (kf + 1.0)))
+            + tail_m
+            - stirling_tail(kf)
+            - stirling_tail(nf - kf);
+        if lhs <= rhs {
+            return kf as u64;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn moments(n: u64, p: f64, reps: u64) -> (f64, f64) {
+        let a = Accept { p, q: 1.0 - p };
+        let mut g = crate::rng::stream(7, 0, 0, crate::rng::Lane::Deposition);
+        let (mut s1, mut s2) = (0.0, 0.0);
+        for _ in 0..reps {
+            let k = sample(n, a, g.next_u64()) as f64;
+            s1 += k;
+            s2 += k * k;
+        }
+        let m = s1 / reps as f64;
+        (m, s2 / reps as f64 - m * m)
+    }
+
+    /// Mean within 5 standard errors and variance within 5 % for both
+    /// branches (inversion and BTRS) and both sides of p = 1/2.
+    #[test]
+    fn binomial_moments_match_theory_on_both_branches() {
+        for &(n, p) in &[(5, 0.3), (40, 0.1), (1000, 0.4), (1000, 0.93), (1_000_000_000_000, 1e-6)] {
+            let reps = 40_000;
+            let (m, v) = moments(n, p, reps);
+            let mu = n as f64 * p;
+            let var = mu * (1.0 - p);
+            let se = (var / reps as f64).sqrt();
+            assert!((m - mu).abs() < 5.0 * se, "n={n} p={p}: mean {m} vs {mu}");
+            assert!((v / var - 1.0).abs() < 0.05, "n={n} p={p}: var {v} vs {var}");
+        }
+    }
+
+    #[test]
+    fn certain_and_impossible_outcomes_are_exact() {
+        assert_eq!(sample(1 << 40, Accept::CERTAIN, 123), 1 << 40);
+        assert_eq!(sample(1 << 40, Accept { p: 0.0, q: 1.0 }, 123), 0);
+        assert_eq!(sample(0, Accept { p: 0.5, q: 0.5 }, 123), 0);
+    }
+}

@@ -1,0 +1,35 @@
+//! The scenes shipped in `scenes/`, compiled into the binary so that
+//! `ripples run NAME` works from any folder.
+
+/// A bundled scene: its name (the file stem) and its text.
+#[derive(Clone, Copy, Debug)]
+pub struct Bundled {
+    pub name: &'static str,
+    pub text: &'static str,
+}
+
+/// What `ripples` runs with no arguments.
+pub const DEFAULT: &str = "ripple-evolution";
+
+macro_rules! scenes {
+    ($($name:literal),* $(,)?) => {
+        pub const ALL: &[Bundled] = &[$(Bundled { name: $name, text: include_str!(concat!("../scenes/", $name, ".yaml")) }),*];
+    };
+}
+
+scenes!["ripple-evolution", "shallow-bed", "deep-bed", "symmetric-window", "collision-exchange", "collision-merge"];
+
+pub fn find(name: &str) -> Option<Bundled> {
+    ALL.iter().copied().find(|b| b.name == name)
+}
+
+impl Bundled {
+    pub fn source(&self) -> crate::scene::Source {
+        crate::scene::Source::from_text(format!("scenes/{}.yaml", self.name), self.text)
+    }
+
+    /// The scene's `description` line.
+    pub fn description(&self) -> String {
+        serde_yaml::from_str::<crate::scene::schema::Scene>(self.text).map(|s| s.description).unwrap_or_default()
+    }
+}

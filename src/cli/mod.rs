@@ -1,0 +1,99 @@
+//! Argument parsing, dispatch and exit codes: 0 success, 2 bad input
+//! (scene, `--set`, arguments, output folder), 1 any other failure.
+
+mod run;
+
+use clap::{Parser, Subcommand};
+use ripples::scene::{self, SceneError, Source};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "ripples", version, about = "Seed-deterministic aeolian ripple model (Bagnoli-Fanelli-Sguanci) and its verification suite", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scene and write its outputs into a folder.
+    Run(run::RunArgs),
+    /// Validate a scene (with overrides) without running it.
+    Check {
+        /// A scene file, or the name of a bundled scene.
+        scene: String,
+        /// Override a scene value, e.g. --set model.shift=4 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// List the bundled scenes.
+    Scenes,
+}
+
+/// An error the user can fix by changing what they asked for (exit 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct InputError(pub String);
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => run::default_scene(),
+        Some(Command::Run(args)) => run::run(args),
+        Some(Command::Check { scene, set }) => check(&scene, &set),
+        Some(Command::Scenes) => {
+            list_scenes();
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if is_input(&e) { ExitCode::from(2) } else { ExitCode::from(1) }
+        }
+    }
+}
+
+fn is_input(e: &anyhow::Error) -> bool {
+    e.downcast_ref::<SceneError>().is_some()
+        || e.downcast_ref::<InputError>().is_some()
+        || e.downcast_ref::<ripples::report::Error>().is_some_and(|r| r.is_input())
+}
+
+/// A scene argument: an existing file, else a bundled scene's name.
+pub fn source(arg: &str) -> anyhow::Result<Source> {
+    let path = PathBuf::from(arg);
+    if path.exists() {
+        return Ok(Source::read(&path)?);
+    }
+    if let Some(b) = ripples::bundled::find(arg) {
+        return Ok(b.source());
+    }
+    let names: Vec<&str> = ripples::bundled::ALL.iter().map(|b| b.name).collect();
+    Err(InputError(format!(
+        "{arg}: no such scene file, and no bundled scene of that name (bundled: {})",
+        names.join(", ")
+    ))
+    .into())
+}
+
+fn check(arg: &str, sets: &[String]) -> anyhow::Result<()> {
+    let src = source(arg)?;
+    let loaded = scene::load(&src, sets)?;
+    let s = &loaded.scene;
+    println!(
+        "ok: {} ({} sites, {} steps, order {:?}, seed {})",
+        s.name.0, s.lattice.sites.0, s.steps, loaded.run.kernel.order, s.seed
+    );
+    Ok(())
+}
+
+fn list_scenes() {
+    let width = ripples::bundled::ALL.iter().map(|b| b.name.len()).max().unwrap_or(0);
+    for b in ripples::bundled::ALL {
+        let mark = if b.name == ripples::bundled::DEFAULT { " (default)" } else { "" };
+        println!("{:width$}  {}{mark}", b.name, b.description());
+    }
+}

@@ -1,0 +1,317 @@
+//! The Bagnoli–Fanelli–Sguanci model: erosion and deposition by Metropolis
+//! rates against the mean height of a shifted window, and transport.
+//!
+//! Window of site `i`: the `R` sites `i − S − ⌊R/2⌋ + k (mod N)`, `k < R`.
+//! With `Σ` the window sum, the energy changes are `ΔE = k/R` with the exact
+//! integers `k_er = 2Σ − 2R·h_i + R` and `k_dep = 2R·h_i − 2Σ + R`.
+
+mod sequential;
+mod synchronous;
+
+use crate::binomial;
+use crate::metropolis::Accept;
+use crate::rng::{substream, unit, unit_open0};
+use crate::update::{Effects, Order, Sampler};
+use rand::Rng;
+
+pub use sequential::Sequential;
+pub use synchronous::Synchronous;
+
+/// BFS parameters in core form (validated by the scene layer).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BfsParams {
+    /// `R ≥ 1`. `R > N` is defined: the window wraps and counts sites with
+    /// multiplicity, so `h_m` is still the mean of `R` heights.
+    pub window: u64,
+    /// `S`, any integer; only `S mod N` matters. Positive shifts upwind.
+    pub shift: i64,
+    pub beta_erosion: f64,
+    pub beta_deposition: f64,
+}
+
+/// Where each site's window lies, reduced modulo `N` once per scene.
+#[derive(Clone, Copy, Debug)]
+pub struct Geometry {
+    pub sites: usize,
+    /// Window start of site `i` is `(i + offset) mod N`.
+    pub offset: usize,
+    /// `R = cycles·N + rem`: every site counts `cycles` times, plus `rem`
+    /// sites from the window start.
+    pub cycles: u64,
+    pub rem: usize,
+    /// How many times site `i` lies in its own window (the same for all i).
+    pub self_count: u64,
+}
+
+impl Geometry {
+    pub fn new(sites: usize, window: u64, shift: i64) -> Geometry {
+        let n = sites as i128;
+        let offset = (-(shift as i128) - (window / 2) as i128).rem_euclid(n) as usize;
+        // Site i sits at position a = (N − offset) mod N of its window and
+        // recurs every N positions while the position is below R.
+        let a = ((sites - offset) % sites) as u64;
+        let self_count = if a < window { (window - 1 - a) / sites as u64 + 1 } else { 0 };
+        Geometry { sites, offset, cycles: window / sites as u64, rem: (window % sites as u64) as usize, self_count }
+    }
+
+    #[inline]
+    pub fn start(&self, i: usize) -> usize {
+        let s = i + self.offset;
+        if s >= self.sites { s - self.sites } else { s }
+    }
+
+    /// The window sum of the window starting at `w`, computed directly.
+    /// `total` is `Σh` (only read when `R ≥ N`).
+    pub fn sum_at(&self, h: &[u64], w: usize, total: u64) -> u64 {
+        let mut s = self.cycles * total;
+        let mut j = w;
+        for _ in 0..self.rem {
+            s += h[j];
+            j += 1;
+            if j == self.sites {
+                j = 0;
+            }
+        }
+        s
+    }
+}
+
+/// A sliding window sum: `Σ` of the current site's window, kept exact while
+/// the current site moves by one in either direction.
+#[derive(Clone, Copy, Debug)]
+pub struct Slider {
+    pub sum: u64,
+    /// First site of the window, and the site just past its end.
+    lo: usize,
+    hi: usize,
+    n: usize,
+}
+
+impl Slider {
+    pub fn at(geo: &Geometry, h: &[u64], i: usize, total: u64) -> Slider {
+        let lo = geo.start(i);
+        let hi = (lo + geo.rem) % geo.sites;
+        Slider { sum: geo.sum_at(h, lo, total), lo, hi, n: geo.sites }
+    }
+
+    /// Move to the next site (with the wind).
+    #[inline]
+    pub fn forward(&mut self, h: &[u64]) {
+        // Window(i+1) = window(i) − {lo} + {lo + R}; lo + R ≡ hi (mod N).
+        self.sum = self.sum - h[self.lo] + h[self.hi];
+        self.lo = if self.lo + 1 == self.n { 0 } else { self.lo + 1 };
+        self.hi = if self.hi + 1 == self.n { 0 } else { self.hi + 1 };
+    }
+
+    /// Move to the previous site (against the wind).
+    #[inline]
+    pub fn backward(&mut self, h: &[u64]) {
+        self.lo = if self.lo == 0 { self.n - 1 } else { self.lo - 1 };
+        self.hi = if self.hi == 0 { self.n - 1 } else { self.hi - 1 };
+        self.sum = self.sum + h[self.lo] - h[self.hi];
+    }
+}
+
+/// The per-site rule, shared by every update order.
+#[derive(Clone, Copy, Debug)]
+pub struct Rule {
+    r: i64,
+    two_r: i64,
+    bd_over_r: f64,
+    be_over_r: f64,
+    /// Change of `k_dep` per grain the site itself deposits: `2R − 2·self_count`.
+    dep_step: i64,
+    /// Change of the window sum per grain the site gains or loses.
+    pub self_count: u64,
+}
+
+impl Rule {
+    pub fn new(p: &BfsParams, geo: &Geometry) -> Rule {
+        let r = p.window as i64;
+        Rule {
+            r,
+            two_r: 2 * r,
+            bd_over_r: p.beta_deposition / p.window as f64,
+            be_over_r: p.beta_erosion / p.window as f64,
+            dep_step: 2 * r - 2 * geo.self_count as i64,
+            self_count: geo.self_count,
+        }
+    }
+
+    #[inline]
+    pub fn k_dep(&self, h: u64, sum: u64) -> i64 {
+        self.two_r * h as i64 - 2 * sum as i64 + self.r
+    }
+
+    #[inline]
+    pub fn k_er(&self, h: u64, sum: u64) -> i64 {
+        2 * sum as i64 - self.two_r * h as i64 + self.r
+    }
+
+    #[inline]
+    pub fn p_dep(&self, h: u64, sum: u64) -> Accept {
+        Accept::of(self.k_dep(h, sum), self.bd_over_r)
+    }
+
+    /// Whether a site of height `h > 0` erodes one grain, from its draw.
+    #[inline]
+    pub fn erodes(&self, h: u64, sum: u64, draw: u64) -> bool {
+        h > 0 && unit(draw) < Accept::of(self.k_er(h, sum), self.be_over_r).p
+    }
+}
+
+/// Number of the `n` flowing grains of a site that deposit, from its draw.
+/// A trait so each sampler is a separate monomorphised kernel.
+pub trait Deposit: Send + Sync + 'static {
+    fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64;
+}
+
+pub struct BinomialDeposit;
+pub struct PerGrainDeposit;
+
+impl Deposit for BinomialDeposit {
+    #[inline]
+    fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+        binomial::sample(n, rule.p_dep(h, sum), draw)
+    }
+}
+
+impl Deposit for PerGrainDeposit {
+    fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+        per_grain(rule, n, rule.k_dep(h, sum), draw)
+    }
+}
+
+/// The per-grain reading of the paper's deposition loop: grains are tried
+/// one at a time, each deposit raising `k_dep` by `dep_step`. Failures do
+/// not change the state, so the failures before each deposit are drawn at
+/// once (geometric), and runs of deposits whose probability is exactly 1 in
+/// floating point are taken in one go: the cost is O(deposits with p < 1).
+fn per_grain(rule: &Rule, n: u64, k0: i64, draw: u64) -> u64 {
+    if n == 0 {
+        return 0;
+    }
+    if rule.dep_step == 0 {
+        // The probability cannot change: this is exactly a binomial.
+        return binomial::sample(n, Accept::of(k0, rule.bd_over_r), draw);
+    }
+    let b = rule.bd_over_r;
+    let step = rule.dep_step;
+    let mut g = substream(draw);
+    let (mut left, mut d, mut k) = (n, 0u64, k0);
+    while left > 0 {
+        let a = Accept::of(k, b);
+        if a.p == 1.0 {
+            // Largest run j ≤ left with p(k + (j−1)·step) == 1; p falls in k.
+            let (mut lo, mut hi) = (1u64, left);
+            while lo < hi {
+                let mid = lo + (hi - lo).div_ceil(2);
+                if Accept::of(k + (mid - 1) as i64 * step, b).p == 1.0 { lo = mid } else { hi = mid - 1 }
+            }
+            d += lo;
+            left -= lo;
+            k += lo as i64 * step;
+            continue;
+        }
+        if a.p == 0.0 {
+            break;
+        }
+        let ln_fail = if a.p < 0.5 { libm::log1p(-a.p) } else { libm::log(a.q) };
+        let fails = libm::floor(libm::log(unit_open0(g.next_u64())) / ln_fail);
+        if !(fails < left as f64) {
+            break;
+        }
+        left -= fails as u64 + 1;
+        d += 1;
+        k += step;
+    }
+    d
+}
+
+/// Everything a BFS stepper needs, resolved once per scene.
+#[derive(Clone, Copy, Debug)]
+pub struct Kernel {
+    pub seed: u64,
+    pub geo: Geometry,
+    pub rule: Rule,
+    pub effects: Effects,
+    pub hop: usize,
+}
+
+impl Kernel {
+    pub fn new(seed: u64, sites: usize, p: &BfsParams, effects: Effects, hop: u64) -> Kernel {
+        let geo = Geometry::new(sites, p.window, p.shift);
+        Kernel { seed, geo, rule: Rule::new(p, &geo), effects, hop: (hop % sites as u64) as usize }
+    }
+
+    /// Transport: every flowing grain moves `hop` sites downwind.
+    #[inline]
+    pub fn transport(&self, n: &mut [u64]) {
+        if self.effects.transport && self.hop != 0 {
+            n.rotate_right(self.hop);
+        }
+    }
+}
+
+/// Build the stepper for an order and sampler: each combination is its own
+/// monomorphised kernel, so neither is a per-site branch.
+pub fn stepper(
+    k: Kernel,
+    order: Order,
+    sampler: Sampler,
+    pool: std::sync::Arc<rayon::ThreadPool>,
+) -> Box<dyn super::Stepper> {
+    match (order, sampler) {
+        (Order::Synchronous, Sampler::Binomial) => Box::new(Synchronous::<BinomialDeposit>::new(k, pool)),
+        (Order::Synchronous, Sampler::PerGrain) => Box::new(Synchronous::<PerGrainDeposit>::new(k, pool)),
+        (o, Sampler::Binomial) => sequential::boxed::<BinomialDeposit>(k, o),
+        (o, Sampler::PerGrain) => sequential::boxed::<PerGrainDeposit>(k, o),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn direct_sum(h: &[u64], i: usize, window: u64, shift: i64) -> u64 {
+        let n = h.len() as i128;
+        (0..window as i128)
+            .map(|k| h[(i as i128 - shift as i128 - (window / 2) as i128 + k).rem_euclid(n) as usize])
+            .sum()
+    }
+
+    #[test]
+    fn sliding_sums_match_the_window_definition_for_any_window_and_shift() {
+        for n in [1usize, 2, 3, 7, 16] {
+            let h: Vec<u64> = (0..n).map(|i| (i as u64 * 37 + 11) % 23).collect();
+            let total: u64 = h.iter().sum();
+            for window in [1u64, 2, 3, 5, 16, 17, 40] {
+                for shift in [-20i64, -3, 0, 1, 4, 15, 33] {
+                    let geo = Geometry::new(n, window, shift);
+                    let mut fwd = Slider::at(&geo, &h, 0, total);
+                    let mut bwd = Slider::at(&geo, &h, n - 1, total);
+                    for i in 0..n {
+                        assert_eq!(fwd.sum, direct_sum(&h, i, window, shift), "fwd n={n} R={window} S={shift} i={i}");
+                        assert_eq!(bwd.sum, direct_sum(&h, n - 1 - i, window, shift), "bwd");
+                        fwd.forward(&h);
+                        bwd.backward(&h);
+                    }
+                    let count = (0..window as i128)
+                        .filter(|k| (-(shift as i128) - (window / 2) as i128 + k).rem_euclid(n as i128) == 0)
+                        .count() as u64;
+                    assert_eq!(geo.self_count, count, "self count n={n} R={window} S={shift}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn energy_changes_are_the_papers_formulas_times_r() {
+        let p = BfsParams { window: 4, shift: 0, beta_erosion: 1.0, beta_deposition: 1.0 };
+        let geo = Geometry::new(10, 4, 0);
+        let rule = Rule::new(&p, &geo);
+        // h_i = 3, Σ = 10 (h_m = 2.5): ΔE_er = 2(2.5 − 3 + 0.5) = 0, ΔE_dep = 2(3 − 2.5 + 0.5) = 2.
+        assert_eq!(rule.k_er(3, 10), 0);
+        assert_eq!(rule.k_dep(3, 10), 2 * 4);
+    }
+}

@@ -1,0 +1,166 @@
+//! Scene files: reading, `--set` overrides, validation, and conversion to
+//! core types. Scene types (`schema`) exist only here and in `report`; the
+//! engine sees [`RunSpec`](crate::engine::RunSpec).
+
+mod error;
+pub mod locate;
+pub mod schema;
+mod validate;
+
+pub use error::SceneError;
+
+use crate::engine::RunSpec;
+use crate::report::OutputSpec;
+use schema::Scene;
+use std::path::{Path, PathBuf};
+
+/// Scene files larger than this are refused before parsing.
+pub const MAX_SCENE_BYTES: u64 = 4 << 20;
+
+/// The text of a scene and where it came from.
+#[derive(Clone, Debug)]
+pub struct Source {
+    /// Shown in errors: the path as given, or `bundled:<name>`.
+    pub origin: String,
+    pub text: String,
+    /// Folder that relative paths in the scene are resolved against.
+    pub dir: Option<PathBuf>,
+}
+
+impl Source {
+    pub fn from_text(origin: impl Into<String>, text: impl Into<String>) -> Source {
+        Source { origin: origin.into(), text: text.into(), dir: None }
+    }
+
+    /// Read a scene file, refusing oversized and non-UTF-8 files with the
+    /// position of the first bad byte.
+    pub fn read(path: &Path) -> Result<Source, SceneError> {
+        let origin = path.display().to_string();
+        let meta = std::fs::metadata(path)
+            .map_err(|e| SceneError::new(&origin, None, format!("cannot read the scene file: {e}")))?;
+        if meta.is_dir() {
+            return Err(SceneError::new(&origin, None, "is a folder, not a scene file"));
+        }
+        if meta.len() > MAX_SCENE_BYTES {
+            return Err(SceneError::new(
+                &origin,
+                None,
+                format!("the scene file is {} bytes; scene files are limited to {MAX_SCENE_BYTES} bytes", meta.len()),
+            ));
+        }
+        let bytes = std::fs::read(path)
+            .map_err(|e| SceneError::new(&origin, None, format!("cannot read the scene file: {e}")))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+            let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+            let col = good.len() - good.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1) + 1;
+            SceneError::new(&origin, Some((line, col)), "the scene file is not valid UTF-8")
+        })?;
+        Ok(Source { origin, text, dir: path.parent().map(Path::to_path_buf) })
+    }
+}
+
+/// A scene ready to run: the resolved scene (defaults and overrides
+/// applied, as written next to the outputs) and its core form.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    pub scene: Scene,
+    pub run: RunSpec,
+    pub output: OutputSpec,
+}
+
+impl Loaded {
+    /// The resolved scene as YAML, stamped with the crate version.
+    pub fn resolved_yaml(&self) -> String {
+        let mut s = self.scene.clone();
+        s.ripples_version = Some(crate::VERSION.to_owned());
+        serde_yaml::to_string(&s).expect("scenes always serialize")
+    }
+}
+
+/// Parse, override, validate and convert.
+pub fn load(src: &Source, sets: &[String]) -> Result<Loaded, SceneError> {
+    let mut scene = parse(src)?;
+    if !sets.is_empty() {
+        scene = apply_sets(src, sets)?;
+    }
+    let (run, output) = validate::convert(&scene, src, !sets.is_empty())?;
+    Ok(Loaded { scene, run, output })
+}
+
+fn parse(src: &Source) -> Result<Scene, SceneError> {
+    if src.text.trim().is_empty() {
+        return Err(SceneError::new(
+            &src.origin,
+            None,
+            "the scene file is empty; a scene needs at least name, seed, steps, lattice, model and initial",
+        ));
+    }
+    serde_yaml::from_str::<Scene>(&src.text).map_err(|e| from_yaml(src, &e))
+}
+
+/// A YAML error with its position moved into the prefix, and duplicate keys
+/// (which serde reports without a position) located in the text.
+fn from_yaml(src: &Source, e: &serde_yaml::Error) -> SceneError {
+    let mut msg = e.to_string();
+    let mut at = e.location().map(|l| (l.line(), l.column()));
+    if let Some((l, c)) = at {
+        let suffix = format!(" at line {l} column {c}");
+        if let Some(p) = msg.find(&suffix) {
+            msg.replace_range(p..p + suffix.len(), "");
+        }
+    }
+    if msg.contains("duplicate field") {
+        if let Some((path, l, c)) = locate::duplicate(&src.text) {
+            msg = format!("{path}: duplicate key; each key may appear once");
+            at = Some((l, c));
+        }
+    }
+    if at == Some((1, 1)) {
+        if let Some(field) = msg.strip_prefix("missing field `").and_then(|m| m.strip_suffix('`')) {
+            msg = format!("missing required key `{field}` at the top level");
+        }
+    }
+    SceneError::new(&src.origin, at, msg)
+}
+
+/// Apply `--set path=value` overrides one at a time, so an error names the
+/// override that caused it.
+fn apply_sets(src: &Source, sets: &[String]) -> Result<Scene, SceneError> {
+    let mut value: serde_yaml::Value = serde_yaml::from_str(&src.text).map_err(|e| from_yaml(src, &e))?;
+    let mut scene = None;
+    for set in sets {
+        let origin = format!("--set {set}");
+        let (path, raw) = set
+            .split_once('=')
+            .ok_or_else(|| SceneError::new(&origin, None, "expected key.path=value, e.g. --set model.shift=4"))?;
+        let keys: Vec<&str> = path.split('.').collect();
+        if keys.iter().any(|k| k.is_empty()) {
+            return Err(SceneError::new(&origin, None, "the key path is empty or has an empty segment"));
+        }
+        let new: serde_yaml::Value =
+            serde_yaml::from_str(raw).unwrap_or_else(|_| serde_yaml::Value::String(raw.to_owned()));
+        set_path(&mut value, &keys, new).map_err(|m| SceneError::new(&origin, None, m))?;
+        scene = Some(
+            serde_yaml::from_value::<Scene>(value.clone())
+                .map_err(|e| SceneError::new(&origin, None, e.to_string()))?,
+        );
+    }
+    Ok(scene.expect("at least one override"))
+}
+
+fn set_path(root: &mut serde_yaml::Value, keys: &[&str], new: serde_yaml::Value) -> Result<(), String> {
+    let mut cur = root;
+    for (i, k) in keys.iter().enumerate() {
+        let map = cur
+            .as_mapping_mut()
+            .ok_or_else(|| format!("`{}` is not a mapping, so it has no key `{k}`", keys[..i].join(".")))?;
+        let key = serde_yaml::Value::String((*k).to_owned());
+        if i + 1 == keys.len() {
+            map.insert(key, new);
+            return Ok(());
+        }
+        cur = map.entry(key).or_insert_with(|| serde_yaml::Value::Mapping(Default::default()));
+    }
+    unreachable!("keys is not empty")
+}

@@ -1,0 +1,422 @@
+//! The scene file format: serde types that exist only at the boundary.
+//! Field-local ranges are checked while parsing (so errors carry the line
+//! and column of the offending value); cross-field checks are in `validate`.
+
+use serde::{Deserialize, Serialize};
+
+/// A u64 newtype whose range is checked inside the deserializer's visitor,
+/// so a violation is reported at the value's own line and column.
+macro_rules! bounded {
+    ($(#[$m:meta])* $name:ident, $min:expr, $max:expr) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+        #[serde(into = "u64")]
+        pub struct $name(pub u64);
+
+        impl $name {
+            pub const MIN: u64 = $min;
+            pub const MAX: u64 = $max;
+        }
+
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                d.deserialize_u64(RangeVisitor { min: Self::MIN, max: Self::MAX }).map($name)
+            }
+        }
+
+        impl From<$name> for u64 {
+            fn from(v: $name) -> u64 {
+                v.0
+            }
+        }
+    };
+}
+
+struct RangeVisitor {
+    min: u64,
+    max: u64,
+}
+
+impl RangeVisitor {
+    fn out_of_range<E: serde::de::Error>(&self, v: impl std::fmt::Display) -> E {
+        E::custom(format_args!("{v} is out of range; allowed: integers {}..={}", self.min, self.max))
+    }
+}
+
+impl serde::de::Visitor<'_> for RangeVisitor {
+    type Value = u64;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(f, "an integer in {}..={}", self.min, self.max)
+    }
+    fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<u64, E> {
+        if (self.min..=self.max).contains(&v) { Ok(v) } else { Err(self.out_of_range(v)) }
+    }
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<u64, E> {
+        match u64::try_from(v) {
+            Ok(u) => self.visit_u64(u),
+            Err(_) => Err(self.out_of_range(v)),
+        }
+    }
+}
+
+bounded!(
+    /// `N`: at most 2^31 sites (the `random` order indexes sites with u32).
+    Sites, 1, 1 << 31
+);
+bounded!(
+    /// `R`: at most 2^24 (window sums stay far from overflow).
+    Window, 1, 1 << 24
+);
+bounded!(
+    /// Any positive interval in steps.
+    Every, 1, u64::MAX
+);
+bounded!(
+    /// Transport distance; taken modulo `N`.
+    Hop, 1, u64::MAX
+);
+
+/// An inverse temperature: finite and `≥ 0`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[serde(into = "f64")]
+pub struct Beta(pub f64);
+
+struct BetaVisitor;
+
+impl serde::de::Visitor<'_> for BetaVisitor {
+    type Value = f64;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a finite number ≥ 0")
+    }
+    fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<f64, E> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(E::custom(format_args!("{v} is not allowed; allowed: finite numbers ≥ 0 (0 makes every move certain)")))
+        }
+    }
+    fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<f64, E> {
+        self.visit_f64(v as f64)
+    }
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<f64, E> {
+        self.visit_f64(v as f64)
+    }
+}
+
+impl<'de> Deserialize<'de> for Beta {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_f64(BetaVisitor).map(Beta)
+    }
+}
+
+impl From<Beta> for f64 {
+    fn from(b: Beta) -> f64 {
+        b.0
+    }
+}
+
+/// A scene name: also the default output folder, so a plain file name.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[serde(into = "String")]
+pub struct Name(pub String);
+
+struct NameVisitor;
+
+impl serde::de::Visitor<'_> for NameVisitor {
+    type Value = String;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("a name of 1-100 characters A-Z a-z 0-9 - _ . not starting with '.'")
+    }
+    fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<String, E> {
+        let ok = !v.is_empty()
+            && v.len() <= 100
+            && !v.starts_with('.')
+            && v.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
+        if ok {
+            Ok(v.to_owned())
+        } else {
+            Err(E::custom(format_args!(
+                "{v:?} is not allowed; allowed: 1-100 characters of A-Z a-z 0-9 - _ . not starting with '.'"
+            )))
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for Name {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_str(NameVisitor).map(Name)
+    }
+}
+
+impl From<Name> for String {
+    fn from(n: Name) -> String {
+        n.0
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    pub name: Name,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// Written into resolved scenes; informational when read back.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ripples_version: Option<String>,
+    pub seed: u64,
+    pub steps: u64,
+    pub lattice: Lattice,
+    pub model: Model,
+    #[serde(default)]
+    pub update: Update,
+    #[serde(default = "default_effects")]
+    pub effects: Vec<Effect>,
+    #[serde(default)]
+    pub transport: Transport,
+    pub initial: Initial,
+    #[serde(default)]
+    pub observe: Observe,
+    #[serde(default)]
+    pub output: Output,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Lattice {
+    pub sites: Sites,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    #[default]
+    Bfs,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    #[serde(default)]
+    pub kind: ModelKind,
+    pub window: Window,
+    pub shift: i64,
+    pub beta_erosion: Beta,
+    pub beta_deposition: Beta,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Order {
+    #[default]
+    Synchronous,
+    Ascending,
+    Descending,
+    Random,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sampler {
+    #[default]
+    Binomial,
+    PerGrain,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Update {
+    #[serde(default)]
+    pub order: Order,
+    #[serde(default)]
+    pub deposition: Sampler,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Effect {
+    Deposition,
+    Erosion,
+    Transport,
+}
+
+pub fn default_effects() -> Vec<Effect> {
+    vec![Effect::Deposition, Effect::Erosion, Effect::Transport]
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Transport {
+    #[serde(default = "one_hop")]
+    pub hop: Hop,
+}
+
+fn one_hop() -> Hop {
+    Hop(1)
+}
+
+impl Default for Transport {
+    fn default() -> Self {
+        Transport { hop: one_hop() }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BumpShape {
+    Triangle,
+    Gaussian,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bump {
+    #[serde(default = "triangle")]
+    pub shape: BumpShape,
+    pub position: f64,
+    pub height: u64,
+    pub width: f64,
+}
+
+fn triangle() -> BumpShape {
+    BumpShape::Triangle
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialKind {
+    Flat,
+    Uniform,
+    Sine,
+    Bumps,
+    File,
+}
+
+impl InitialKind {
+    /// The fields each kind takes besides `kind` and `flowing`, required
+    /// unless they have a default (listed in `optional`).
+    pub fn fields(self) -> (&'static [&'static str], &'static [&'static str]) {
+        match self {
+            InitialKind::Flat => (&["height"], &["noise"]),
+            InitialKind::Uniform => (&["lo", "hi"], &[]),
+            InitialKind::Sine => (&["mean", "amplitude", "periods"], &[]),
+            InitialKind::Bumps => (&["bumps"], &["base"]),
+            InitialKind::File => (&["path"], &[]),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            InitialKind::Flat => "flat",
+            InitialKind::Uniform => "uniform",
+            InitialKind::Sine => "sine",
+            InitialKind::Bumps => "bumps",
+            InitialKind::File => "file",
+        }
+    }
+}
+
+/// The initial profile. One flat mapping for every kind (so that each value
+/// is parsed in place, with its own line and column); which fields a kind
+/// takes is checked in `validate`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Initial {
+    pub kind: InitialKind,
+    /// Flowing grains on every site at step 0.
+    #[serde(default)]
+    pub flowing: u64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub noise: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lo: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hi: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub amplitude: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub periods: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<u64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bumps: Option<Vec<Bump>>,
+    /// CSV with a `height` column (or one bare column), one row per site;
+    /// relative to the scene file's folder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub path: Option<String>,
+}
+
+impl Initial {
+    /// The names of the optional fields that are present.
+    pub fn present(&self) -> Vec<&'static str> {
+        let mut v = Vec::new();
+        let mut add = |name, set: bool| {
+            if set {
+                v.push(name)
+            }
+        };
+        add("height", self.height.is_some());
+        add("noise", self.noise.is_some());
+        add("lo", self.lo.is_some());
+        add("hi", self.hi.is_some());
+        add("mean", self.mean.is_some());
+        add("amplitude", self.amplitude.is_some());
+        add("periods", self.periods.is_some());
+        add("base", self.base.is_some());
+        add("bumps", self.bumps.is_some());
+        add("path", self.path.is_some());
+        v
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum QuantityName {
+    HMax,
+    Crest,
+    Trough,
+    Mean,
+    Roughness,
+    Flowing,
+    Mass,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Observe {
+    #[serde(default = "hundred")]
+    pub every: Every,
+    #[serde(default = "default_quantities")]
+    pub quantities: Vec<QuantityName>,
+}
+
+fn hundred() -> Every {
+    Every(100)
+}
+
+fn default_quantities() -> Vec<QuantityName> {
+    vec![QuantityName::HMax, QuantityName::Roughness, QuantityName::Flowing]
+}
+
+impl Default for Observe {
+    fn default() -> Self {
+        Observe { every: hundred(), quantities: default_quantities() }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Output {
+    /// Write `profiles.csv` with a snapshot every this many steps.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profiles_every: Option<Every>,
+    /// Write `spacetime.png`.
+    #[serde(default)]
+    pub spacetime: bool,
+    /// Rows of the space–time image; default: about 500 rows over the run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spacetime_every: Option<Every>,
+}

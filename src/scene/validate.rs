@@ -1,0 +1,271 @@
+//! Cross-field checks and the conversion of a parsed scene to core types.
+
+use super::schema::{self, Effect, InitialKind, QuantityName, Scene};
+use super::{SceneError, Source, locate};
+use crate::engine::RunSpec;
+use crate::init::{Bump, BumpShape, Profile};
+use crate::model::bfs::BfsParams;
+use crate::model::{KernelSpec, ModelParams};
+use crate::observe::Quantity;
+use crate::report::OutputSpec;
+use crate::update::{Effects, Order, Sampler};
+
+/// Errors located at a key path of the scene text.
+struct Ctx<'a> {
+    src: &'a Source,
+    overridden: bool,
+}
+
+impl Ctx<'_> {
+    fn err(&self, path: &str, msg: impl std::fmt::Display) -> SceneError {
+        let mut at = locate::find(&self.src.text, path);
+        // Fall back to the nearest enclosing key that is in the text.
+        let mut p = path;
+        while at.is_none() {
+            match p.rfind('.') {
+                Some(i) => {
+                    p = &p[..i];
+                    at = locate::find(&self.src.text, p);
+                }
+                None => break,
+            }
+        }
+        let note = if self.overridden { " (after --set overrides)" } else { "" };
+        SceneError::new(&self.src.origin, at, format!("{path}: {msg}{note}"))
+    }
+}
+
+pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, OutputSpec), SceneError> {
+    let cx = Ctx { src, overridden };
+    let sites = s.lattice.sites.0;
+    let m = &s.model;
+    let effects = effects(&cx, &s.effects)?;
+    let quantities = quantities(&cx, &s.observe.quantities)?;
+    let profile = profile(&cx, &s.initial, sites)?;
+    let flowing = s.initial.flowing;
+    check_mass(&cx, sites, m.window.0, profile.max_height(), flowing)?;
+    if s.output.spacetime_every.is_some() && !s.output.spacetime {
+        return Err(
+            cx.err("output.spacetime_every", "is set but output.spacetime is false; set spacetime: true or remove it")
+        );
+    }
+    if let Some(every) = s.output.spacetime_every {
+        let rows = s.steps / every.0 + 2;
+        if rows > crate::report::spacetime::MAX_ROWS {
+            return Err(cx.err(
+                "output.spacetime_every",
+                format!(
+                    "{} gives {rows} image rows over {} steps; allowed: at most {} rows (spacetime_every ≥ {})",
+                    every.0,
+                    s.steps,
+                    crate::report::spacetime::MAX_ROWS,
+                    s.steps.div_ceil(crate::report::spacetime::MAX_ROWS - 2)
+                ),
+            ));
+        }
+    }
+    let kernel = KernelSpec {
+        seed: s.seed,
+        sites: sites as usize,
+        model: ModelParams::Bfs(BfsParams {
+            window: m.window.0,
+            shift: m.shift,
+            beta_erosion: m.beta_erosion.0,
+            beta_deposition: m.beta_deposition.0,
+        }),
+        order: match s.update.order {
+            schema::Order::Synchronous => Order::Synchronous,
+            schema::Order::Ascending => Order::Ascending,
+            schema::Order::Descending => Order::Descending,
+            schema::Order::Random => Order::Random,
+        },
+        sampler: match s.update.deposition {
+            schema::Sampler::Binomial => Sampler::Binomial,
+            schema::Sampler::PerGrain => Sampler::PerGrain,
+        },
+        effects,
+        hop: s.transport.hop.0,
+    };
+    let output = OutputSpec {
+        observe_every: s.observe.every.0,
+        quantities,
+        profiles_every: s.output.profiles_every.map(|e| e.0),
+        spacetime_every: s
+            .output
+            .spacetime
+            .then(|| s.output.spacetime_every.map_or(s.steps.div_ceil(500).max(1), |e| e.0)),
+    };
+    Ok((RunSpec { kernel, steps: s.steps, profile, flowing }, output))
+}
+
+fn effects(cx: &Ctx, list: &[Effect]) -> Result<Effects, SceneError> {
+    let mut e = Effects { deposition: false, erosion: false, transport: false };
+    for x in list {
+        let slot = match x {
+            Effect::Deposition => &mut e.deposition,
+            Effect::Erosion => &mut e.erosion,
+            Effect::Transport => &mut e.transport,
+        };
+        if *slot {
+            return Err(cx.err("effects", format!("{x:?} is listed twice; each effect may appear once").to_lowercase()));
+        }
+        *slot = true;
+    }
+    Ok(e)
+}
+
+fn quantities(cx: &Ctx, list: &[QuantityName]) -> Result<Vec<Quantity>, SceneError> {
+    let mut out: Vec<Quantity> = Vec::new();
+    for q in list {
+        let q = match q {
+            QuantityName::HMax => Quantity::HMax,
+            QuantityName::Crest => Quantity::Crest,
+            QuantityName::Trough => Quantity::Trough,
+            QuantityName::Mean => Quantity::Mean,
+            QuantityName::Roughness => Quantity::Roughness,
+            QuantityName::Flowing => Quantity::Flowing,
+            QuantityName::Mass => Quantity::Mass,
+        };
+        if out.contains(&q) {
+            return Err(
+                cx.err("observe.quantities", format!("{} is listed twice; each quantity may appear once", q.name()))
+            );
+        }
+        out.push(q);
+    }
+    Ok(out)
+}
+
+fn profile(cx: &Ctx, i: &schema::Initial, sites: u64) -> Result<Profile, SceneError> {
+    let (required, optional) = i.kind.fields();
+    for f in i.present() {
+        if !required.contains(&f) && !optional.contains(&f) {
+            let allowed: Vec<&str> = required.iter().chain(optional).copied().chain(["flowing"]).collect();
+            return Err(cx.err(
+                &format!("initial.{f}"),
+                format!("is not a field of kind {}; allowed: {}", i.kind.name(), allowed.join(", ")),
+            ));
+        }
+    }
+    for f in required {
+        if !i.present().contains(f) {
+            return Err(
+                cx.err("initial", format!("kind {} needs `{f}` (required: {})", i.kind.name(), required.join(", ")))
+            );
+        }
+    }
+    let p = match i.kind {
+        InitialKind::Flat => Profile::Flat { height: i.height.unwrap_or(0), noise: i.noise.unwrap_or(2) },
+        InitialKind::Uniform => {
+            let (lo, hi) = (i.lo.unwrap_or(0), i.hi.unwrap_or(0));
+            if lo > hi {
+                return Err(cx.err("initial.hi", format!("{hi} is below lo = {lo}; allowed: hi ≥ lo")));
+            }
+            Profile::Uniform { lo, hi }
+        }
+        InitialKind::Sine => {
+            let (mean, amplitude) = (i.mean.unwrap_or(0), i.amplitude.unwrap_or(0));
+            if amplitude > mean {
+                return Err(cx.err(
+                    "initial.amplitude",
+                    format!(
+                        "{amplitude} exceeds mean = {mean}; heights cannot go below bedrock; allowed: amplitude ≤ mean"
+                    ),
+                ));
+            }
+            Profile::Sine { mean, amplitude, periods: i.periods.unwrap_or(0) }
+        }
+        InitialKind::Bumps => {
+            let mut bumps = Vec::new();
+            for (k, b) in i.bumps.as_deref().unwrap_or_default().iter().enumerate() {
+                let at = format!("initial.bumps[{k}]");
+                if !(b.position.is_finite() && b.position >= 0.0 && b.position < sites as f64) {
+                    return Err(cx.err(
+                        &at,
+                        format!("position {} is not allowed; allowed: 0 ≤ position < sites = {sites}", b.position),
+                    ));
+                }
+                if !(b.width.is_finite() && b.width > 0.0) {
+                    return Err(cx.err(&at, format!("width {} is not allowed; allowed: finite numbers > 0", b.width)));
+                }
+                let shape = match b.shape {
+                    schema::BumpShape::Triangle => BumpShape::Triangle,
+                    schema::BumpShape::Gaussian => BumpShape::Gaussian,
+                };
+                bumps.push(Bump { shape, position: b.position, height: b.height, width: b.width });
+            }
+            Profile::Bumps { base: i.base.unwrap_or(0), bumps }
+        }
+        InitialKind::File => Profile::Heights(read_profile(cx, i.path.as_deref().unwrap_or_default(), sites)?),
+    };
+    Ok(p)
+}
+
+/// The `file` profile: a CSV with a `height` column, or one bare column.
+fn read_profile(cx: &Ctx, path: &str, sites: u64) -> Result<Vec<u64>, SceneError> {
+    let full = match &cx.src.dir {
+        Some(d) => d.join(path),
+        None => path.into(),
+    };
+    let shown = full.display().to_string();
+    let meta = std::fs::metadata(&full).map_err(|e| cx.err("initial.path", format!("cannot read {shown}: {e}")))?;
+    // 30 bytes a row is far more than a height needs.
+    if meta.len() > 30 * sites + 1024 {
+        return Err(cx.err("initial.path", format!("{shown} is {} bytes, too large for {sites} sites", meta.len())));
+    }
+    let text =
+        std::fs::read_to_string(&full).map_err(|e| cx.err("initial.path", format!("cannot read {shown}: {e}")))?;
+    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let Some((_, header)) = lines.next() else {
+        return Err(SceneError::new(&shown, None, "the profile file is empty"));
+    };
+    let cols: Vec<&str> = header.split(',').map(str::trim).collect();
+    let (col, data_first) = match cols.iter().position(|c| *c == "height") {
+        Some(c) => (c, false),
+        None if cols.len() == 1 && cols[0].parse::<u64>().is_ok() => (0, true),
+        None => {
+            return Err(SceneError::new(
+                &shown,
+                Some((1, 1)),
+                "needs a `height` column (or a single column of integers)",
+            ));
+        }
+    };
+    let mut h = Vec::with_capacity(sites as usize);
+    let rows = std::iter::once((0, header)).filter(|_| data_first).chain(lines);
+    for (ln, line) in rows {
+        let cell = line.split(',').nth(col).map(str::trim).unwrap_or("");
+        let v = cell.parse::<u64>().map_err(|_| {
+            SceneError::new(&shown, Some((ln + 1, 1)), format!("height {cell:?} is not allowed; allowed: integers ≥ 0"))
+        })?;
+        h.push(v);
+    }
+    if h.len() as u64 != sites {
+        return Err(cx.err("initial.path", format!("{shown} has {} heights but lattice.sites is {sites}", h.len())));
+    }
+    Ok(h)
+}
+
+/// Every integer the kernel forms (window sums, `2R·h`, the energy numerators
+/// `k`) stays below 2^63 when the total mass `M` satisfies
+/// `(2R + 2(⌊R/N⌋ + 1))·M + R ≤ i64::MAX`. `M` is bounded from the scene by
+/// `N · (largest initial height + initial flowing grains per site)`.
+pub fn mass_limit(sites: u64, window: u64) -> u128 {
+    let factor = 2 * window as u128 + 2 * (window / sites + 1) as u128;
+    (i64::MAX as u128 - window as u128) / factor
+}
+
+fn check_mass(cx: &Ctx, sites: u64, window: u64, max_h: u64, flowing: u64) -> Result<(), SceneError> {
+    let bound = sites as u128 * (max_h as u128 + flowing as u128);
+    let limit = mass_limit(sites, window);
+    if bound > limit {
+        return Err(cx.err(
+            "initial",
+            format!(
+                "the total mass could reach {bound} grains (sites × (largest height + flowing)), above the limit {limit} \
+                 for window {window} on {sites} sites (window sums and 2R·h must stay below 2^63); lower the heights or the window"
+            ),
+        ));
+    }
+    Ok(())
+}
