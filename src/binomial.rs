@@ -138,7 +138,9 @@ mod tests {
     /// branches (inversion and BTRS) and both sides of p = 1/2.
     #[test]
     fn binomial_moments_match_theory_on_both_branches() {
-        for &(n, p) in &[(5, 0.3), (40, 0.1), (1000, 0.4), (1000, 0.93), (1_000_000_000_000, 1e-6)] {
+        for &(n, p) in
+            &[(5, 0.3), (40, 0.1), (1000, 0.4), (1000, 0.93), (1_000_000_000_000, 1e-6), (1_000_000_000_000, 0.3)]
+        {
             let reps = 40_000;
             let (m, v) = moments(n, p, reps);
             let mu = n as f64 * p;

@@ -44,6 +44,13 @@ impl Simulation {
         }
     }
 
+    /// Continue from an arbitrary state (tests, hand-made states). The state
+    /// must have `spec.kernel.sites` sites.
+    pub fn from_state(state: State, kernel: &KernelSpec, pool: Arc<rayon::ThreadPool>) -> Simulation {
+        assert_eq!(state.sites(), kernel.sites, "state and kernel disagree on the number of sites");
+        Simulation { state, stepper: model::stepper(kernel, pool) }
+    }
+
     pub fn step(&mut self) {
         self.stepper.step(&mut self.state);
     }

@@ -305,6 +305,43 @@ mod tests {
         }
     }
 
+    /// The fast per-grain sampler (geometric skips, bulk certain runs) has
+    /// the distribution of the literal loop "for each grain: draw r, deposit
+    /// if r < P, recompute P": means and variances agree within 5 standard
+    /// errors over 20 000 samples each, on a case that crosses from certain
+    /// deposits (k ≤ 0) into the exponential tail.
+    #[test]
+    fn per_grain_sampler_matches_the_literal_grain_loop() {
+        let p = BfsParams { window: 4, shift: 1, beta_erosion: 1.0, beta_deposition: 0.7 };
+        let geo = Geometry::new(50, 4, 1);
+        let rule = Rule::new(&p, &geo);
+        let (n, h, sum) = (40u64, 3u64, 20u64); // k0 = 24 − 40 + 4 = −12
+        let mut g = crate::rng::stream(3, 0, 0, crate::rng::Lane::Deposition);
+        let reps = 20_000;
+        let (mut fast, mut slow) = (Vec::new(), Vec::new());
+        for _ in 0..reps {
+            fast.push(PerGrainDeposit::deposits(&rule, n, h, sum, g.next_u64()) as f64);
+            let (mut hh, mut ss, mut d) = (h, sum, 0u64);
+            for _ in 0..n {
+                if unit(g.next_u64()) < rule.p_dep(hh, ss).p {
+                    hh += 1;
+                    ss += rule.self_count;
+                    d += 1;
+                }
+            }
+            slow.push(d as f64);
+        }
+        let stats = |v: &[f64]| {
+            let m = v.iter().sum::<f64>() / v.len() as f64;
+            (m, v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (v.len() - 1) as f64)
+        };
+        let ((mf, vf), (ms, vs)) = (stats(&fast), stats(&slow));
+        let se = ((vf + vs) / reps as f64).sqrt();
+        assert!((mf - ms).abs() < 5.0 * se, "means {mf} vs {ms} (se {se})");
+        assert!((vf / vs - 1.0).abs() < 0.1, "variances {vf} vs {vs}");
+        assert!(ms > 3.0 && vs > 0.1, "the case must be non-trivial: mean {ms}, variance {vs}");
+    }
+
     #[test]
     fn energy_changes_are_the_papers_formulas_times_r() {
         let p = BfsParams { window: 4, shift: 0, beta_erosion: 1.0, beta_deposition: 1.0 };

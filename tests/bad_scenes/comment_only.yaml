@@ -1,0 +1,1 @@
+# Only a comment, no keys: an empty scene; the error must say the scene is empty / name a missing key.

@@ -1,0 +1,15 @@
+# Duplicate nested key `model.window` (second one on line 9); the error must name model.window at 9:3.
+name: bad
+seed: 1
+steps: 10
+lattice:
+  sites: 64
+model:
+  window: 4
+  window: 8
+  shift: 1
+  beta_erosion: 1.0
+  beta_deposition: 1.0
+initial:
+  kind: flat
+  height: 5

@@ -1,0 +1,133 @@
+//! The optimised kernels (sliding sums, chunked parallel passes, a Fenwick
+//! tree for the random order) against a literal transcription of the rules:
+//! window sums by a loop with `%` indexing, one site at a time, the same
+//! draws. Any difference is a bug in the fast path.
+
+use proptest::prelude::*;
+use rand::Rng;
+use rand::seq::SliceRandom;
+use ripples::binomial;
+use ripples::engine::{Simulation, pool};
+use ripples::lattice::State;
+use ripples::metropolis::Accept;
+use ripples::model::bfs::BfsParams;
+use ripples::model::{KernelSpec, ModelParams};
+use ripples::rng::{CHUNK, Lane, stream, unit};
+use ripples::update::{Effects, Order, Sampler};
+
+fn draws(seed: u64, t: u64, n: usize, lane: Lane) -> Vec<u64> {
+    (0..n.div_ceil(CHUNK))
+        .flat_map(|c| {
+            let mut g = stream(seed, t, c as u64, lane);
+            let len = CHUNK.min(n - c * CHUNK);
+            (0..len).map(move |_| g.next_u64())
+        })
+        .collect()
+}
+
+fn window_sum(h: &[u64], i: usize, r: u64, s: i64) -> i64 {
+    let n = h.len() as i128;
+    (0..r as i128).map(|k| h[(i as i128 - s as i128 - (r / 2) as i128 + k).rem_euclid(n) as usize] as i64).sum()
+}
+
+/// ΔE_dep · R and ΔE_er · R as in the paper: 2(h − h_m + ½)·R, 2(h_m − h + ½)·R.
+fn deposits(p: &BfsParams, h: &[u64], n: u64, i: usize, draw: u64) -> u64 {
+    let r = p.window as i64;
+    let k = 2 * r * h[i] as i64 - 2 * window_sum(h, i, p.window, p.shift) + r;
+    binomial::sample(n, Accept::of(k, p.beta_deposition / p.window as f64), draw)
+}
+
+fn erodes(p: &BfsParams, h: &[u64], i: usize, draw: u64) -> bool {
+    let r = p.window as i64;
+    let k = 2 * window_sum(h, i, p.window, p.shift) - 2 * r * h[i] as i64 + r;
+    h[i] > 0 && unit(draw) < Accept::of(k, p.beta_erosion / p.window as f64).p
+}
+
+fn reference_step(k: &KernelSpec, s: &mut State) {
+    let ModelParams::Bfs(p) = k.model;
+    let (n, t, e) = (k.sites, s.step, k.effects);
+    let dep = draws(k.seed, t, n, Lane::Deposition);
+    let ero = draws(k.seed, t, n, Lane::Erosion);
+    if k.order == Order::Synchronous {
+        if e.deposition {
+            let d: Vec<u64> = (0..n).map(|i| deposits(&p, &s.h, s.n[i], i, dep[i])).collect();
+            for i in 0..n {
+                s.h[i] += d[i];
+                s.n[i] -= d[i];
+            }
+        }
+        if e.erosion {
+            let x: Vec<bool> = (0..n).map(|i| erodes(&p, &s.h, i, ero[i])).collect();
+            for i in 0..n {
+                if x[i] {
+                    s.h[i] -= 1;
+                    s.n[i] += 1;
+                }
+            }
+        }
+    } else {
+        let visit: Vec<usize> = match k.order {
+            Order::Ascending => (0..n).collect(),
+            Order::Descending => (0..n).rev().collect(),
+            _ => {
+                let mut perm: Vec<u32> = (0..n as u32).collect();
+                perm.shuffle(&mut stream(k.seed, t, 0, Lane::Permutation));
+                perm.into_iter().map(|i| i as usize).collect()
+            }
+        };
+        for i in visit {
+            if e.deposition {
+                let d = deposits(&p, &s.h, s.n[i], i, dep[i]);
+                s.h[i] += d;
+                s.n[i] -= d;
+            }
+            if e.erosion && erodes(&p, &s.h, i, ero[i]) {
+                s.h[i] -= 1;
+                s.n[i] += 1;
+            }
+        }
+    }
+    if e.transport {
+        let hop = (k.hop % n as u64) as usize;
+        s.n.rotate_right(hop);
+    }
+    s.step += 1;
+}
+
+fn order() -> impl Strategy<Value = Order> {
+    prop_oneof![Just(Order::Synchronous), Just(Order::Ascending), Just(Order::Descending), Just(Order::Random)]
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(
+        std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(64)))]
+
+    #[test]
+    fn fast_kernels_match_the_literal_rules(
+        sites in prop_oneof![1usize..50, 1000usize..2600],
+        window in prop_oneof![1u64..8, 8u64..70],
+        shift in -100i64..100,
+        be in 0.0..3.0f64, bd in 0.0..3.0f64,
+        hop in 1u64..5,
+        order in order(),
+        effects in (any::<bool>(), any::<bool>(), any::<bool>()),
+        seed in any::<u64>(),
+        lo in 0u64..30,
+    ) {
+        let k = KernelSpec {
+            seed, sites,
+            model: ModelParams::Bfs(BfsParams { window, shift, beta_erosion: be, beta_deposition: bd }),
+            order, sampler: Sampler::Binomial,
+            effects: Effects { deposition: effects.0, erosion: effects.1, transport: effects.2 },
+            hop,
+        };
+        let init = ripples::init::build(&ripples::init::Profile::Uniform { lo, hi: lo + 6 }, 1, sites, seed);
+        let mut fast = Simulation::from_state(init.clone(), &k, pool(2).unwrap());
+        let mut slow = init;
+        for _ in 0..6 {
+            fast.step();
+            reference_step(&k, &mut slow);
+            prop_assert_eq!(&fast.state, &slow);
+        }
+    }
+}
