@@ -1,0 +1,121 @@
+//! The scene layer: bundled scenes, defaults, overrides, initial profiles.
+
+mod common;
+
+use ripples::init::Profile;
+use ripples::scene::{self, Source};
+
+#[test]
+fn every_scene_file_is_bundled_and_loads() {
+    let mut files: Vec<String> = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenes"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    let mut bundled: Vec<String> = ripples::bundled::ALL.iter().map(|b| b.name.to_string()).collect();
+    bundled.sort();
+    assert_eq!(files, bundled, "scenes/ and the bundled list differ");
+    for b in ripples::bundled::ALL {
+        let l = common::bundled(b.name, &[]);
+        assert_eq!(l.scene.name.0, b.name, "a bundled scene's name is its file name");
+        assert!(!b.description().is_empty(), "{} has no description", b.name);
+    }
+    assert!(ripples::bundled::find(ripples::bundled::DEFAULT).is_some());
+}
+
+#[test]
+fn a_resolved_scene_reloads_to_the_same_run() {
+    for b in ripples::bundled::ALL {
+        let l = common::bundled(b.name, &["seed=9", "update.order=random"]);
+        let again = scene::load(&Source::from_text("resolved.yaml", l.resolved_yaml()), &[]).unwrap();
+        assert_eq!(again.run, l.run, "{}", b.name);
+        assert_eq!(again.output, l.output, "{}", b.name);
+    }
+}
+
+#[test]
+fn defaults_are_the_documented_conventions() {
+    let l = common::from_text(
+        "name: d\nseed: 1\nsteps: 5\nlattice: { sites: 8 }\n\
+         model: { window: 3, shift: 1, beta_erosion: 1, beta_deposition: 2 }\ninitial: { kind: flat, height: 4 }\n",
+    );
+    let k = l.run.kernel;
+    assert_eq!(k.order, ripples::update::Order::Synchronous);
+    assert_eq!(k.sampler, ripples::update::Sampler::Binomial);
+    assert_eq!(k.effects, ripples::update::Effects::ALL);
+    assert_eq!(k.hop, 1);
+    assert_eq!(l.run.profile, Profile::Flat { height: 4, noise: 2 });
+    assert_eq!(l.run.flowing, 0);
+    assert_eq!(l.output.observe_every, 100);
+    assert_eq!(l.output.spacetime_every, None);
+}
+
+#[test]
+fn set_overrides_change_the_run_and_are_recorded() {
+    let l = common::bundled("ripple-evolution", &["model.shift=4", "seed=7", "effects=[deposition, transport]"]);
+    let ripples::model::ModelParams::Bfs(p) = l.run.kernel.model;
+    assert_eq!((p.shift, l.run.kernel.seed), (4, 7));
+    assert!(!l.run.kernel.effects.erosion);
+    assert!(l.resolved_yaml().contains("shift: 4"));
+}
+
+#[test]
+fn set_errors_name_the_override_and_the_field() {
+    let b = ripples::bundled::find("ripple-evolution").unwrap();
+    for (set, needle) in [
+        ("model.shfit=4", "shfit"),
+        ("seed=abc", "seed"),
+        ("model.window=0", "model.window"),
+        ("lattice.sites.x=3", "lattice.sites"),
+        ("steps", "key.path=value"),
+    ] {
+        let e = scene::load(&b.source(), &[set.to_string()]).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with(&format!("--set {set}")), "{msg}");
+        assert!(msg.contains(needle), "{set}: {msg}");
+    }
+}
+
+#[test]
+fn flat_noise_is_clamped_at_bedrock_and_uniform_stays_in_range() {
+    let s = ripples::init::build(&Profile::Flat { height: 1, noise: 3 }, 0, 5000, 3);
+    assert!(s.h.iter().all(|&h| h <= 4));
+    assert!(s.h.iter().filter(|&&h| h == 0).count() > 5000 * 2 / 7 - 200, "heights -2..0 clamp to 0");
+    let u = ripples::init::build(&Profile::Uniform { lo: 5, hi: 9 }, 2, 5000, 3);
+    assert!(u.h.iter().all(|h| (5..=9).contains(h)) && u.n.iter().all(|&n| n == 2));
+    assert_eq!(u.h.iter().collect::<std::collections::BTreeSet<_>>().len(), 5);
+}
+
+#[test]
+fn bumps_are_placed_with_periodic_distance() {
+    let p = Profile::Bumps {
+        base: 2,
+        bumps: vec![ripples::init::Bump {
+            shape: ripples::init::BumpShape::Triangle,
+            position: 1.0,
+            height: 10,
+            width: 8.0,
+        }],
+    };
+    let s = ripples::init::build(&p, 0, 20, 0);
+    assert_eq!(s.h[1], 12);
+    assert_eq!(s.h[0], s.h[2]);
+    assert_eq!(s.h[19], s.h[3], "the bump wraps around the periodic boundary");
+    assert_eq!(s.h[10], 2);
+}
+
+#[test]
+fn file_profiles_are_read_relative_to_the_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("bed.csv"), "site,height\n0,3\n1,4\n2,5\n").unwrap();
+    let scene = "name: f\nseed: 1\nsteps: 1\nlattice: { sites: 3 }\n\
+                 model: { window: 1, shift: 0, beta_erosion: 1, beta_deposition: 1 }\ninitial: { kind: file, path: bed.csv }\n";
+    std::fs::write(dir.path().join("s.yaml"), scene).unwrap();
+    let l = scene::load(&Source::read(&dir.path().join("s.yaml")).unwrap(), &[]).unwrap();
+    assert_eq!(l.run.profile, Profile::Heights(vec![3, 4, 5]));
+    std::fs::write(dir.path().join("bed.csv"), "height\n3\n4\n").unwrap();
+    let e = scene::load(&Source::read(&dir.path().join("s.yaml")).unwrap(), &[]).unwrap_err();
+    assert!(e.to_string().contains("has 2 heights but lattice.sites is 3"), "{e}");
+}
