@@ -28,6 +28,10 @@ pub trait Probe {
 pub struct Simulation {
     pub state: State,
     stepper: Box<dyn Stepper>,
+    /// The scene's last step: probes also record there.
+    final_step: u64,
+    /// Whether the probes still have to see the initial state.
+    initial_pending: bool,
 }
 
 /// A rayon pool of exactly `threads` workers (`0` means all cores).
@@ -41,14 +45,22 @@ impl Simulation {
         Simulation {
             state: init::build(&spec.profile, spec.flowing, k.sites, k.seed),
             stepper: model::stepper(k, pool),
+            final_step: spec.steps,
+            initial_pending: true,
         }
     }
 
-    /// Continue from an arbitrary state (tests, hand-made states). The state
-    /// must have `spec.kernel.sites` sites.
+    /// Continue from an arbitrary state (a checkpoint, a hand-made state).
+    /// The state must have `kernel.sites` sites.
     pub fn from_state(state: State, kernel: &KernelSpec, pool: Arc<rayon::ThreadPool>) -> Simulation {
         assert_eq!(state.sites(), kernel.sites, "state and kernel disagree on the number of sites");
-        Simulation { state, stepper: model::stepper(kernel, pool) }
+        Simulation { state, stepper: model::stepper(kernel, pool), final_step: u64::MAX, initial_pending: false }
+    }
+
+    /// Set the step at which probes take their last record.
+    pub fn with_final_step(mut self, step: u64) -> Simulation {
+        self.final_step = step;
+        self
     }
 
     pub fn step(&mut self) {
@@ -56,13 +68,21 @@ impl Simulation {
     }
 
     /// Advance to step `until`, calling the probes on their schedule and
-    /// `progress` after every step.
-    pub fn run_to(&mut self, until: u64, probes: &mut [&mut dyn Probe], progress: &mut dyn FnMut(u64)) {
-        let due = |p: &dyn Probe, t: u64| t % p.every() == 0 || t == until;
-        if self.state.step == 0 {
+    /// `after_step` after every step; it returns `false` to stop at that step
+    /// boundary. Returns whether `until` was reached.
+    pub fn run_to(
+        &mut self,
+        until: u64,
+        probes: &mut [&mut dyn Probe],
+        after_step: &mut dyn FnMut(u64) -> bool,
+    ) -> bool {
+        let last = self.final_step;
+        let due = |p: &dyn Probe, t: u64| t % p.every() == 0 || t == last;
+        if self.initial_pending {
             for p in probes.iter_mut() {
                 p.record(&self.state);
             }
+            self.initial_pending = false;
         }
         while self.state.step < until {
             self.step();
@@ -72,14 +92,17 @@ impl Simulation {
                     p.record(&self.state);
                 }
             }
-            progress(t);
+            if !after_step(t) && t < until {
+                return false;
+            }
         }
+        true
     }
 }
 
 /// Run `spec` to the end without probes and return the final state.
 pub fn run(spec: &RunSpec, threads: usize) -> Result<State, rayon::ThreadPoolBuildError> {
     let mut sim = Simulation::new(spec, pool(threads)?);
-    sim.run_to(spec.steps, &mut [], &mut |_| {});
+    sim.run_to(spec.steps, &mut [], &mut |_| true);
     Ok(sim.state)
 }

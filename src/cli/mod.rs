@@ -19,6 +19,8 @@ struct Cli {
 enum Command {
     /// Run a scene and write its outputs into a folder.
     Run(run::RunArgs),
+    /// Continue an interrupted run from its last checkpoint.
+    Resume(run::ResumeArgs),
     /// Validate a scene (with overrides) without running it.
     Check {
         /// A scene file, or the name of a bundled scene.
@@ -41,6 +43,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         None => run::default_scene(),
         Some(Command::Run(args)) => run::run(args),
+        Some(Command::Resume(args)) => run::resume(args),
         Some(Command::Check { scene, set }) => check(&scene, &set),
         Some(Command::Scenes) => {
             list_scenes();
@@ -49,6 +52,7 @@ pub fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<run::Interrupted>().is_some() => ExitCode::from(130),
         Err(e) => {
             eprintln!("error: {e:#}");
             if is_input(&e) { ExitCode::from(2) } else { ExitCode::from(1) }

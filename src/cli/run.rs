@@ -1,12 +1,14 @@
-//! `ripples run` and the no-argument default run.
+//! `ripples run`, `ripples resume` and the no-argument default run.
 
 use super::{InputError, source};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ripples::lattice::digest_hex;
-use ripples::report::{self, RunOptions};
+use ripples::report::{self, Outcome, RunOptions};
 use ripples::scene;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Args)]
 pub struct RunArgs {
@@ -21,21 +23,34 @@ pub struct RunArgs {
     /// Override a scene value, e.g. --set model.shift=4 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
-    /// Replace the output folder if it exists and is not empty.
+    /// Replace the output folder (or an interrupted run's OUT.partial).
     #[arg(long)]
     force: bool,
+    /// Write a checkpoint into OUT.partial every K steps (see `ripples resume`).
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
+    checkpoint_every: Option<u64>,
+    /// Refuse scenes whose estimated memory exceeds this (e.g. 512M, 8G)
+    /// [default: half the available memory].
+    #[arg(long, value_name = "BYTES", value_parser = parse_bytes)]
+    memory_limit: Option<u64>,
+}
+
+#[derive(Args)]
+pub struct ResumeArgs {
+    /// The interrupted run's output folder (or its OUT.partial folder).
+    out: PathBuf,
+    /// Worker threads; the results do not depend on it [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
 }
 
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let src = source(&a.scene)?;
     let loaded = scene::load(&src, &a.set)?;
     let out = a.out.unwrap_or_else(|| Path::new("out").join(&loaded.scene.name.0));
-    let threads = match a.threads {
-        Some(0) => return Err(InputError("--threads 0: allowed: 1 or more".into()).into()),
-        Some(t) => t,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
-    execute(&loaded, &out, threads, a.force)
+    let threads = threads(a.threads)?;
+    guard_memory(&loaded, a.checkpoint_every.is_some(), a.memory_limit)?;
+    execute(&loaded, &out, threads, a.force, a.checkpoint_every)
 }
 
 /// `ripples` with no arguments: the default bundled scene into
@@ -45,34 +60,135 @@ pub fn default_scene() -> anyhow::Result<()> {
     let loaded = scene::load(&b.source(), &[])?;
     let out = Path::new("out").join(&loaded.scene.name.0);
     eprintln!("running the default scene `{}` (see `ripples --help` for more)", b.name);
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    execute(&loaded, &out, threads, true)
+    execute(&loaded, &out, threads(None)?, true, None)
 }
 
-fn execute(loaded: &scene::Loaded, out: &Path, threads: usize, force: bool) -> anyhow::Result<()> {
-    report::OutDir::check_target(out, force)?;
-    let steps = loaded.run.steps;
+pub fn resume(a: ResumeArgs) -> anyhow::Result<()> {
+    let threads = threads(a.threads)?;
+    let stop = interrupt_flag()?;
+    let bar = progress_bar(0, "resume");
+    let outcome = report::resume(&a.out, threads, &mut |t| bar.set_position(t), &stop)?;
+    bar.finish_and_clear();
+    report_outcome(outcome)
+}
+
+fn threads(arg: Option<usize>) -> anyhow::Result<usize> {
+    match arg {
+        Some(0) => Err(InputError("--threads 0: allowed: 1 or more".into()).into()),
+        Some(t) => Ok(t),
+        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+    }
+}
+
+/// The resource guard: refuse before allocating anything.
+fn guard_memory(loaded: &scene::Loaded, checkpoints: bool, limit: Option<u64>) -> anyhow::Result<()> {
+    let need = report::memory(loaded, checkpoints);
+    let (limit, what) = match limit {
+        Some(l) => (l, "--memory-limit".to_string()),
+        None => {
+            let avail = available_memory().unwrap_or(4 << 30);
+            (
+                avail / 2,
+                format!(
+                    "half the available memory of {:.1} GiB; see --memory-limit",
+                    avail as f64 / (1u64 << 30) as f64
+                ),
+            )
+        }
+    };
+    if need.total() > limit {
+        return Err(InputError(format!(
+            "the scene needs about {need}, above the limit of {:.1} MiB ({what})",
+            limit as f64 / (1u64 << 20) as f64
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+fn parse_bytes(s: &str) -> Result<u64, String> {
+    let t = s.trim();
+    let (num, mult) = match t.chars().last() {
+        Some('K' | 'k') => (&t[..t.len() - 1], 1u64 << 10),
+        Some('M' | 'm') => (&t[..t.len() - 1], 1 << 20),
+        Some('G' | 'g') => (&t[..t.len() - 1], 1 << 30),
+        Some('T' | 't') => (&t[..t.len() - 1], 1 << 40),
+        _ => (t, 1),
+    };
+    num.parse::<u64>()
+        .ok()
+        .and_then(|n| n.checked_mul(mult))
+        .ok_or_else(|| format!("{s:?}: allowed: a byte count with an optional K, M, G or T suffix, e.g. 512M"))
+}
+
+/// A flag set by SIGINT: the run stops at the next step boundary.
+fn interrupt_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))?;
+    Ok(stop)
+}
+
+fn progress_bar(steps: u64, name: &str) -> ProgressBar {
     let bar = ProgressBar::new(steps).with_style(
         ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {pos}/{len} steps ({eta})")
             .expect("valid template")
             .progress_chars("=> "),
     );
-    bar.set_message(loaded.scene.name.0.clone());
-    let summary = report::execute(loaded, RunOptions { out, threads, force, progress: &mut |t| bar.set_position(t) })?;
-    bar.finish_and_clear();
-    let files: Vec<String> = std::fs::read_dir(&summary.out)?
-        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
-        .collect::<std::collections::BTreeSet<_>>()
-        .into_iter()
-        .collect();
-    println!("wrote {} ({})", summary.out.display(), files.join(", "));
-    println!(
-        "{} steps on {} sites, mass {}, flowing {}",
-        summary.state.step,
-        summary.state.sites(),
-        summary.state.mass(),
-        summary.state.flowing()
-    );
-    println!("digest: {}", digest_hex(summary.digest));
-    Ok(())
+    bar.set_message(name.to_owned());
+    bar
 }
+
+fn execute(loaded: &scene::Loaded, out: &Path, threads: usize, force: bool, every: Option<u64>) -> anyhow::Result<()> {
+    report::OutDir::check_target(out, force)?;
+    let stop = interrupt_flag()?;
+    let bar = progress_bar(loaded.run.steps, &loaded.scene.name.0);
+    let outcome = report::execute(
+        loaded,
+        RunOptions {
+            out,
+            threads,
+            force,
+            checkpoint_every: every,
+            progress: &mut |t| bar.set_position(t),
+            stop: &stop,
+        },
+    )?;
+    bar.finish_and_clear();
+    report_outcome(outcome)
+}
+
+fn report_outcome(outcome: Outcome) -> anyhow::Result<()> {
+    match outcome {
+        Outcome::Finished(summary) => {
+            let files: std::collections::BTreeSet<String> = std::fs::read_dir(&summary.out)?
+                .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+                .collect();
+            println!("wrote {} ({})", summary.out.display(), files.into_iter().collect::<Vec<_>>().join(", "));
+            let s = &summary.state;
+            println!("{} steps on {} sites, mass {}, flowing {}", s.step, s.sites(), s.mass(), s.flowing());
+            println!("digest: {}", digest_hex(summary.digest));
+            Ok(())
+        }
+        Outcome::Interrupted { step, out } => {
+            eprintln!(
+                "interrupted at step {step}; checkpoint in {}; continue with: ripples resume {}",
+                report::partial_path(&out).display(),
+                out.display()
+            );
+            Err(Interrupted.into())
+        }
+    }
+}
+
+/// A run stopped by SIGINT (exit code 130, as shells report SIGINT).
+#[derive(Debug, thiserror::Error)]
+#[error("interrupted")]
+pub struct Interrupted;

@@ -1,11 +1,12 @@
 //! Outputs of a run, written at the boundary: the run folder, its CSV files
 //! and the space–time image. The step loop sees only [`Probe`]s.
 
+pub mod checkpoint;
 mod outdir;
 mod probes;
 pub mod spacetime;
 
-pub use outdir::OutDir;
+pub use outdir::{OutDir, partial_path};
 
 use crate::engine::{self, Probe, Simulation};
 use crate::lattice::State;
@@ -13,6 +14,7 @@ use crate::observe::Quantity;
 use crate::scene::Loaded;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// What a scene asks to record, in core form.
 #[derive(Clone, Debug, PartialEq)]
@@ -31,6 +33,14 @@ pub enum Error {
     OutputExists { path: PathBuf },
     #[error("{path} exists and is not a folder")]
     OutputNotDir { path: PathBuf },
+    #[error(
+        "{path}.partial holds an interrupted run; continue it with `ripples resume {path}`, or pass --force to start over"
+    )]
+    PartialExists { path: PathBuf },
+    #[error("cannot resume from {path}: {reason}")]
+    Checkpoint { path: PathBuf, reason: String },
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
     #[error("cannot start {threads} worker threads: {source}")]
     Threads { threads: usize, source: rayon::ThreadPoolBuildError },
 }
@@ -39,7 +49,14 @@ impl Error {
     /// Whether the user asked for something impossible (exit code 2)
     /// rather than the machine failing (exit code 1).
     pub fn is_input(&self) -> bool {
-        matches!(self, Error::OutputExists { .. } | Error::OutputNotDir { .. })
+        matches!(
+            self,
+            Error::OutputExists { .. }
+                | Error::OutputNotDir { .. }
+                | Error::PartialExists { .. }
+                | Error::Checkpoint { .. }
+                | Error::Scene(_)
+        )
     }
 }
 
@@ -52,53 +69,183 @@ pub struct RunOptions<'a> {
     pub out: &'a Path,
     pub threads: usize,
     pub force: bool,
+    /// Write a checkpoint every this many steps.
+    pub checkpoint_every: Option<u64>,
     /// Called after every step with the step number.
     pub progress: &'a mut dyn FnMut(u64),
+    /// Set (e.g. by a SIGINT handler) to stop at the next step boundary with
+    /// a final checkpoint.
+    pub stop: &'a AtomicBool,
 }
 
-/// The result of a completed run (its folder is in place).
+/// A completed run (its folder is in place).
 pub struct Summary {
     pub state: State,
     pub digest: u64,
     pub out: PathBuf,
 }
 
-/// Run `scene` and write its folder: everything goes into a temporary
-/// sibling folder that is renamed into place only when complete.
-pub fn execute(scene: &Loaded, opt: RunOptions) -> Result<Summary, Error> {
+pub enum Outcome {
+    Finished(Summary),
+    /// Stopped on request; `ripples resume <out>` continues from `step`.
+    Interrupted {
+        step: u64,
+        out: PathBuf,
+    },
+}
+
+/// Run `scene` and write its folder. Everything goes into `OUT.partial/`,
+/// renamed to `OUT` only when complete.
+pub fn execute(scene: &Loaded, opt: RunOptions) -> Result<Outcome, Error> {
     let dir = OutDir::create(opt.out, opt.force)?;
     let pool = engine::pool(opt.threads).map_err(|source| Error::Threads { threads: opt.threads, source })?;
-    let mut sim = Simulation::new(&scene.run, pool);
+    let sim = Simulation::new(&scene.run, pool);
     let spec = &scene.output;
-
-    write_file(&dir.path().join("scene.yaml"), scene.resolved_yaml().as_bytes())?;
-    let mut obs = probes::Observables::new(spec.observe_every, spec.quantities.clone());
-    let mut profiles = match spec.profiles_every {
+    let scene_yaml = scene.resolved_yaml();
+    write_file(&dir.path().join("scene.yaml"), scene_yaml.as_bytes())?;
+    let profiles = match spec.profiles_every {
         Some(every) => Some(probes::Profiles::create(&dir.path().join("profiles.csv"), every)?),
         None => None,
     };
-    let mut st = spec.spacetime_every.map(|every| spacetime::Recorder::new(every, scene.run.kernel.sites));
-    {
-        let mut list: Vec<&mut dyn Probe> = vec![&mut obs];
-        if let Some(p) = profiles.as_mut() {
-            list.push(p);
+    Recording {
+        obs: probes::Observables::new(spec.observe_every, spec.quantities.clone()),
+        profiles,
+        spacetime: spec.spacetime_every.map(|every| spacetime::Recorder::new(every, scene.run.kernel.sites)),
+        scene_yaml,
+        scene_dir: scene.source_dir.clone(),
+        checkpoint_every: opt.checkpoint_every,
+        steps: scene.run.steps,
+        sim,
+        dir,
+        target: opt.out.to_path_buf(),
+    }
+    .drive(opt.progress, opt.stop)
+}
+
+/// Continue the interrupted run whose output folder is `out` (or whose
+/// partial folder is `out`).
+pub fn resume(out: &Path, threads: usize, progress: &mut dyn FnMut(u64), stop: &AtomicBool) -> Result<Outcome, Error> {
+    let target = match out.file_name().and_then(|n| n.to_str()).and_then(|n| n.strip_suffix(".partial")) {
+        Some(stem) => out.with_file_name(stem),
+        None => out.to_path_buf(),
+    };
+    let dir = OutDir::reopen(&target);
+    let path = dir.path().join(checkpoint::FILE);
+    let bytes = std::fs::read(&path).map_err(|e| Error::Checkpoint { path: path.clone(), reason: e.to_string() })?;
+    let ck = checkpoint::Checkpoint::decode(&bytes)
+        .map_err(|e| Error::Checkpoint { path: path.clone(), reason: e.to_string() })?;
+    let src = crate::scene::Source {
+        origin: format!("{} (its scene)", path.display()),
+        text: ck.scene_yaml.clone(),
+        dir: ck.scene_dir.as_ref().map(PathBuf::from),
+    };
+    let scene = crate::scene::load(&src, &[])?;
+    if ck.state.sites() != scene.run.kernel.sites || ck.state.step > scene.run.steps {
+        return Err(Error::Checkpoint { path, reason: "its state does not fit its scene".into() });
+    }
+    let pool = engine::pool(threads).map_err(|source| Error::Threads { threads, source })?;
+    let spec = &scene.output;
+    let profiles = match (spec.profiles_every, ck.profiles_len) {
+        (Some(every), Some(len)) => Some(probes::Profiles::resume(&dir.path().join("profiles.csv"), every, len)?),
+        (None, None) => None,
+        _ => return Err(Error::Checkpoint { path, reason: "its profile records do not fit its scene".into() }),
+    };
+    let sites = scene.run.kernel.sites;
+    Recording {
+        obs: probes::Observables::resume(spec.observe_every, spec.quantities.clone(), ck.observables),
+        profiles,
+        spacetime: spec.spacetime_every.map(|every| spacetime::Recorder::resume(every, sites, ck.spacetime)),
+        scene_yaml: ck.scene_yaml,
+        scene_dir: ck.scene_dir,
+        checkpoint_every: ck.checkpoint_every,
+        steps: scene.run.steps,
+        sim: Simulation::from_state(ck.state, &scene.run.kernel, pool).with_final_step(scene.run.steps),
+        dir,
+        target,
+    }
+    .drive(progress, stop)
+}
+
+/// A run in progress with everything it records.
+struct Recording {
+    dir: OutDir,
+    target: PathBuf,
+    sim: Simulation,
+    obs: probes::Observables,
+    profiles: Option<probes::Profiles>,
+    spacetime: Option<spacetime::Recorder>,
+    scene_yaml: String,
+    scene_dir: Option<String>,
+    checkpoint_every: Option<u64>,
+    steps: u64,
+}
+
+impl Recording {
+    fn drive(mut self, progress: &mut dyn FnMut(u64), stop: &AtomicBool) -> Result<Outcome, Error> {
+        loop {
+            let t = self.sim.state.step;
+            let next = self.checkpoint_every.map_or(u64::MAX, |k| (t / k + 1).saturating_mul(k)).min(self.steps);
+            let reached = {
+                let mut list: Vec<&mut dyn Probe> = vec![&mut self.obs];
+                if let Some(p) = self.profiles.as_mut() {
+                    list.push(p);
+                }
+                if let Some(s) = self.spacetime.as_mut() {
+                    list.push(s);
+                }
+                self.sim.run_to(next, &mut list, &mut |t| {
+                    progress(t);
+                    !stop.load(Ordering::Relaxed)
+                })
+            };
+            if self.sim.state.step == self.steps {
+                return self.finish();
+            }
+            self.checkpoint()?;
+            if !reached || stop.load(Ordering::Relaxed) {
+                return Ok(Outcome::Interrupted { step: self.sim.state.step, out: self.target.clone() });
+            }
         }
-        if let Some(s) = st.as_mut() {
-            list.push(s);
+    }
+
+    fn checkpoint(&mut self) -> Result<(), Error> {
+        let profiles_len = match self.profiles.as_mut() {
+            Some(p) => Some(p.sync()?),
+            None => None,
+        };
+        checkpoint::Checkpoint {
+            version: crate::VERSION.into(),
+            scene_yaml: self.scene_yaml.clone(),
+            scene_dir: self.scene_dir.clone(),
+            checkpoint_every: self.checkpoint_every,
+            state: self.sim.state.clone(),
+            observables: self.obs.csv().to_owned(),
+            spacetime: self.spacetime.as_ref().map(|s| s.rows().to_vec()).unwrap_or_default(),
+            profiles_len,
         }
-        sim.run_to(scene.run.steps, &mut list, opt.progress);
+        .save(self.dir.path())?;
+        self.dir.keep = true;
+        Ok(())
     }
-    write_file(&dir.path().join("observables.csv"), obs.to_csv().as_bytes())?;
-    if let Some(p) = profiles {
-        p.finish()?;
+
+    fn finish(mut self) -> Result<Outcome, Error> {
+        let dir = self.dir.path().to_path_buf();
+        write_file(&dir.join("observables.csv"), self.obs.csv().as_bytes())?;
+        if let Some(p) = self.profiles.as_mut() {
+            p.sync()?;
+        }
+        if let Some(s) = &self.spacetime {
+            s.write_png(&dir.join("spacetime.png"))?;
+        }
+        write_file(&dir.join("final.csv"), final_csv(&self.sim.state).as_bytes())?;
+        let ck = dir.join(checkpoint::FILE);
+        if ck.exists() {
+            std::fs::remove_file(&ck).map_err(io(&ck))?;
+        }
+        let out = self.dir.commit()?;
+        let digest = self.sim.state.digest();
+        Ok(Outcome::Finished(Summary { state: self.sim.state, digest, out }))
     }
-    if let Some(s) = st {
-        s.write_png(&dir.path().join("spacetime.png"))?;
-    }
-    write_file(&dir.path().join("final.csv"), final_csv(&sim.state).as_bytes())?;
-    let out = dir.commit()?;
-    let digest = sim.state.digest();
-    Ok(Summary { state: sim.state, digest, out })
 }
 
 fn final_csv(s: &State) -> String {
@@ -115,4 +262,55 @@ fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let mut f = std::fs::File::create(path).map_err(io(path))?;
     f.write_all(bytes).map_err(io(path))?;
     f.sync_all().map_err(io(path))
+}
+
+/// What a run will hold in memory, by part, in bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Memory {
+    pub state: u64,
+    pub kernel: u64,
+    pub records: u64,
+    pub checkpoint: u64,
+}
+
+impl Memory {
+    pub fn total(&self) -> u64 {
+        self.state + self.kernel + self.records + self.checkpoint
+    }
+}
+
+impl std::fmt::Display for Memory {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mib = |b: u64| b as f64 / (1u64 << 20) as f64;
+        write!(
+            f,
+            "{:.1} MiB (state {:.1}, kernel buffers {:.1}, records {:.1}, checkpoint {:.1})",
+            mib(self.total()),
+            mib(self.state),
+            mib(self.kernel),
+            mib(self.records),
+            mib(self.checkpoint)
+        )
+    }
+}
+
+/// An upper estimate of the memory `scene` needs, computed before anything
+/// is allocated (the resource guard compares it with a limit).
+pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
+    use crate::update::Order;
+    let n = scene.run.kernel.sites as u64;
+    let state = 16 * n;
+    let kernel = match scene.run.kernel.order {
+        Order::Synchronous => 8 * n,
+        Order::Ascending | Order::Descending => 16 * n.min(crate::rng::CHUNK as u64),
+        Order::Random => 16 * n + 4 * n + 8 * (n + 1),
+    };
+    let steps = scene.run.steps;
+    let rows = |every: u64| steps / every + 2;
+    let spec = &scene.output;
+    let observables = rows(spec.observe_every) * (8 + 24 * spec.quantities.len() as u64);
+    let spacetime = spec.spacetime_every.map_or(0, |e| rows(e) * 8 * n.min(1024));
+    let records = observables + spacetime + 64 * 1024;
+    let checkpoint = if checkpoints { state + records } else { 0 };
+    Memory { state, kernel, records, checkpoint }
 }

@@ -1,36 +1,52 @@
 //! A run folder that appears complete or not at all.
+//!
+//! A run works in `DIR.partial/` next to the requested `DIR`. When it
+//! completes, the partial folder is renamed to `DIR`. An interrupted run
+//! leaves `DIR.partial/` with its last checkpoint, which `ripples resume DIR`
+//! continues; a run that failed before its first checkpoint leaves nothing.
 
 use super::{Error, io};
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
-/// A temporary sibling of the requested folder; renamed into place by
-/// [`OutDir::commit`], removed if dropped before.
 pub struct OutDir {
-    tmp: PathBuf,
+    partial: PathBuf,
     target: PathBuf,
+    /// Keep the partial folder on drop (it holds a usable checkpoint).
+    pub keep: bool,
     done: bool,
 }
 
+/// `DIR.partial` for `DIR`.
+pub fn partial_path(target: &Path) -> PathBuf {
+    let mut name: OsString = target.file_name().map(OsString::from).unwrap_or_else(|| "out".into());
+    name.push(".partial");
+    target.with_file_name(name)
+}
+
 impl OutDir {
-    /// Refuses an existing non-empty target unless `force`.
+    /// Start a fresh run folder. Refuses an existing non-empty target, or an
+    /// interrupted run's partial folder, unless `force`.
     pub fn create(target: &Path, force: bool) -> Result<OutDir, Error> {
         Self::check_target(target, force)?;
-        let parent = match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
-        };
-        std::fs::create_dir_all(&parent).map_err(io(&parent))?;
-        let name = target.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "out".into());
-        let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-        if tmp.exists() {
-            std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
+        let partial = partial_path(target);
+        if partial.exists() {
+            std::fs::remove_dir_all(&partial).map_err(io(&partial))?;
         }
-        std::fs::create_dir(&tmp).map_err(io(&tmp))?;
-        Ok(OutDir { tmp, target: target.to_path_buf(), done: false })
+        std::fs::create_dir_all(&partial).map_err(io(&partial))?;
+        Ok(OutDir { partial, target: target.to_path_buf(), keep: false, done: false })
+    }
+
+    /// Continue in the partial folder of an interrupted run.
+    pub fn reopen(target: &Path) -> OutDir {
+        OutDir { partial: partial_path(target), target: target.to_path_buf(), keep: true, done: false }
     }
 
     /// Fails early, before any work, when the target cannot be used.
     pub fn check_target(target: &Path, force: bool) -> Result<(), Error> {
+        if target.file_name().is_none() {
+            return Err(Error::OutputNotDir { path: target.to_path_buf() });
+        }
         if let Ok(meta) = std::fs::symlink_metadata(target) {
             if !meta.is_dir() {
                 return Err(Error::OutputNotDir { path: target.to_path_buf() });
@@ -40,22 +56,28 @@ impl OutDir {
                 return Err(Error::OutputExists { path: target.to_path_buf() });
             }
         }
+        let partial = partial_path(target);
+        if partial.exists() && !force {
+            return Err(Error::PartialExists { path: target.to_path_buf() });
+        }
         Ok(())
     }
 
     pub fn path(&self) -> &Path {
-        &self.tmp
+        &self.partial
     }
 
     /// Move the finished folder into place, replacing an old one (`--force`).
     pub fn commit(mut self) -> Result<PathBuf, Error> {
         if self.target.exists() {
-            let old = self.tmp.with_extension("old");
+            let mut old = self.partial.clone().into_os_string();
+            old.push(".old");
+            let old = PathBuf::from(old);
             std::fs::rename(&self.target, &old).map_err(io(&self.target))?;
-            std::fs::rename(&self.tmp, &self.target).map_err(io(&self.target))?;
+            std::fs::rename(&self.partial, &self.target).map_err(io(&self.target))?;
             std::fs::remove_dir_all(&old).map_err(io(&old))?;
         } else {
-            std::fs::rename(&self.tmp, &self.target).map_err(io(&self.target))?;
+            std::fs::rename(&self.partial, &self.target).map_err(io(&self.target))?;
         }
         self.done = true;
         Ok(self.target.clone())
@@ -64,8 +86,8 @@ impl OutDir {
 
 impl Drop for OutDir {
     fn drop(&mut self) {
-        if !self.done {
-            let _ = std::fs::remove_dir_all(&self.tmp);
+        if !self.done && !self.keep {
+            let _ = std::fs::remove_dir_all(&self.partial);
         }
     }
 }

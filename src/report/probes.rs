@@ -8,33 +8,41 @@ use std::fmt::Write as _;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+/// `observables.csv`, kept as its text (it is small, and a checkpoint
+/// stores it as is).
 pub struct Observables {
     every: u64,
     quantities: Vec<Quantity>,
-    rows: Vec<(u64, Vec<Value>)>,
+    csv: String,
 }
 
 impl Observables {
     pub fn new(every: u64, quantities: Vec<Quantity>) -> Self {
-        Observables { every, quantities, rows: Vec::new() }
+        let mut csv = String::from("step");
+        for q in &quantities {
+            csv.push(',');
+            csv.push_str(q.name());
+        }
+        csv.push('\n');
+        Observables { every, quantities, csv }
     }
 
-    pub fn to_csv(&self) -> String {
-        let mut s = String::from("step");
-        for q in &self.quantities {
-            s.push(',');
-            s.push_str(q.name());
-        }
-        s.push('\n');
-        for (t, vals) in &self.rows {
-            let _ = write!(s, "{t}");
-            for v in vals {
-                let _ = write!(s, ",{v}");
-            }
-            s.push('\n');
-        }
-        s
+    /// Continue from the text saved in a checkpoint.
+    pub fn resume(every: u64, quantities: Vec<Quantity>, csv: String) -> Self {
+        Observables { every, quantities, csv }
     }
+
+    pub fn csv(&self) -> &str {
+        &self.csv
+    }
+}
+
+fn push_row(csv: &mut String, step: u64, vals: &[Value]) {
+    let _ = write!(csv, "{step}");
+    for v in vals {
+        let _ = write!(csv, ",{v}");
+    }
+    csv.push('\n');
 }
 
 impl Probe for Observables {
@@ -42,7 +50,8 @@ impl Probe for Observables {
         self.every
     }
     fn record(&mut self, state: &State) {
-        self.rows.push((state.step, measure(state, &self.quantities)));
+        let vals = measure(state, &self.quantities);
+        push_row(&mut self.csv, state.step, &vals);
     }
 }
 
@@ -63,12 +72,23 @@ impl Profiles {
         Ok(Profiles { every, path: path.to_path_buf(), out, error: None })
     }
 
-    pub fn finish(mut self) -> Result<(), Error> {
+    /// Reopen after a checkpoint, dropping anything written after it.
+    pub fn resume(path: &Path, every: u64, len: u64) -> Result<Self, Error> {
+        let f = std::fs::OpenOptions::new().write(true).open(path).map_err(io(path))?;
+        f.set_len(len).map_err(io(path))?;
+        let mut out = BufWriter::new(f);
+        std::io::Seek::seek(&mut out, std::io::SeekFrom::End(0)).map_err(io(path))?;
+        Ok(Profiles { every, path: path.to_path_buf(), out, error: None })
+    }
+
+    /// Flush to disk and return the file's length (for a checkpoint).
+    pub fn sync(&mut self) -> Result<u64, Error> {
         if let Some(e) = self.error.take() {
-            return Err(Error::Io { path: self.path, source: e });
+            return Err(Error::Io { path: self.path.clone(), source: e });
         }
         self.out.flush().map_err(io(&self.path))?;
-        self.out.get_ref().sync_all().map_err(io(&self.path))
+        self.out.get_ref().sync_all().map_err(io(&self.path))?;
+        self.out.get_ref().metadata().map(|m| m.len()).map_err(io(&self.path))
     }
 }
 

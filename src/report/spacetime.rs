@@ -27,6 +27,15 @@ impl Recorder {
         Recorder { every, bin, cols: sites.div_ceil(bin), rows: Vec::new() }
     }
 
+    /// Continue with rows saved in a checkpoint.
+    pub fn resume(every: u64, sites: usize, rows: Vec<Vec<f64>>) -> Self {
+        Recorder { rows, ..Recorder::new(every, sites) }
+    }
+
+    pub fn rows(&self) -> &[Vec<f64>] {
+        &self.rows
+    }
+
     pub fn write_png(&self, path: &Path) -> Result<(), Error> {
         let (lo, hi) =
             self.rows.iter().flatten().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));

@@ -67,6 +67,8 @@ pub struct Loaded {
     pub scene: Scene,
     pub run: RunSpec,
     pub output: OutputSpec,
+    /// Folder of the scene file (relative paths in the scene refer to it).
+    pub source_dir: Option<String>,
 }
 
 impl Loaded {
@@ -85,7 +87,8 @@ pub fn load(src: &Source, sets: &[String]) -> Result<Loaded, SceneError> {
         scene = apply_sets(src, sets)?;
     }
     let (run, output) = validate::convert(&scene, src, !sets.is_empty())?;
-    Ok(Loaded { scene, run, output })
+    let source_dir = src.dir.as_ref().map(|d| d.display().to_string());
+    Ok(Loaded { scene, run, output, source_dir })
 }
 
 fn parse(src: &Source) -> Result<Scene, SceneError> {

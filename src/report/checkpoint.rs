@@ -1,0 +1,225 @@
+//! Checkpoints: everything needed to continue a run bitwise identically.
+//!
+//! The random-number position is the step itself (draws are positional, see
+//! `rng`), so a checkpoint is the state, the records made so far and the
+//! resolved scene. Layout (little-endian): 16-byte magic with the format
+//! version, the payload length (u64), the payload, and the xxh3-64 of the
+//! payload. Written to a temporary file, fsynced, then renamed over the
+//! previous checkpoint, so the last good checkpoint survives any crash.
+
+use super::{Error, io};
+use crate::lattice::State;
+use std::io::Write;
+use std::path::Path;
+
+const MAGIC: &[u8; 16] = b"RIPPLES-CKPT\0\0\0\x01";
+pub const FILE: &str = "checkpoint.bin";
+
+/// The contents of a checkpoint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Checkpoint {
+    pub version: String,
+    /// The resolved scene, as in `scene.yaml`.
+    pub scene_yaml: String,
+    /// Folder of the original scene file (for relative paths), if any.
+    pub scene_dir: Option<String>,
+    pub checkpoint_every: Option<u64>,
+    pub state: State,
+    /// `observables.csv` so far.
+    pub observables: String,
+    /// Space–time rows so far (each `cols` long).
+    pub spacetime: Vec<Vec<f64>>,
+    /// Length of `profiles.csv` at the checkpoint, if it is being written.
+    pub profiles_len: Option<u64>,
+}
+
+/// Why a checkpoint cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum Invalid {
+    #[error("not a ripples checkpoint (bad magic bytes)")]
+    Magic,
+    #[error("truncated or extended: expected {expected} bytes, found {found}")]
+    Length { expected: u64, found: u64 },
+    #[error("corrupted: checksum mismatch")]
+    Checksum,
+    #[error("malformed payload: {0}")]
+    Payload(&'static str),
+    #[error("written by ripples {found}, this is ripples {expected}; resume it with that version")]
+    Version { found: String, expected: String },
+}
+
+struct Writer(Vec<u8>);
+
+impl Writer {
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn str(&mut self, s: &str) {
+        self.u64(s.len() as u64);
+        self.0.extend_from_slice(s.as_bytes());
+    }
+    fn opt(&mut self, v: Option<u64>) {
+        self.u64(v.map_or(0, |_| 1));
+        self.u64(v.unwrap_or(0));
+    }
+}
+
+struct Reader<'a>(&'a [u8]);
+
+impl Reader<'_> {
+    fn u64(&mut self) -> Result<u64, Invalid> {
+        let (a, b) = self.0.split_at_checked(8).ok_or(Invalid::Payload("ends early"))?;
+        self.0 = b;
+        Ok(u64::from_le_bytes(a.try_into().expect("8 bytes")))
+    }
+    fn len(&mut self, item: usize) -> Result<usize, Invalid> {
+        let n = self.u64()?;
+        if n.saturating_mul(item as u64) > self.0.len() as u64 {
+            return Err(Invalid::Payload("a length exceeds the file"));
+        }
+        Ok(n as usize)
+    }
+    fn str(&mut self) -> Result<String, Invalid> {
+        let n = self.len(1)?;
+        let (a, b) = self.0.split_at(n);
+        self.0 = b;
+        String::from_utf8(a.to_vec()).map_err(|_| Invalid::Payload("text is not UTF-8"))
+    }
+    fn opt(&mut self) -> Result<Option<u64>, Invalid> {
+        let some = self.u64()?;
+        let v = self.u64()?;
+        match some {
+            0 => Ok(None),
+            1 => Ok(Some(v)),
+            _ => Err(Invalid::Payload("bad option tag")),
+        }
+    }
+    fn vec(&mut self) -> Result<Vec<u64>, Invalid> {
+        let n = self.len(8)?;
+        (0..n).map(|_| self.u64()).collect()
+    }
+}
+
+impl Checkpoint {
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = Writer(Vec::new());
+        w.str(&self.version);
+        w.str(&self.scene_yaml);
+        w.str(self.scene_dir.as_deref().unwrap_or(""));
+        w.opt(self.checkpoint_every);
+        w.u64(self.state.step);
+        for v in [&self.state.h, &self.state.n] {
+            w.u64(v.len() as u64);
+            v.iter().for_each(|&x| w.u64(x));
+        }
+        w.str(&self.observables);
+        w.u64(self.spacetime.len() as u64);
+        for row in &self.spacetime {
+            w.u64(row.len() as u64);
+            row.iter().for_each(|x| w.u64(x.to_bits()));
+        }
+        w.opt(self.profiles_len);
+        let payload = w.0;
+        let mut out = Vec::with_capacity(payload.len() + 32);
+        out.extend_from_slice(MAGIC);
+        out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        out.extend_from_slice(&payload);
+        out.extend_from_slice(&xxhash_rust::xxh3::xxh3_64(&payload).to_le_bytes());
+        out
+    }
+
+    pub fn decode(bytes: &[u8]) -> Result<Checkpoint, Invalid> {
+        if bytes.len() < 24 || &bytes[..16] != MAGIC {
+            return Err(Invalid::Magic);
+        }
+        let len = u64::from_le_bytes(bytes[16..24].try_into().expect("8 bytes"));
+        let expected = len.saturating_add(32);
+        if bytes.len() as u64 != expected {
+            return Err(Invalid::Length { expected, found: bytes.len() as u64 });
+        }
+        let payload = &bytes[24..24 + len as usize];
+        let sum = u64::from_le_bytes(bytes[24 + len as usize..].try_into().expect("8 bytes"));
+        if xxhash_rust::xxh3::xxh3_64(payload) != sum {
+            return Err(Invalid::Checksum);
+        }
+        let mut r = Reader(payload);
+        let version = r.str()?;
+        if version != crate::VERSION {
+            return Err(Invalid::Version { found: version, expected: crate::VERSION.into() });
+        }
+        let scene_yaml = r.str()?;
+        let scene_dir = Some(r.str()?).filter(|d| !d.is_empty());
+        let checkpoint_every = r.opt()?;
+        let step = r.u64()?;
+        let h = r.vec()?;
+        let n = r.vec()?;
+        if h.len() != n.len() {
+            return Err(Invalid::Payload("height and flowing profiles differ in length"));
+        }
+        let observables = r.str()?;
+        let rows = r.len(8)?;
+        let mut spacetime = Vec::with_capacity(rows);
+        for _ in 0..rows {
+            spacetime.push(r.vec()?.into_iter().map(f64::from_bits).collect());
+        }
+        let profiles_len = r.opt()?;
+        if !r.0.is_empty() {
+            return Err(Invalid::Payload("trailing bytes"));
+        }
+        let state = State { step, h, n };
+        Ok(Checkpoint { version, scene_yaml, scene_dir, checkpoint_every, state, observables, spacetime, profiles_len })
+    }
+
+    /// Write atomically into `dir`: temporary file, fsync, rename, fsync of
+    /// the folder.
+    pub fn save(&self, dir: &Path) -> Result<(), Error> {
+        let tmp = dir.join(format!("{FILE}.tmp"));
+        let dst = dir.join(FILE);
+        let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        f.write_all(&self.encode()).map_err(io(&tmp))?;
+        f.sync_all().map_err(io(&tmp))?;
+        drop(f);
+        std::fs::rename(&tmp, &dst).map_err(io(&dst))?;
+        if let Ok(d) = std::fs::File::open(dir) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Checkpoint {
+        Checkpoint {
+            version: crate::VERSION.into(),
+            scene_yaml: "name: x\n".into(),
+            scene_dir: Some("scenes".into()),
+            checkpoint_every: Some(10),
+            state: State { step: 7, h: vec![1, 2, 3], n: vec![0, 5, 0] },
+            observables: "step,h_max\n0,2\n".into(),
+            spacetime: vec![vec![1.5, 2.0], vec![0.25, 3.0]],
+            profiles_len: None,
+        }
+    }
+
+    #[test]
+    fn a_checkpoint_round_trips() {
+        let c = sample();
+        assert_eq!(Checkpoint::decode(&c.encode()).unwrap(), c);
+    }
+
+    #[test]
+    fn corrupted_truncated_and_foreign_checkpoints_are_refused() {
+        let bytes = sample().encode();
+        let mut flipped = bytes.clone();
+        flipped[40] ^= 1;
+        assert!(matches!(Checkpoint::decode(&flipped), Err(Invalid::Checksum)));
+        assert!(matches!(Checkpoint::decode(&bytes[..bytes.len() - 3]), Err(Invalid::Length { .. })));
+        assert!(matches!(Checkpoint::decode(b"hello"), Err(Invalid::Magic)));
+        let mut old = sample();
+        old.version = "0.0.0-old".into();
+        assert!(matches!(Checkpoint::decode(&old.encode()), Err(Invalid::Version { .. })));
+    }
+}
