@@ -238,11 +238,13 @@ impl Recording {
             s.write_png(&dir.join("spacetime.png"))?;
         }
         write_file(&dir.join("final.csv"), final_csv(&self.sim.state).as_bytes())?;
-        let ck = dir.join(checkpoint::FILE);
+        // The checkpoint goes only after the rename: a crash before it leaves
+        // a resumable partial folder, a crash after it a complete one.
+        let out = self.dir.commit()?;
+        let ck = out.join(checkpoint::FILE);
         if ck.exists() {
             std::fs::remove_file(&ck).map_err(io(&ck))?;
         }
-        let out = self.dir.commit()?;
         let digest = self.sim.state.digest();
         Ok(Outcome::Finished(Summary { state: self.sim.state, digest, out }))
     }

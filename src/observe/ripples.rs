@@ -1,0 +1,793 @@
+//! Ripple segmentation of a height profile, per-ripple geometry (the paper's
+//! aspect ratio `σ = x_s / x_l`, fig. 7) and scene-level summaries.
+//!
+//! Conventions: the lattice is periodic, the wind blows toward increasing
+//! index, so a ripple's gentle **stoss** slope rises from its *upwind* trough
+//! (lower index) to the crest and its steep **lee** slope falls from the crest
+//! to its *downwind* trough (higher index). Lengths are in sites and heights
+//! in grains; one grain is one site tall (lattice units), which is the unit
+//! of the repose angle.
+//!
+//! Everything here is a pure, serial function of the profile: extrema are
+//! found on exact integer window sums, sums over ripples run in increasing
+//! crest order, and the transcendental functions (FFT twiddles, `atan`) come
+//! from the pure-Rust `libm`, so the results do not depend on the platform's
+//! math library. No function panics or returns NaN on any input (empty,
+//! one-site, flat or `u64::MAX`-high profiles included).
+
+/// Parameters of [`segment`].
+///
+/// **Smoothing.** Extrema are located on the periodic moving average of `h`
+/// over `width` sites centred on each site (`width / 2` on either side). An
+/// even `width` is reduced by one, `0` counts as `1` (no smoothing) and the
+/// window is clamped to the largest odd number `≤ N`, so no site is counted
+/// twice in a window. The window is an absolute length in sites: it is meant
+/// to remove grain-level roughness, not to depend on the lattice size.
+///
+/// **Hysteresis (prominence).** Walking once around the lattice from the
+/// global minimum of the smoothed profile, a running maximum is confirmed as
+/// a crest as soon as the smoothed profile has fallen *strictly more* than
+/// `prominence` grains below it, and a running minimum is confirmed as a
+/// trough as soon as the profile has risen strictly more than `prominence`
+/// grains above it (a zig-zag / Schmitt-trigger rule). Consequently every
+/// crest exceeds *both* its troughs by more than `prominence` on the smoothed
+/// profile, each crest is the highest smoothed value between its two troughs
+/// and each trough the lowest between its two crests. A smoothed profile that
+/// never varies by more than `prominence` has no ripples. A negative or NaN
+/// `prominence` counts as 0; `+∞` finds no ripples.
+///
+/// Defaults: `width = 5`, `prominence = 4.0`. With these, any profile within
+/// ±2 grains of a constant has zero ripples whatever `N` is (its moving
+/// average stays within the same ±2 band, so no rise or fall can exceed 4),
+/// while a ripple more than 4 grains high is kept.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Segmentation {
+    /// Moving-average window in sites (odd; see above). Default 5.
+    pub width: usize,
+    /// Minimum rise and fall around a crest, in grains of the smoothed
+    /// profile (strict). Default 4.0.
+    pub prominence: f64,
+}
+
+impl Default for Segmentation {
+    fn default() -> Self {
+        Segmentation { width: 5, prominence: 4.0 }
+    }
+}
+
+/// One ripple: a crest between two troughs.
+///
+/// Positions are *refined* on the raw profile: each trough is the lowest raw
+/// site within `width / 2` sites of its smoothed trough, each crest the
+/// highest raw site within `width / 2` sites of its smoothed crest (ties go
+/// to the site nearest the smoothed extremum, then the upwind one). Search
+/// windows never reach a neighbouring extremum, so along the wind the order
+/// is always `trough_up < crest < trough_down` (cyclically), and `stoss ≥ 1`,
+/// `lee ≥ 1`. This undoes the smoothing's bias (a moving average moves the
+/// crest of an asymmetric ripple toward the gentle side and the trough toward
+/// the steep side by about a site each, which would shrink σ noticeably).
+/// A flat, constant stretch of smoothed profile resolves to its midpoint, so
+/// on a flat gap between ripples half the gap counts to each neighbour.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ripple {
+    /// Site of the crest.
+    pub crest: usize,
+    /// `h[crest] − (h[trough_up] + h[trough_down]) / 2` on the raw profile,
+    /// in grains: the crest above the *mean* of its two troughs. It exceeds
+    /// `prominence` whenever the refinement windows are not cut short by a
+    /// neighbouring extremum (slopes longer than `width / 2` sites); it is not
+    /// clamped, so a profile with structure below the smoothing scale can in
+    /// principle give a smaller or negative value.
+    pub height: f64,
+    /// Site of the upwind trough (foot of the stoss slope).
+    pub trough_up: usize,
+    /// Site of the downwind trough (foot of the lee slope). Equal to
+    /// `trough_up` when a single ripple spans the whole lattice.
+    pub trough_down: usize,
+    /// `x_s`: sites from `trough_up` to `crest` along the wind (periodic).
+    pub stoss: usize,
+    /// `x_l`: sites from `crest` to `trough_down` along the wind (periodic).
+    pub lee: usize,
+}
+
+impl Ripple {
+    /// The aspect ratio `σ = x_s / x_l` (finite: `lee ≥ 1`).
+    pub fn sigma(&self) -> f64 {
+        self.stoss as f64 / self.lee.max(1) as f64
+    }
+
+    /// The lee-side repose angle `atan(height / x_l)` in radians, lattice
+    /// units (one grain = one site).
+    pub fn repose(&self) -> f64 {
+        libm::atan(self.height / self.lee.max(1) as f64)
+    }
+}
+
+/// Cyclic distance from `a` to `b` along the wind, in `0..n`.
+#[inline]
+fn fwd(a: usize, b: usize, n: usize) -> usize {
+    (b + n - a) % n
+}
+
+/// The effective (odd, `≤ n`) smoothing window.
+fn effective_width(width: usize, n: usize) -> usize {
+    let w = width.max(1).min(n.max(1));
+    if w % 2 == 0 { w - 1 } else { w }
+}
+
+/// Periodic window sums `Σ_{|j| ≤ half} h[i + j]`, exact.
+fn window_sums(h: &[u64], w: usize) -> Vec<u128> {
+    let n = h.len();
+    let half = w / 2;
+    let mut s = Vec::with_capacity(n);
+    let mut acc: u128 = (0..w).map(|j| h[(j + n - half) % n] as u128).sum();
+    s.push(acc);
+    for i in 1..n {
+        acc += h[(i + half) % n] as u128;
+        acc -= h[(i + n - half - 1) % n] as u128;
+        s.push(acc);
+    }
+    s
+}
+
+/// A running extremum candidate: the first site of a contiguous plateau of
+/// the extreme value and its length.
+#[derive(Clone, Copy)]
+struct Candidate {
+    value: u128,
+    start: usize,
+    len: usize,
+    open: bool,
+}
+
+impl Candidate {
+    fn at(value: u128, site: usize) -> Candidate {
+        Candidate { value, start: site, len: 1, open: true }
+    }
+
+    /// Feed the next site; `better` says whether `v` beats the candidate.
+    fn feed(&mut self, v: u128, site: usize, better: bool) {
+        if better {
+            *self = Candidate::at(v, site);
+        } else if v == self.value && self.open {
+            self.len += 1;
+        } else {
+            self.open = false;
+        }
+    }
+
+    fn midpoint(&self, n: usize) -> usize {
+        (self.start + (self.len - 1) / 2) % n
+    }
+}
+
+/// Smoothed extrema by the hysteresis rule: `(troughs, crests)` with crest
+/// `k` between trough `k` and trough `k + 1` (cyclically), in walk order from
+/// the global minimum. Empty when there are no ripples.
+fn smoothed_extrema(s: &[u128], threshold: f64) -> (Vec<usize>, Vec<usize>) {
+    let n = s.len();
+    let lo = *s.iter().min().unwrap();
+    let hi = *s.iter().max().unwrap();
+    if !((hi - lo) as f64 > threshold) {
+        return (Vec::new(), Vec::new());
+    }
+    // The start: the midpoint of the (cyclic) plateau of the global minimum
+    // that contains its first occurrence.
+    let first = s.iter().position(|&v| v == lo).unwrap();
+    let mut back = 0;
+    while back + 1 < n && s[(first + n - back - 1) % n] == lo {
+        back += 1;
+    }
+    let mut ahead = 0;
+    while back + ahead + 1 < n && s[(first + ahead + 1) % n] == lo {
+        ahead += 1;
+    }
+    let g = (first + n - back + (back + ahead) / 2) % n;
+
+    let rises = |from: u128, to: u128| to > from && (to - from) as f64 > threshold;
+    let mut troughs = vec![g];
+    let mut crests = Vec::new();
+    let mut seeking_max = true;
+    let mut cand = Candidate::at(s[g], g);
+    for step in 1..=n {
+        let i = (g + step) % n;
+        let v = s[i];
+        if seeking_max {
+            if rises(v, cand.value) {
+                crests.push(cand.midpoint(n));
+                seeking_max = false;
+                cand = Candidate::at(v, i);
+            } else {
+                cand.feed(v, i, v > cand.value);
+            }
+        } else if rises(cand.value, v) {
+            // Never at the last step: nothing rises above the minimum at `g`.
+            troughs.push(cand.midpoint(n));
+            seeking_max = true;
+            cand = Candidate::at(v, i);
+        } else {
+            cand.feed(v, i, v < cand.value);
+        }
+    }
+    // Walking back into `g` either confirmed nothing (flat within the
+    // threshold) or ended while seeking a minimum: that pending trough is the
+    // one at `g`, already first in the list.
+    if crests.is_empty() || seeking_max {
+        return (Vec::new(), Vec::new());
+    }
+    debug_assert_eq!(troughs.len(), crests.len());
+    (troughs, crests)
+}
+
+/// Raw extremum near `centre`: offsets `0, −1, +1, …, ±half` in that order,
+/// kept only strictly inside the cyclic arc `(from, from + span)`; strict
+/// improvement, so ties go to the nearest, then upwind, site.
+fn refine(h: &[u64], centre: usize, half: usize, from: usize, span: usize, highest: bool) -> usize {
+    let n = h.len();
+    let mut best = centre;
+    for d in 1..=half {
+        for site in [(centre + n - d % n) % n, (centre + d) % n] {
+            let a = fwd(from, site, n);
+            if a == 0 || a >= span {
+                continue;
+            }
+            let better = if highest { h[site] > h[best] } else { h[site] < h[best] };
+            if better {
+                best = site;
+            }
+        }
+    }
+    best
+}
+
+/// The ripples of the periodic profile `h`, in increasing crest index.
+/// Consecutive ripples share troughs (ripple `k`'s `trough_down` is ripple
+/// `k + 1`'s `trough_up`, cyclically). See [`Segmentation`] for the rule and
+/// [`Ripple`] for the refinement. Empty for an empty, flat or too-smooth
+/// profile.
+pub fn segment(h: &[u64], params: &Segmentation) -> Vec<Ripple> {
+    let n = h.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    let w = effective_width(params.width, n);
+    let half = w / 2;
+    let p = if params.prominence > 0.0 { params.prominence } else { 0.0 };
+    let s = window_sums(h, w);
+    let (st, sc) = smoothed_extrema(&s, p * w as f64);
+    let m = sc.len();
+    if m == 0 {
+        return Vec::new();
+    }
+    let span = |a: usize, b: usize| match fwd(a, b, n) {
+        0 => n,
+        d => d,
+    };
+    // Troughs first, each strictly between its two smoothed crests.
+    let troughs: Vec<usize> = (0..m)
+        .map(|k| {
+            let prev = sc[(k + m - 1) % m];
+            refine(h, st[k], half, prev, span(prev, sc[k]), false)
+        })
+        .collect();
+    let mut ripples: Vec<Ripple> = (0..m)
+        .map(|k| {
+            let (up, down) = (troughs[k], troughs[(k + 1) % m]);
+            let crest = refine(h, sc[k], half, up, span(up, down), true);
+            let stoss = fwd(up, crest, n);
+            let lee = fwd(crest, down, n);
+            let height = h[crest] as f64 - (h[up] as f64 + h[down] as f64) / 2.0;
+            Ripple { crest, height, trough_up: up, trough_down: down, stoss, lee }
+        })
+        .collect();
+    // Rotate into increasing crest order (the walk is already cyclically
+    // ordered along the wind).
+    if let Some(first) = (0..m).min_by_key(|&k| ripples[k].crest) {
+        ripples.rotate_left(first);
+    }
+    ripples
+}
+
+/// Scene-level ripple summary; see [`stats`].
+///
+/// Undetermined fields (`None`, i.e. [`super::Value::None`]):
+/// - `wavelength_count`, `sigma_median`, `sigma_mean`, `repose_mean`,
+///   `height_mean`: exactly when `count == 0` (empty, one-site, flat or
+///   sub-prominence profile).
+/// - `wavelength_spectral`: exactly when `N < 2` or `h` is constant. It is a
+///   property of the profile, not of the segmentation, so it is determined on
+///   a rough bed with no ripples yet (e.g. the linear-instability wavelength
+///   before the ripples reach the prominence).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RippleStats {
+    /// Number of ripples.
+    pub count: usize,
+    /// `N / count`, sites.
+    pub wavelength_count: Option<f64>,
+    /// `N / k*`, sites, where `k* ∈ 1..=N/2` maximises the structure factor
+    /// (smallest `k*` on an exact tie). See [`dominant_wavenumber`].
+    pub wavelength_spectral: Option<f64>,
+    /// Median of `σ = x_s / x_l` over ripples (mean of the two middle values
+    /// for an even count).
+    pub sigma_median: Option<f64>,
+    /// Mean of `σ` over ripples.
+    pub sigma_mean: Option<f64>,
+    /// Mean over ripples of `atan(height / x_l)`, radians, lattice units.
+    pub repose_mean: Option<f64>,
+    /// Mean ripple height, grains.
+    pub height_mean: Option<f64>,
+}
+
+impl RippleStats {
+    /// Column names and values, in field order, for tabular output.
+    pub fn columns(&self) -> [(&'static str, super::Value); 7] {
+        use super::Value;
+        let f = |x: Option<f64>| x.map_or(Value::None, Value::Float);
+        [
+            ("ripple_count", Value::Int(self.count as u64)),
+            ("wavelength_count", f(self.wavelength_count)),
+            ("wavelength_spectral", f(self.wavelength_spectral)),
+            ("sigma_median", f(self.sigma_median)),
+            ("sigma_mean", f(self.sigma_mean)),
+            ("repose_mean", f(self.repose_mean)),
+            ("height_mean", f(self.height_mean)),
+        ]
+    }
+}
+
+/// Segment `h` with `params` and summarise: [`summarize`] of [`segment`].
+pub fn stats(h: &[u64], params: &Segmentation) -> RippleStats {
+    summarize(h, &segment(h, params))
+}
+
+/// Summarise already-segmented `ripples` of the profile `h` (sums in the
+/// given order, which [`segment`] makes increasing crest order).
+pub fn summarize(h: &[u64], ripples: &[Ripple]) -> RippleStats {
+    let n = h.len();
+    let count = ripples.len();
+    let mean = |f: &dyn Fn(&Ripple) -> f64| {
+        (count > 0).then(|| ripples.iter().map(f).sum::<f64>() / count as f64)
+    };
+    let sigma_median = (count > 0).then(|| {
+        let mut s: Vec<f64> = ripples.iter().map(Ripple::sigma).collect();
+        s.sort_by(f64::total_cmp);
+        if count % 2 == 1 { s[count / 2] } else { (s[count / 2 - 1] + s[count / 2]) / 2.0 }
+    });
+    RippleStats {
+        count,
+        wavelength_count: (count > 0).then(|| n as f64 / count as f64),
+        wavelength_spectral: dominant_wavenumber(h).map(|k| n as f64 / k as f64),
+        sigma_median,
+        sigma_mean: mean(&Ripple::sigma),
+        repose_mean: mean(&Ripple::repose),
+        height_mean: mean(&|r: &Ripple| r.height),
+    }
+}
+
+/// The structure factor `S(k) = |Σ_j (h_j − h̄) e^{−2πi jk/N}|² / N` for
+/// `k = 0..=N/2` (`S(0) = 0`). Empty for an empty profile.
+///
+/// Cost O(N log N): a radix-2 FFT when `N` is a power of two, otherwise
+/// Bluestein's chirp-z transform on a power-of-two size `M < 4N`
+/// (`N = 65536` takes a few milliseconds). Hand-written rather than taken
+/// from an FFT crate so that the values are bitwise platform-independent:
+/// twiddles and chirps come from `libm`, and the butterflies are a fixed
+/// sequence of IEEE operations (no runtime SIMD dispatch).
+pub fn structure_factor(h: &[u64]) -> Vec<f64> {
+    let n = h.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let sum: u128 = h.iter().map(|&x| x as u128).sum();
+    let mean = sum as f64 / n as f64;
+    let x: Vec<C> = h.iter().map(|&v| C { re: v as f64 - mean, im: 0.0 }).collect();
+    let spectrum = dft(x);
+    let mut out: Vec<f64> = spectrum[..=n / 2].iter().map(|z| z.norm2() / n as f64).collect();
+    out[0] = 0.0;
+    out
+}
+
+/// `k* ∈ 1..=N/2` with the largest structure factor (the smallest such `k`
+/// on an exact tie); `None` when `N < 2` or `h` is constant.
+pub fn dominant_wavenumber(h: &[u64]) -> Option<usize> {
+    let (lo, hi) = (h.iter().min()?, h.iter().max()?);
+    if h.len() < 2 || lo == hi {
+        return None;
+    }
+    let s = structure_factor(h);
+    let mut best = 1;
+    for k in 2..s.len() {
+        if s[k] > s[best] {
+            best = k;
+        }
+    }
+    Some(best)
+}
+
+// ---------------------------------------------------------------------------
+// A small deterministic FFT.
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct C {
+    re: f64,
+    im: f64,
+}
+
+impl C {
+    const ZERO: C = C { re: 0.0, im: 0.0 };
+
+    #[inline]
+    fn mul(self, o: C) -> C {
+        C { re: self.re * o.re - self.im * o.im, im: self.re * o.im + self.im * o.re }
+    }
+    #[inline]
+    fn add(self, o: C) -> C {
+        C { re: self.re + o.re, im: self.im + o.im }
+    }
+    #[inline]
+    fn sub(self, o: C) -> C {
+        C { re: self.re - o.re, im: self.im - o.im }
+    }
+    #[inline]
+    fn conj(self) -> C {
+        C { re: self.re, im: -self.im }
+    }
+    #[inline]
+    fn norm2(self) -> f64 {
+        self.re * self.re + self.im * self.im
+    }
+    /// `e^{iθ}` with libm.
+    #[inline]
+    fn cis(theta: f64) -> C {
+        let (s, c) = libm::sincos(theta);
+        C { re: c, im: s }
+    }
+}
+
+/// In-place forward FFT (`e^{−2πi jk/n}`), `n` a power of two.
+fn fft_pow2(a: &mut [C]) {
+    let n = a.len();
+    if n <= 1 {
+        return;
+    }
+    let bits = n.trailing_zeros();
+    for i in 0..n {
+        let j = i.reverse_bits() >> (usize::BITS - bits);
+        if i < j {
+            a.swap(i, j);
+        }
+    }
+    let tw: Vec<C> = (0..n / 2).map(|j| C::cis(-std::f64::consts::TAU * j as f64 / n as f64)).collect();
+    let mut len = 2;
+    while len <= n {
+        let half = len / 2;
+        let stride = n / len;
+        for start in (0..n).step_by(len) {
+            for j in 0..half {
+                let u = a[start + j];
+                let v = a[start + j + half].mul(tw[j * stride]);
+                a[start + j] = u.add(v);
+                a[start + j + half] = u.sub(v);
+            }
+        }
+        len *= 2;
+    }
+}
+
+/// Forward DFT of any length (radix-2 or Bluestein).
+fn dft(mut x: Vec<C>) -> Vec<C> {
+    let n = x.len();
+    if n.is_power_of_two() {
+        fft_pow2(&mut x);
+        return x;
+    }
+    // Bluestein: jk = (j² + k² − (k − j)²) / 2, so with the chirp
+    // c_j = e^{−iπ j²/N}, X_k = c_k Σ_j (x_j c_j) conj(c_{k−j}).
+    // j² is reduced mod 2N first so the angle stays in [0, 2π).
+    let chirp: Vec<C> = (0..n)
+        .map(|j| {
+            let r = ((j as u128 * j as u128) % (2 * n as u128)) as f64;
+            C::cis(-std::f64::consts::PI * r / n as f64)
+        })
+        .collect();
+    let m = (2 * n - 1).next_power_of_two();
+    let mut a = vec![C::ZERO; m];
+    for j in 0..n {
+        a[j] = x[j].mul(chirp[j]);
+    }
+    let mut b = vec![C::ZERO; m];
+    b[0] = chirp[0].conj();
+    for j in 1..n {
+        b[j] = chirp[j].conj();
+        b[m - j] = chirp[j].conj();
+    }
+    fft_pow2(&mut a);
+    fft_pow2(&mut b);
+    // Inverse FFT of a·b through conjugation: ifft(z) = conj(fft(conj z)) / m.
+    for (u, v) in a.iter_mut().zip(&b) {
+        *u = u.mul(*v).conj();
+    }
+    fft_pow2(&mut a);
+    let scale = 1.0 / m as f64;
+    x.iter_mut().enumerate().for_each(|(k, out)| {
+        let conv = a[k].conj();
+        *out = chirp[k].mul(C { re: conv.re * scale, im: conv.im * scale });
+    });
+    x
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A periodic profile of `count` identical ripples, each rising
+    /// `stoss_rise` grains per site for `stoss` sites and falling
+    /// `lee_drop` per site for `lee` sites (stoss·rise = lee·drop), the first
+    /// trough at `offset`, on a base of `base` grains.
+    pub(crate) fn sawtooth(count: usize, stoss: usize, lee: usize, rise: u64, base: u64, offset: usize) -> Vec<u64> {
+        let lambda = stoss + lee;
+        let top = rise * stoss as u64;
+        assert_eq!(top % lee as u64, 0, "lee slope must be whole grains per site");
+        let drop = top / lee as u64;
+        let n = count * lambda;
+        let mut h = vec![0; n];
+        for (i, x) in h.iter_mut().enumerate() {
+            let p = (i + n - offset % n.max(1)) % lambda;
+            *x = base + if p <= stoss { rise * p as u64 } else { top - drop * (p - stoss) as u64 };
+        }
+        h
+    }
+
+    /// Deterministic pseudo-noise in `−a..=a` from the SplitMix64 finaliser.
+    pub(crate) fn noise(i: usize, salt: u64, a: u64) -> i64 {
+        (crate::rng::mix64(i as u64 ^ salt.wrapping_mul(0x9e37_79b9_7f4a_7c15)) % (2 * a + 1)) as i64 - a as i64
+    }
+
+    fn add_noise(h: &mut [u64], salt: u64, a: u64) {
+        for (i, x) in h.iter_mut().enumerate() {
+            *x = (*x as i64 + noise(i, salt, a)) as u64;
+        }
+    }
+
+    fn naive_dft(x: &[C]) -> Vec<C> {
+        let n = x.len();
+        (0..n)
+            .map(|k| {
+                x.iter().enumerate().fold(C::ZERO, |acc, (j, &v)| {
+                    let r = ((j * k) % n) as f64;
+                    acc.add(v.mul(C::cis(-std::f64::consts::TAU * r / n as f64)))
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fft_matches_naive_dft() {
+        for n in [1usize, 2, 3, 5, 8, 12, 64, 100, 127, 160] {
+            let x: Vec<C> =
+                (0..n).map(|i| C { re: noise(i, 1, 50) as f64, im: noise(i, 2, 50) as f64 }).collect();
+            let fast = dft(x.clone());
+            let slow = naive_dft(&x);
+            for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
+                let err = a.sub(*b).norm2().sqrt();
+                assert!(err < 1e-8 * (n as f64).max(1.0) * 50.0, "n={n} k={k}: {a:?} vs {b:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn sawtooth_four_ripples() {
+        // Rise 1 grain/site over 30 sites, drop 3 grains/site over 10 sites.
+        let h = sawtooth(4, 30, 10, 1, 10, 0);
+        let r = segment(&h, &Segmentation::default());
+        assert_eq!(r.len(), 4, "{r:?}");
+        for (k, rip) in r.iter().enumerate() {
+            // The moving average alone would put the crest one site upwind
+            // and the trough one site downwind (σ = 28/12); the raw
+            // refinement must recover the exact corners, hence σ exactly 3.
+            assert_eq!(rip.crest, 40 * k + 30);
+            assert_eq!(rip.trough_up, 40 * k);
+            assert_eq!(rip.trough_down, (40 * k + 40) % 160);
+            assert_eq!((rip.stoss, rip.lee), (30, 10));
+            assert_eq!(rip.height, 30.0);
+            assert_eq!(rip.sigma(), 3.0);
+        }
+        // Shared troughs.
+        for k in 0..4 {
+            assert_eq!(r[k].trough_down, r[(k + 1) % 4].trough_up);
+        }
+        let s = stats(&h, &Segmentation::default());
+        assert_eq!(s.count, 4);
+        assert_eq!(s.wavelength_count, Some(40.0));
+        assert_eq!(s.wavelength_spectral, Some(40.0));
+        assert_eq!(s.sigma_median, Some(3.0));
+        assert_eq!(s.sigma_mean, Some(3.0));
+        assert_eq!(s.height_mean, Some(30.0));
+        let theta = s.repose_mean.unwrap();
+        assert!((theta - (3.0f64).atan()).abs() < 1e-12, "{theta}");
+    }
+
+    #[test]
+    fn noisy_sawtooth_keeps_four_ripples() {
+        let mut h = sawtooth(4, 30, 10, 1, 10, 0);
+        add_noise(&mut h, 7, 2);
+        let s = stats(&h, &Segmentation::default());
+        assert_eq!(s.count, 4);
+        assert_eq!(s.wavelength_spectral, Some(40.0));
+        // ±2 grains of noise can only make a raw site within 4 grains of the
+        // true extremum win: on the stoss (1 grain/site) that is 4 sites, on
+        // the lee (3 grains/site) 1 site. So stoss ∈ [22, 32], lee ∈ [8, 18]
+        // and σ ∈ [22/18, 4].
+        for r in segment(&h, &Segmentation::default()) {
+            assert!((22..=32).contains(&r.stoss) && (8..=18).contains(&r.lee), "{r:?}");
+        }
+        let sigma = s.sigma_median.unwrap();
+        assert!((22.0 / 18.0..=4.0).contains(&sigma), "{sigma}");
+    }
+
+    #[test]
+    fn noisy_flat_bed_has_no_ripples() {
+        for (n, salt) in [(1000usize, 1u64), (4096, 2), (65536, 3)] {
+            let mut h = vec![100u64; n];
+            add_noise(&mut h, salt, 2);
+            assert!(h.iter().any(|&x| x == 98) && h.iter().any(|&x| x == 102));
+            let s = stats(&h, &Segmentation::default());
+            assert_eq!(s.count, 0, "n={n}");
+            assert_eq!(s.wavelength_count, None);
+            assert_eq!(s.sigma_median, None);
+            assert_eq!(s.sigma_mean, None);
+            assert_eq!(s.repose_mean, None);
+            assert_eq!(s.height_mean, None);
+            // Rough but not flat: the spectral wavelength is determined.
+            assert!(s.wavelength_spectral.is_some());
+        }
+        // A lower prominence does find noise "ripples": the default matters.
+        let mut h = vec![100u64; 4096];
+        add_noise(&mut h, 2, 2);
+        assert!(!segment(&h, &Segmentation { width: 5, prominence: 1.0 }).is_empty());
+    }
+
+    #[test]
+    fn sub_prominence_bump_does_not_split_a_ripple() {
+        let mut h = sawtooth(2, 30, 10, 1, 10, 0);
+        // A 3-grain notch half-way up the first stoss slope.
+        for i in 14..17 {
+            h[i] -= 3;
+        }
+        let r = segment(&h, &Segmentation::default());
+        assert_eq!(r.len(), 2, "{r:?}");
+        assert_eq!((r[0].crest, r[0].stoss, r[0].lee), (30, 30, 10));
+        // A deep notch (10 grains) is a ripple of its own.
+        let mut h = sawtooth(2, 30, 10, 1, 10, 0);
+        for i in 12..18 {
+            h[i] -= 10;
+        }
+        assert_eq!(segment(&h, &Segmentation::default()).len(), 3);
+    }
+
+    #[test]
+    fn one_ripple_spanning_the_lattice() {
+        for offset in [0, 5, 50, 63] {
+            let h = sawtooth(1, 48, 16, 1, 3, offset);
+            let r = segment(&h, &Segmentation::default());
+            assert_eq!(r.len(), 1, "offset {offset}: {r:?}");
+            let r = r[0];
+            assert_eq!(r.trough_up, offset % 64);
+            assert_eq!(r.trough_down, r.trough_up);
+            assert_eq!(r.crest, (offset + 48) % 64);
+            assert_eq!((r.stoss, r.lee), (48, 16));
+            assert_eq!(r.height, 48.0);
+            let s = stats(&h, &Segmentation::default());
+            assert_eq!(s.wavelength_count, Some(64.0));
+            assert_eq!(s.wavelength_spectral, Some(64.0));
+            assert_eq!(s.sigma_median, Some(3.0));
+        }
+    }
+
+    #[test]
+    fn wrap_around_ripple_straddling_zero() {
+        // Troughs at 25, 65, 105, 145: the last ripple rises from 145 over
+        // index 0 to its crest at 15 and falls to 25.
+        let h = sawtooth(4, 30, 10, 1, 10, 25);
+        let r = segment(&h, &Segmentation::default());
+        assert_eq!(r.len(), 4);
+        assert_eq!(r.iter().map(|r| r.crest).collect::<Vec<_>>(), vec![15, 55, 95, 135]);
+        assert_eq!((r[0].trough_up, r[0].trough_down), (145, 25));
+        assert!(r.iter().all(|r| (r.stoss, r.lee) == (30, 10)));
+        // Lee straddling zero instead: crest at 155, trough at 5.
+        let h = sawtooth(4, 30, 10, 1, 10, 5);
+        let r = segment(&h, &Segmentation::default());
+        assert_eq!(r.iter().map(|r| r.crest).collect::<Vec<_>>(), vec![35, 75, 115, 155]);
+        assert_eq!((r[3].trough_up, r[3].trough_down), (125, 5));
+        assert!(r.iter().all(|r| (r.stoss, r.lee) == (30, 10)));
+        assert_eq!(stats(&h, &Segmentation::default()).sigma_mean, Some(3.0));
+    }
+
+    #[test]
+    fn flat_plateaus_resolve_to_midpoints() {
+        // Two ripples on a flat bed with 5-site flat crests (30..=34 and
+        // 80..=84): the crests are the plateau midpoints.
+        let mut h = vec![10u64; 100];
+        for (start, cr) in [(20usize, 30usize), (70, 80)] {
+            for i in start..cr {
+                h[i] = 10 + (i - start) as u64 * 2; // 10..=28
+            }
+            for i in cr..cr + 5 {
+                h[i] = 30;
+            }
+            for i in cr + 5..cr + 9 {
+                h[i] = 30 - (i - cr - 4) as u64 * 5; // 25, 20, 15, 10
+            }
+        }
+        let r = segment(&h, &Segmentation::default());
+        assert_eq!(r.len(), 2, "{r:?}");
+        assert_eq!(r.iter().map(|r| r.crest).collect::<Vec<_>>(), vec![32, 82]);
+        assert_eq!(r.iter().map(|r| r.height).collect::<Vec<_>>(), vec![20.0, 20.0]);
+    }
+
+    #[test]
+    fn large_lattice_structure_factor_and_count() {
+        // N = 65536, wavelength 64 (power-of-two FFT) and N = 65000 (Bluestein).
+        let h = sawtooth(1024, 48, 16, 1, 1000, 7);
+        let s = stats(&h, &Segmentation::default());
+        assert_eq!((s.count, s.wavelength_count, s.wavelength_spectral), (1024, Some(64.0), Some(64.0)));
+        let h = sawtooth(1625, 30, 10, 1, 1000, 3);
+        let s = stats(&h, &Segmentation::default());
+        assert_eq!((s.count, s.wavelength_spectral), (1625, Some(40.0)));
+    }
+
+    #[test]
+    fn degenerate_inputs_do_not_panic() {
+        let p = Segmentation::default();
+        let weird = [
+            Segmentation { width: 0, prominence: 0.0 },
+            Segmentation { width: 4, prominence: -1.0 },
+            Segmentation { width: 1000, prominence: f64::NAN },
+            Segmentation { width: usize::MAX, prominence: f64::INFINITY },
+        ];
+        let profiles: Vec<Vec<u64>> = vec![
+            vec![],
+            vec![7],
+            vec![0, 100],
+            vec![100, 0, 100],
+            vec![5; 10],
+            vec![u64::MAX; 9],
+            vec![0, u64::MAX, 0, u64::MAX, 0, 0, u64::MAX],
+            (0..20).map(|i| if i % 2 == 0 { 0 } else { 50 }).collect(),
+        ];
+        for h in &profiles {
+            for q in std::iter::once(&p).chain(&weird) {
+                let r = segment(h, q);
+                let s = summarize(h, &r);
+                for rip in &r {
+                    assert!(rip.stoss >= 1 && rip.lee >= 1 && rip.stoss + rip.lee <= h.len().max(2));
+                    assert!(rip.crest < h.len() && rip.trough_up < h.len() && rip.trough_down < h.len());
+                }
+                for (_, v) in s.columns() {
+                    if let Some(x) = v.as_f64() {
+                        assert!(x.is_finite(), "{h:?} {q:?} {s:?}");
+                    }
+                }
+                assert_eq!(s.count, r.len());
+            }
+        }
+        assert_eq!(stats(&[], &p).wavelength_spectral, None);
+        assert_eq!(stats(&[7], &p).wavelength_spectral, None);
+        assert_eq!(stats(&[5; 10], &p).wavelength_spectral, None);
+        assert_eq!(structure_factor(&[]), Vec::<f64>::new());
+        // Two sites: one ripple of stoss 1 and lee 1 (window clamped to 1).
+        let r = segment(&[0, 100], &p);
+        assert_eq!(r.len(), 1);
+        assert_eq!((r[0].trough_up, r[0].crest, r[0].stoss, r[0].lee), (0, 1, 1, 1));
+        assert_eq!(stats(&[0, 100], &p).wavelength_spectral, Some(2.0));
+    }
+
+    #[test]
+    fn deterministic() {
+        let mut h = sawtooth(13, 27, 9, 1, 50, 11);
+        add_noise(&mut h, 9, 3);
+        let a = stats(&h, &Segmentation::default());
+        let b = stats(&h, &Segmentation::default());
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+    }
+}

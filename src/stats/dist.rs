@@ -1,0 +1,411 @@
+//! Distribution functions: normal, Student-t, chi-squared, and the
+//! regularized incomplete beta and gamma functions they rest on.
+//!
+//! Every transcendental is `libm`, so values are the same on every platform.
+//! Accuracy is close to double precision (relative error around 1e-13 or
+//! better in the ranges used for confidence intervals and p-values). The
+//! functions are total on their documented domain; outside it they return
+//! NaN, which the callers in `stats` never let escape (they validate first).
+
+use std::f64::consts::{FRAC_1_SQRT_2, PI};
+
+/// Relative tolerance of the series and continued fractions.
+const EPS: f64 = 1e-16;
+/// Guard against division by zero in Lentz's algorithm.
+const TINY: f64 = 1e-300;
+/// Above this many degrees of freedom the Student-t functions use an
+/// expansion around the normal: `ln B(ν/2, 1/2)` would lose digits to
+/// cancellation, while the expansion error is below 1e-15.
+const T_NORMAL_DF: f64 = 1e7;
+
+/// `ln Γ(x)` for `x > 0`.
+pub fn ln_gamma(x: f64) -> f64 {
+    libm::lgamma(x)
+}
+
+fn ln_beta(a: f64, b: f64) -> f64 {
+    ln_gamma(a) + ln_gamma(b) - ln_gamma(a + b)
+}
+
+/// The regularized incomplete beta function `I_x(a, b)` for `a, b > 0` and
+/// `x` in [0, 1]: the CDF at `x` of a Beta(a, b) variable.
+pub fn beta_inc(a: f64, b: f64, x: f64) -> f64 {
+    beta_inc_xy(a, b, x, 1.0 - x)
+}
+
+/// `I_x(a, b)` with `y = 1 - x` supplied by the caller, who may know it more
+/// accurately than `1 - x` would give.
+pub(crate) fn beta_inc_xy(a: f64, b: f64, x: f64, y: f64) -> f64 {
+    if !(a > 0.0 && b > 0.0) || x.is_nan() || y.is_nan() {
+        return f64::NAN;
+    }
+    if x <= 0.0 {
+        return 0.0;
+    }
+    if y <= 0.0 {
+        return 1.0;
+    }
+    let front = libm::exp(a * libm::log(x) + b * libm::log(y) - ln_beta(a, b));
+    if x < (a + 1.0) / (a + b + 2.0) {
+        front * beta_cf(a, b, x) / a
+    } else {
+        1.0 - front * beta_cf(b, a, y) / b
+    }
+}
+
+/// The continued fraction of `I_x(a, b)` (modified Lentz; Numerical Recipes
+/// `betacf`). Converges in O(√max(a, b)) terms where it is used.
+fn beta_cf(a: f64, b: f64, x: f64) -> f64 {
+    let max_iter = 1000 + (10.0 * libm::sqrt(a.max(b))) as usize;
+    let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
+    let mut c = 1.0;
+    let mut d = 1.0 - qab * x / qap;
+    if d.abs() < TINY {
+        d = TINY;
+    }
+    d = 1.0 / d;
+    let mut h = d;
+    for m in 1..=max_iter {
+        let m = m as f64;
+        let m2 = 2.0 * m;
+        let aa = m * (b - m) * x / ((qam + m2) * (a + m2));
+        d = 1.0 + aa * d;
+        if d.abs() < TINY {
+            d = TINY;
+        }
+        c = 1.0 + aa / c;
+        if c.abs() < TINY {
+            c = TINY;
+        }
+        d = 1.0 / d;
+        h *= d * c;
+        let aa = -(a + m) * (qab + m) * x / ((a + m2) * (qap + m2));
+        d = 1.0 + aa * d;
+        if d.abs() < TINY {
+            d = TINY;
+        }
+        c = 1.0 + aa / c;
+        if c.abs() < TINY {
+            c = TINY;
+        }
+        d = 1.0 / d;
+        let del = d * c;
+        h *= del;
+        if (del - 1.0).abs() < EPS {
+            break;
+        }
+    }
+    h
+}
+
+/// The regularized incomplete gamma functions `(P(a, x), Q(a, x))` for
+/// `a > 0`, `x >= 0` (series below `a + 1`, continued fraction above).
+pub fn gamma_inc(a: f64, x: f64) -> (f64, f64) {
+    if !(a > 0.0) || !(x >= 0.0) {
+        return (f64::NAN, f64::NAN);
+    }
+    if x == 0.0 {
+        return (0.0, 1.0);
+    }
+    if x == f64::INFINITY {
+        return (1.0, 0.0);
+    }
+    let front = libm::exp(-x + a * libm::log(x) - ln_gamma(a));
+    let max_iter = 1000 + (10.0 * libm::sqrt(a)) as usize;
+    if x < a + 1.0 {
+        let mut ap = a;
+        let mut del = 1.0 / a;
+        let mut sum = del;
+        for _ in 0..max_iter {
+            ap += 1.0;
+            del *= x / ap;
+            sum += del;
+            if del.abs() < sum.abs() * EPS {
+                break;
+            }
+        }
+        let p = sum * front;
+        (p, 1.0 - p)
+    } else {
+        let mut b = x + 1.0 - a;
+        let mut c = 1.0 / TINY;
+        let mut d = 1.0 / b;
+        let mut h = d;
+        for i in 1..=max_iter {
+            let an = -(i as f64) * (i as f64 - a);
+            b += 2.0;
+            d = an * d + b;
+            if d.abs() < TINY {
+                d = TINY;
+            }
+            c = b + an / c;
+            if c.abs() < TINY {
+                c = TINY;
+            }
+            d = 1.0 / d;
+            let del = d * c;
+            h *= del;
+            if (del - 1.0).abs() < EPS {
+                break;
+            }
+        }
+        let q = front * h;
+        (1.0 - q, q)
+    }
+}
+
+/// The standard normal CDF `Φ(x)`.
+pub fn normal_cdf(x: f64) -> f64 {
+    0.5 * libm::erfc(-x * FRAC_1_SQRT_2)
+}
+
+/// The standard normal quantile `Φ⁻¹(p)` for `p` in (0, 1) (±∞ at 0 and 1).
+///
+/// Acklam's rational approximation, polished by two Halley steps on the
+/// `libm` CDF; computed in the lower half and mirrored (`1 - p` is exact for
+/// `p >= 1/2`).
+pub fn normal_quantile(p: f64) -> f64 {
+    if p.is_nan() || !(0.0..=1.0).contains(&p) {
+        return f64::NAN;
+    }
+    if p > 0.5 {
+        return -normal_quantile(1.0 - p);
+    }
+    if p == 0.0 {
+        return f64::NEG_INFINITY;
+    }
+    const A: [f64; 6] = [
+        -3.969683028665376e+01,
+        2.209460984245205e+02,
+        -2.759285104469687e+02,
+        1.383577518672690e+02,
+        -3.066479806614716e+01,
+        2.506628277459239e+00,
+    ];
+    const B: [f64; 5] =
+        [-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02, 6.680131188771972e+01, -1.328068155288572e+01];
+    const C: [f64; 6] = [
+        -7.784894002430293e-03,
+        -3.223964580411365e-01,
+        -2.400758277161838e+00,
+        -2.549732539343734e+00,
+        4.374664141464968e+00,
+        2.938163982698783e+00,
+    ];
+    const D: [f64; 4] = [7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00, 3.754408661907416e+00];
+    let mut x = if p < 0.02425 {
+        let q = libm::sqrt(-2.0 * libm::log(p));
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    } else {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    };
+    for _ in 0..2 {
+        let e = normal_cdf(x) - p;
+        let u = e * libm::sqrt(2.0 * PI) * libm::exp(0.5 * x * x);
+        x -= u / (1.0 + 0.5 * x * u);
+    }
+    x
+}
+
+/// The two-sided critical value `z` with `P(|Z| > z) = 1 - level` for a
+/// standard normal `Z`, `level` in (0, 1).
+pub fn normal_critical(level: f64) -> f64 {
+    -normal_quantile(0.5 * (1.0 - level))
+}
+
+/// The Student-t CDF `P(T <= t)` with `df > 0` degrees of freedom (`df` may
+/// be fractional, as in Welch's test).
+pub fn student_t_cdf(t: f64, df: f64) -> f64 {
+    if t.is_nan() || !(df > 0.0) {
+        return f64::NAN;
+    }
+    let tail = 0.5 * student_t_two_sided(t, df); // P(T > |t|)
+    if t > 0.0 { 1.0 - tail } else { tail }
+}
+
+/// The two-sided tail probability `P(|T| >= |t|)` of a Student-t variable
+/// with `df > 0` degrees of freedom: the p-value of a two-sided t test.
+pub fn student_t_two_sided(t: f64, df: f64) -> f64 {
+    if t.is_nan() || !(df > 0.0) {
+        return f64::NAN;
+    }
+    if t.is_infinite() {
+        return 0.0;
+    }
+    if df > T_NORMAL_DF {
+        // A first-order correction to the normal (error O(1/df²)).
+        let z = t.abs() * (1.0 - 0.25 / df) / libm::sqrt(1.0 + t * t / (2.0 * df));
+        return libm::erfc(z * FRAC_1_SQRT_2);
+    }
+    let t2 = t * t;
+    let s = df + t2;
+    beta_inc_xy(0.5 * df, 0.5, df / s, t2 / s)
+}
+
+/// The Student-t quantile: `t` with `P(T <= t) = q`, `q` in (0, 1), `df > 0`.
+pub fn student_t_quantile(q: f64, df: f64) -> f64 {
+    if q.is_nan() || !(0.0..=1.0).contains(&q) || !(df > 0.0) {
+        return f64::NAN;
+    }
+    if q == 0.5 {
+        return 0.0;
+    }
+    let (tail2, sign) = if q > 0.5 { (2.0 * (1.0 - q), 1.0) } else { (2.0 * q, -1.0) };
+    sign * t_two_sided_inverse(tail2, df)
+}
+
+/// The two-sided critical value `t` with `P(|T| > t) = 1 - level`, `level`
+/// in (0, 1), for `df > 0` degrees of freedom.
+pub fn student_t_critical(level: f64, df: f64) -> f64 {
+    if !(level > 0.0 && level < 1.0) || !(df > 0.0) {
+        return f64::NAN;
+    }
+    t_two_sided_inverse(1.0 - level, df)
+}
+
+/// `x > 0` with `P(|T| > x) = alpha`, `alpha` in (0, 1].
+fn t_two_sided_inverse(alpha: f64, df: f64) -> f64 {
+    if alpha <= 0.0 {
+        return f64::INFINITY;
+    }
+    if alpha >= 1.0 {
+        return 0.0;
+    }
+    if df > T_NORMAL_DF {
+        // Cornish–Fisher expansion to O(1/df²); its error is O(1/df³).
+        let z = normal_critical(1.0 - alpha);
+        let (z3, z5) = (z * z * z, z * z * z * z * z);
+        return z + (z3 + z) / (4.0 * df) + (5.0 * z5 + 16.0 * z3 + 3.0 * z) / (96.0 * df * df);
+    }
+    // P(|T| > x) decreases in x: bracket, then bisect to full precision.
+    let mut lo = 0.0;
+    let mut hi = 1.0;
+    while student_t_two_sided(hi, df) > alpha {
+        lo = hi;
+        hi *= 2.0;
+        if hi > 1e300 {
+            return f64::INFINITY;
+        }
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if student_t_two_sided(mid, df) > alpha {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The chi-squared survival function `P(X > x)` with `k > 0` degrees of
+/// freedom: the p-value of a chi-squared test.
+pub fn chi_squared_sf(x: f64, k: f64) -> f64 {
+    if x <= 0.0 {
+        return if x.is_nan() { f64::NAN } else { 1.0 };
+    }
+    gamma_inc(0.5 * k, 0.5 * x).1
+}
+
+/// `x` in [0, 1] with `I_x(a, b) = q` (`I` increases in `x`), by bisection.
+pub(crate) fn beta_inc_inverse(a: f64, b: f64, q: f64) -> f64 {
+    if q <= 0.0 {
+        return 0.0;
+    }
+    if q >= 1.0 {
+        return 1.0;
+    }
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for _ in 0..1100 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if beta_inc(a, b, mid) < q {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[track_caller]
+    fn close(a: f64, b: f64, rel: f64) {
+        assert!((a - b).abs() <= rel * b.abs().max(1e-300), "{a} vs {b} (rel {})", (a - b).abs() / b.abs());
+    }
+
+    #[test]
+    fn normal_matches_tables() {
+        close(normal_quantile(0.975), 1.959963984540054, 1e-14);
+        close(normal_quantile(0.995), 2.5758293035489004, 1e-14);
+        close(normal_quantile(0.5 + 0.6826894921370859 / 2.0), 1.0, 1e-12);
+        close(normal_quantile(1e-10), -6.361340902404056, 1e-12);
+        close(normal_quantile(0.3), -0.5244005127080407, 1e-13);
+        close(normal_cdf(1.96), 0.9750021048517795, 1e-14);
+        close(normal_cdf(-3.0), 0.0013498980316300946, 1e-13);
+        close(normal_critical(0.95), 1.959963984540054, 1e-14);
+        assert_eq!(normal_quantile(0.5), 0.0);
+        assert!(normal_quantile(1.5).is_nan());
+    }
+
+    #[test]
+    fn student_t_matches_closed_forms() {
+        for &q in &[0.6, 0.9, 0.975, 0.995, 0.9995, 0.05, 0.001] {
+            // df = 1 is Cauchy, df = 2 has a closed form.
+            close(student_t_quantile(q, 1.0), libm::tan(PI * (q - 0.5)), 1e-12);
+            close(student_t_quantile(q, 2.0), (2.0 * q - 1.0) / libm::sqrt(2.0 * q * (1.0 - q)), 1e-12);
+        }
+        for &t in &[-7.0, -1.3, 0.2, 2.449489742783178, 10.0] {
+            let s3 = libm::sqrt(3.0);
+            let cdf3 = 0.5 + (t / (s3 * (1.0 + t * t / 3.0)) + libm::atan(t / s3)) / PI;
+            close(student_t_cdf(t, 3.0), cdf3, 1e-13);
+            close(student_t_cdf(t, 1.0), 0.5 + libm::atan(t) / PI, 1e-13);
+        }
+        // Tabulated two-sided 95 % critical values.
+        close(student_t_critical(0.95, 4.0), 2.7764451051977987, 1e-12);
+        close(student_t_critical(0.95, 10.0), 2.2281388519862735, 1e-12);
+        close(student_t_critical(0.95, 30.0), 2.0422724563012373, 1e-12);
+        close(student_t_critical(0.99, 1.0), 63.65674116287399, 1e-12);
+        // Large df tends to the normal, continuously across the switch.
+        close(student_t_critical(0.95, 1e9), 1.959963984540054, 1e-9);
+        close(student_t_critical(0.95, 0.999e7), student_t_critical(0.95, 1.001e7), 1e-12);
+        close(student_t_two_sided(2.0, 0.999e7), student_t_two_sided(2.0, 1.001e7), 1e-9);
+        // Round trip at fractional df.
+        let t = student_t_quantile(0.9, 7.3);
+        close(student_t_cdf(t, 7.3), 0.9, 1e-13);
+        assert!(student_t_quantile(0.9, 0.0).is_nan());
+    }
+
+    #[test]
+    fn incomplete_beta_and_gamma_identities() {
+        for &(a, b, x) in &[(2.0, 3.0, 0.3), (0.5, 0.5, 0.9), (50.0, 20.0, 0.7), (1e4, 3e4, 0.26)] {
+            close(beta_inc(a, b, x) + beta_inc(b, a, 1.0 - x), 1.0, 1e-12);
+        }
+        close(beta_inc(1.0, 1.0, 0.37), 0.37, 1e-14);
+        close(beta_inc(3.0, 1.0, 0.5), 0.125, 1e-14);
+        close(beta_inc(2.0, 3.0, 0.4), 0.5248, 1e-13); // 1 - Σ_{k<2} C(4,k) .4^k .6^(4-k)
+        close(beta_inc_inverse(2.0, 3.0, 0.5248), 0.4, 1e-12);
+        // Chi-squared: df = 2 is exponential; the 95 % point of df = 1.
+        for &x in &[0.1, 1.0, 5.0, 40.0] {
+            close(chi_squared_sf(x, 2.0), libm::exp(-x / 2.0), 1e-13);
+        }
+        close(chi_squared_sf(3.841458820694124, 1.0), 0.05, 1e-12);
+        close(chi_squared_sf(18.307038053275146, 10.0), 0.05, 1e-12);
+        assert_eq!(chi_squared_sf(0.0, 3.0), 1.0);
+        let (p, q) = gamma_inc(3.0, 2.0);
+        close(p + q, 1.0, 1e-15);
+        close(q, libm::exp(-2.0) * (1.0 + 2.0 + 2.0), 1e-13); // Poisson(2) P(N < 3)
+    }
+}

@@ -1,0 +1,207 @@
+//! Confidence intervals for a location: Student-t and percentile bootstrap.
+
+use super::resample::{Purpose, below, generator};
+use super::{
+    Estimate, Outcome, Undetermined, check_level, check_sample, dist, is_constant, mean_unchecked, percentile_estimate,
+    variance_unchecked,
+};
+
+/// The largest fraction of bootstrap resamples on which the statistic may
+/// be undefined (non-finite, or a refit that fails). Those resamples are
+/// left out; above this fraction the interval is Undetermined, because
+/// leaving out more would bias it.
+pub const MAX_FAILED_FRACTION: f64 = 0.05;
+
+/// The mean of `xs` with its Student-t confidence interval at `level`:
+/// `x̄ ± t_{n-1, (1+level)/2} · s/√n`.
+///
+/// Assumes independent, identically distributed values (replicas) whose
+/// mean is close to normal (exact for normal data, asymptotically valid
+/// otherwise). Undetermined for fewer than 2 values, a non-finite value, or
+/// a constant sample (zero variance: no interval can be given).
+pub fn mean_ci(xs: &[f64], level: f64) -> Outcome<Estimate> {
+    check_level(level)?;
+    check_sample("xs", xs, 2)?;
+    if is_constant(xs) {
+        return Err(Undetermined::new(format!(
+            "all {} values equal {}: zero variance, the t interval is degenerate",
+            xs.len(),
+            xs[0]
+        )));
+    }
+    let n = xs.len() as f64;
+    let m = mean_unchecked(xs);
+    let se = (variance_unchecked(xs, m) / n).sqrt();
+    Ok(Estimate::symmetric(m, dist::student_t_critical(level, n - 1.0) * se, level))
+}
+
+/// The smallest number of resamples accepted at `level`: each tail of the
+/// percentile interval must hold at least one resample,
+/// `⌈2 / (1 - level)⌉` (40 at 95 %).
+pub fn min_resamples(level: f64) -> usize {
+    (2.0 / (1.0 - level)).ceil() as usize
+}
+
+/// `statistic(xs)` with a percentile-bootstrap confidence interval at
+/// `level`: the `(1-level)/2` and `(1+level)/2` quantiles (type 7) of the
+/// statistic over `resamples` resamples of `xs` drawn with replacement.
+///
+/// Assumes the values are independent replicas (never resample a time
+/// series this way). Reproducible: the resamples are a pure function of
+/// `seed`. Resamples on which `statistic` is not finite are left out, up to
+/// [`MAX_FAILED_FRACTION`]. The point estimate may lie outside the interval
+/// for a skewed statistic. Undetermined for fewer than 2 values, a
+/// non-finite value, a constant sample, fewer than [`min_resamples`]
+/// resamples, or a non-finite `statistic(xs)`.
+pub fn bootstrap_ci(
+    xs: &[f64],
+    statistic: impl Fn(&[f64]) -> f64,
+    resamples: usize,
+    level: f64,
+    seed: u64,
+) -> Outcome<Estimate> {
+    check_level(level)?;
+    check_sample("xs", xs, 2)?;
+    check_resamples(resamples, level)?;
+    if is_constant(xs) {
+        return Err(Undetermined::new(format!(
+            "all {} values equal {}: resampling cannot vary the statistic",
+            xs.len(),
+            xs[0]
+        )));
+    }
+    let value = statistic(xs);
+    if !value.is_finite() {
+        return Err(Undetermined::new(format!("the statistic of the full sample is {value}")));
+    }
+    let mut g = generator(seed, Purpose::Bootstrap);
+    let mut buf = vec![0.0; xs.len()];
+    let mut values = Vec::with_capacity(resamples);
+    for _ in 0..resamples {
+        for slot in buf.iter_mut() {
+            *slot = xs[below(&mut g, xs.len())];
+        }
+        let s = statistic(&buf);
+        if s.is_finite() {
+            values.push(s);
+        }
+    }
+    check_failures(resamples, resamples - values.len(), "the statistic was not finite")?;
+    Ok(percentile_estimate(value, &mut values, level))
+}
+
+pub(crate) fn check_resamples(resamples: usize, level: f64) -> Outcome<()> {
+    let min = min_resamples(level);
+    if resamples < min {
+        return Err(Undetermined::new(format!(
+            "{resamples} resamples are too few for a {}% percentile interval (at least {min})",
+            level * 100.0
+        )));
+    }
+    Ok(())
+}
+
+pub(crate) fn check_failures(resamples: usize, failed: usize, what: &str) -> Outcome<()> {
+    if failed as f64 > MAX_FAILED_FRACTION * resamples as f64 {
+        return Err(Undetermined::new(format!(
+            "in {failed} of {resamples} resamples {what} (more than {}% allowed)",
+            MAX_FAILED_FRACTION * 100.0
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::testutil::{assert_undetermined, gen, normals};
+    use super::super::{mean, quantile};
+    use super::*;
+
+    fn median(xs: &[f64]) -> f64 {
+        quantile(xs, 0.5).unwrap()
+    }
+
+    #[test]
+    fn mean_ci_known_values() {
+        let e = mean_ci(&[1.0, 2.0, 3.0, 4.0, 5.0], 0.95).unwrap();
+        // s² = 2.5, se = √0.5, t_{4,0.975} = 2.7764451051977987.
+        let half = 2.7764451051977987 * 0.5f64.sqrt();
+        assert_eq!(e.value, 3.0);
+        assert!((e.half_width() - half).abs() < 1e-12, "{e}");
+        assert!((e.lo - (3.0 - half)).abs() < 1e-12 && (e.hi - (3.0 + half)).abs() < 1e-12);
+        assert_eq!(e.level, 0.95);
+        let e90 = mean_ci(&[1.0, 2.0, 3.0, 4.0, 5.0], 0.9).unwrap();
+        assert!(e90.half_width() < e.half_width());
+    }
+
+    #[test]
+    fn mean_ci_covers_truth_over_200_datasets() {
+        let mut g = gen(11);
+        let mut covered = 0;
+        let mut width = 0.0;
+        for _ in 0..200 {
+            let xs = normals(&mut g, 10, 4.0, 2.0);
+            let e = mean_ci(&xs, 0.95).unwrap();
+            covered += e.contains(4.0) as usize;
+            width += e.hi - e.lo;
+        }
+        let rate = covered as f64 / 200.0;
+        assert!((0.90..=0.99).contains(&rate), "coverage {rate}");
+        // Expected width 2 · t_{9} · E[s]/√10 ≈ 2 · 2.262 · 1.945 / 3.162 ≈ 2.78.
+        let w = width / 200.0;
+        assert!((2.5..3.1).contains(&w), "mean width {w}");
+    }
+
+    #[test]
+    fn mean_ci_degenerate_inputs() {
+        assert_undetermined(mean_ci(&[], 0.95), "empty");
+        assert_undetermined(mean_ci(&[1.0], 0.95), "at least 2");
+        assert_undetermined(mean_ci(&[0.1, 0.1, 0.1], 0.95), "zero variance");
+        assert_undetermined(mean_ci(&[1.0, f64::NAN, 2.0], 0.95), "non-finite");
+        assert_undetermined(mean_ci(&[f64::NAN, f64::NAN], 0.95), "non-finite");
+        assert_undetermined(mean_ci(&[1.0, 2.0], 1.0), "level");
+        assert_undetermined(mean_ci(&[1.0, 2.0], f64::NAN), "level");
+    }
+
+    #[test]
+    fn bootstrap_median_and_mean() {
+        let mut g = gen(12);
+        let xs = normals(&mut g, 200, 5.0, 1.0);
+        let e = bootstrap_ci(&xs, median, 1000, 0.95, 3).unwrap();
+        assert_eq!(e.value, median(&xs));
+        assert!(e.contains(5.0), "{e}");
+        // The median's standard error is ≈ 1.2533/√200 = 0.089: half width ≈ 0.17.
+        assert!((0.11..0.25).contains(&e.half_width()), "{e}");
+        // For the mean the bootstrap agrees with the t interval.
+        let b = bootstrap_ci(&xs, |s| mean(s).unwrap(), 2000, 0.95, 4).unwrap();
+        let t = mean_ci(&xs, 0.95).unwrap();
+        assert!((b.half_width() / t.half_width() - 1.0).abs() < 0.1, "{b} vs {t}");
+        assert!((b.lo - t.lo).abs() < 0.03 && (b.hi - t.hi).abs() < 0.03, "{b} vs {t}");
+    }
+
+    #[test]
+    fn bootstrap_is_reproducible_per_seed() {
+        let xs: Vec<f64> = (0..30).map(|i| ((i * 37) % 11) as f64).collect();
+        let a = bootstrap_ci(&xs, median, 200, 0.9, 99).unwrap();
+        let b = bootstrap_ci(&xs, median, 200, 0.9, 99).unwrap();
+        assert_eq!(a.lo.to_bits(), b.lo.to_bits());
+        assert_eq!(a.hi.to_bits(), b.hi.to_bits());
+        let c = bootstrap_ci(&xs, |s| mean(s).unwrap(), 200, 0.9, 99).unwrap();
+        let d = bootstrap_ci(&xs, |s| mean(s).unwrap(), 200, 0.9, 100).unwrap();
+        assert_ne!((c.lo, c.hi), (d.lo, d.hi));
+    }
+
+    #[test]
+    fn bootstrap_degenerate_inputs() {
+        let m = |s: &[f64]| mean(s).unwrap();
+        assert_undetermined(bootstrap_ci(&[], m, 100, 0.95, 0), "empty");
+        assert_undetermined(bootstrap_ci(&[1.0], m, 100, 0.95, 0), "at least 2");
+        assert_undetermined(bootstrap_ci(&[2.0, 2.0, 2.0], m, 100, 0.95, 0), "equal");
+        assert_undetermined(bootstrap_ci(&[2.0, f64::NAN], m, 100, 0.95, 0), "non-finite");
+        assert_undetermined(bootstrap_ci(&[1.0, 2.0, 3.0], m, 39, 0.95, 0), "too few");
+        assert_undetermined(bootstrap_ci(&[1.0, 2.0, 3.0], |_| f64::NAN, 100, 0.95, 0), "full sample");
+        // Undefined on every resample that repeats one value: 1/4 of them for n = 2.
+        let spread = |s: &[f64]| if s[0] == s[1] { f64::NAN } else { 1.0 };
+        assert_undetermined(bootstrap_ci(&[1.0, 2.0], spread, 400, 0.95, 0), "not finite");
+    }
+}

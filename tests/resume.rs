@@ -1,0 +1,122 @@
+//! Checkpoint and resume through the binary: runs killed with SIGKILL at
+//! several points, or stopped with SIGINT, and resumed, end bitwise
+//! identical to an uninterrupted run; bad checkpoints are refused.
+
+use std::path::Path;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_ripples");
+const FILES: [&str; 5] = ["scene.yaml", "observables.csv", "final.csv", "profiles.csv", "spacetime.png"];
+
+fn args(out: &Path) -> Vec<String> {
+    ["run", "ripple-evolution", "--threads", "1", "--set", "steps=40000", "--set", "output.profiles_every=2500"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain(["--checkpoint-every".into(), "333".into(), "--out".into(), out.display().to_string()])
+        .collect()
+}
+
+fn run(a: &[&str]) -> Output {
+    Command::new(BIN).args(a).output().expect("run ripples")
+}
+
+fn digest(o: &Output) -> String {
+    let s = String::from_utf8_lossy(&o.stdout);
+    s.lines().last().and_then(|l| l.strip_prefix("digest: ")).unwrap_or_else(|| panic!("no digest in {s}")).to_owned()
+}
+
+fn same_files(a: &Path, b: &Path) {
+    for f in FILES {
+        assert_eq!(std::fs::read(a.join(f)).unwrap(), std::fs::read(b.join(f)).unwrap(), "{f} differs");
+    }
+}
+
+/// The uninterrupted reference run, and how long it took.
+fn reference(dir: &Path) -> (String, Duration) {
+    let out = dir.join("reference");
+    let t = Instant::now();
+    let o = Command::new(BIN).args(args(&out)).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    (digest(&o), t.elapsed())
+}
+
+#[test]
+fn runs_killed_at_several_points_resume_to_the_uninterrupted_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let (want, took) = reference(dir.path());
+    let out = dir.path().join("killed");
+    let partial = dir.path().join("killed.partial");
+    let mut kills = 0;
+    // Kill points as fractions of the uninterrupted run time (fixed, so the
+    // test is repeatable up to the machine's speed).
+    for (i, frac) in [0.2, 0.35, 0.3].into_iter().enumerate() {
+        let mut cmd = Command::new(BIN);
+        if i == 0 {
+            cmd.args(args(&out));
+        } else {
+            cmd.args(["resume", &out.display().to_string(), "--threads", "2"]);
+        }
+        let mut child = cmd.stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+        std::thread::sleep(took.mul_f64(frac));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap(); // SIGKILL
+            kills += 1;
+        }
+        child.wait().unwrap();
+        if kills > 0 && !out.exists() {
+            assert!(partial.join("checkpoint.bin").exists(), "a killed run keeps its last checkpoint");
+        }
+        if !partial.join("checkpoint.bin").exists() {
+            break;
+        }
+    }
+    assert!(kills >= 1, "no run was killed mid-way; the scene is too short for this machine");
+    if partial.exists() {
+        let o = run(&["resume", &out.display().to_string()]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(digest(&o), want);
+    }
+    same_files(&out, &dir.path().join("reference"));
+    assert!(!partial.exists(), "the partial folder is gone after completion");
+    assert!(!out.join("checkpoint.bin").exists());
+}
+
+#[test]
+fn sigint_stops_with_a_checkpoint_and_says_how_to_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let (want, took) = reference(dir.path());
+    let out = dir.path().join("stopped");
+    let child = Command::new(BIN).args(args(&out)).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    std::thread::sleep(took.mul_f64(0.3));
+    let pid = child.id().to_string();
+    Command::new("kill").args(["-INT", &pid]).status().unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("ripples resume"), "{err}");
+    let ck = dir.path().join("stopped.partial/checkpoint.bin");
+    let good = std::fs::read(&ck).unwrap();
+
+    // A new run into the same folder is refused while the partial run exists.
+    let again = Command::new(BIN).args(args(&out)).output().unwrap();
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("ripples resume"));
+
+    // Corrupted and truncated checkpoints are refused and left in place.
+    let mut bad = good.clone();
+    bad[good.len() / 2] ^= 0x40;
+    for (bytes, why) in [(bad, "checksum"), (good[..good.len() - 10].to_vec(), "truncated")] {
+        std::fs::write(&ck, &bytes).unwrap();
+        let o = run(&["resume", &out.display().to_string()]);
+        assert_eq!(o.status.code(), Some(2));
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains(why) && !e.contains("panicked"), "{e}");
+        assert_eq!(std::fs::read(&ck).unwrap(), bytes, "a refused checkpoint is not overwritten");
+    }
+    std::fs::write(&ck, &good).unwrap();
+    let o = run(&["resume", &out.display().to_string()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(digest(&o), want);
+    same_files(&out, &dir.path().join("reference"));
+}
