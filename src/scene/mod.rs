@@ -7,6 +7,8 @@ pub mod locate;
 pub mod schema;
 mod validate;
 
+pub use validate::mass_limit;
+
 pub use error::SceneError;
 
 use crate::engine::RunSpec;

@@ -228,6 +228,22 @@ fn per_grain(rule: &Rule, n: u64, k0: i64, draw: u64) -> u64 {
     d
 }
 
+/// Deposition and erosion acceptance of every site of `h` as the synchronous
+/// step would compute them (diagnostics and tests; not used by the kernels).
+pub fn acceptances(p: &BfsParams, h: &[u64]) -> Vec<(Accept, Accept)> {
+    let geo = Geometry::new(h.len(), p.window, p.shift);
+    let rule = Rule::new(p, &geo);
+    let total = if geo.cycles > 0 { h.iter().sum() } else { 0 };
+    let mut w = Slider::at(&geo, h, 0, total);
+    (0..h.len())
+        .map(|i| {
+            let a = (rule.p_dep(h[i], w.sum), Accept::of(rule.k_er(h[i], w.sum), rule.be_over_r));
+            w.forward(h);
+            a
+        })
+        .collect()
+}
+
 /// Everything a BFS stepper needs, resolved once per scene.
 #[derive(Clone, Copy, Debug)]
 pub struct Kernel {
