@@ -1,5 +1,7 @@
 //! Observables of a state, computed only when a scene asks for them.
 
+pub mod ripples;
+pub mod velocity;
 use crate::lattice::State;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

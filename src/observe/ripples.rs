@@ -226,7 +226,7 @@ fn refine(h: &[u64], centre: usize, half: usize, from: usize, span: usize, highe
     let n = h.len();
     let mut best = centre;
     for d in 1..=half {
-        for site in [(centre + n - d % n) % n, (centre + d) % n] {
+        for site in [(centre + n - d) % n, (centre + d) % n] {
             let a = fwd(from, site, n);
             if a == 0 || a >= span {
                 continue;
@@ -345,9 +345,7 @@ pub fn stats(h: &[u64], params: &Segmentation) -> RippleStats {
 pub fn summarize(h: &[u64], ripples: &[Ripple]) -> RippleStats {
     let n = h.len();
     let count = ripples.len();
-    let mean = |f: &dyn Fn(&Ripple) -> f64| {
-        (count > 0).then(|| ripples.iter().map(f).sum::<f64>() / count as f64)
-    };
+    let mean = |f: &dyn Fn(&Ripple) -> f64| (count > 0).then(|| ripples.iter().map(f).sum::<f64>() / count as f64);
     let sigma_median = (count > 0).then(|| {
         let mut s: Vec<f64> = ripples.iter().map(Ripple::sigma).collect();
         s.sort_by(f64::total_cmp);
@@ -520,10 +518,10 @@ fn dft(mut x: Vec<C>) -> Vec<C> {
 pub(crate) mod tests {
     use super::*;
 
-    /// A periodic profile of `count` identical ripples, each rising
-    /// `stoss_rise` grains per site for `stoss` sites and falling
-    /// `lee_drop` per site for `lee` sites (stoss·rise = lee·drop), the first
-    /// trough at `offset`, on a base of `base` grains.
+    /// A periodic profile of `count` identical ripples on a base of `base`
+    /// grains, each rising `rise` grains per site over `stoss` sites and then
+    /// falling `rise·stoss/lee` grains per site over `lee` sites (which must
+    /// be whole), the first trough at site `offset`.
     pub(crate) fn sawtooth(count: usize, stoss: usize, lee: usize, rise: u64, base: u64, offset: usize) -> Vec<u64> {
         let lambda = stoss + lee;
         let top = rise * stoss as u64;
@@ -564,8 +562,7 @@ pub(crate) mod tests {
     #[test]
     fn fft_matches_naive_dft() {
         for n in [1usize, 2, 3, 5, 8, 12, 64, 100, 127, 160] {
-            let x: Vec<C> =
-                (0..n).map(|i| C { re: noise(i, 1, 50) as f64, im: noise(i, 2, 50) as f64 }).collect();
+            let x: Vec<C> = (0..n).map(|i| C { re: noise(i, 1, 50) as f64, im: noise(i, 2, 50) as f64 }).collect();
             let fast = dft(x.clone());
             let slow = naive_dft(&x);
             for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
@@ -609,20 +606,38 @@ pub(crate) mod tests {
 
     #[test]
     fn noisy_sawtooth_keeps_four_ripples() {
-        let mut h = sawtooth(4, 30, 10, 1, 10, 0);
-        add_noise(&mut h, 7, 2);
-        let s = stats(&h, &Segmentation::default());
-        assert_eq!(s.count, 4);
-        assert_eq!(s.wavelength_spectral, Some(40.0));
-        // ±2 grains of noise can only make a raw site within 4 grains of the
-        // true extremum win: on the stoss (1 grain/site) that is 4 sites, on
-        // the lee (3 grains/site) 1 site. So stoss ∈ [22, 32], lee ∈ [8, 18]
-        // and σ ∈ [22/18, 4].
-        for r in segment(&h, &Segmentation::default()) {
-            assert!((22..=32).contains(&r.stoss) && (8..=18).contains(&r.lee), "{r:?}");
+        let p = Segmentation::default();
+        // ±1 grain of noise. Window sums of the clean profile: 191 at the
+        // smoothed crest 29, 190/188 at 28/30, ≤ 185 elsewhere; 59 at the
+        // smoothed trough 1, ≤ 69 only on −1..=3. Noise moves a window sum
+        // by ≤ 5, so the smoothed crest is where the clean sum is ≥ 191 − 10
+        // (28..=30) and the smoothed trough where it is ≤ 59 + 10 (−1..=3).
+        // Both ±2 refinement windows then contain the true corner (30, 0),
+        // so the raw winner is within 2 grains of it: crest ∈ 28..=30,
+        // trough ∈ 0..=2. Hence stoss ∈ 26..=30, lee ∈ 10..=14 and
+        // σ ∈ [26/14, 3].
+        for salt in 0..20 {
+            let mut h = sawtooth(4, 30, 10, 1, 10, 0);
+            add_noise(&mut h, salt, 1);
+            let r = segment(&h, &p);
+            assert_eq!(r.len(), 4, "salt {salt}");
+            for (k, r) in r.iter().enumerate() {
+                assert!((40 * k + 28..=40 * k + 30).contains(&r.crest), "salt {salt}: {r:?}");
+                assert!((40 * k..=40 * k + 2).contains(&r.trough_up), "salt {salt}: {r:?}");
+                assert!((26..=30).contains(&r.stoss) && (10..=14).contains(&r.lee), "salt {salt}: {r:?}");
+            }
+            let s = summarize(&h, &r);
+            let sigma = s.sigma_median.unwrap();
+            assert!((26.0 / 14.0..=3.0).contains(&sigma), "salt {salt}: {sigma}");
+            assert_eq!(s.wavelength_spectral, Some(40.0));
         }
-        let sigma = s.sigma_median.unwrap();
-        assert!((22.0 / 18.0..=4.0).contains(&sigma), "{sigma}");
+        // ±2 grains: still exactly four ripples of wavelength 40.
+        for salt in 0..20 {
+            let mut h = sawtooth(4, 30, 10, 1, 10, 0);
+            add_noise(&mut h, salt, 2);
+            let s = stats(&h, &p);
+            assert_eq!((s.count, s.wavelength_spectral), (4, Some(40.0)), "salt {salt}");
+        }
     }
 
     #[test]
@@ -657,6 +672,18 @@ pub(crate) mod tests {
         let r = segment(&h, &Segmentation::default());
         assert_eq!(r.len(), 2, "{r:?}");
         assert_eq!((r[0].crest, r[0].stoss, r[0].lee), (30, 30, 10));
+        // A one-site pit or spike of 6 grains on the stoss exceeds the
+        // prominence on the raw profile, but the moving average spreads it
+        // over 5 windows (the smoothed slope only flattens by 0.2 grain), so
+        // the ripple is not split.
+        for delta in [-6i64, 6] {
+            let mut h = sawtooth(2, 30, 10, 1, 10, 0);
+            h[15] = (h[15] as i64 + delta) as u64;
+            assert_eq!(segment(&h, &Segmentation { width: 1, prominence: 4.0 }).len(), 3, "raw, {delta}");
+            let r = segment(&h, &Segmentation::default());
+            assert_eq!(r.len(), 2, "{delta}: {r:?}");
+            assert_eq!((r[0].crest, r[0].stoss, r[0].lee), (30, 30, 10));
+        }
         // A deep notch (10 grains) is a ripple of its own.
         let mut h = sawtooth(2, 30, 10, 1, 10, 0);
         for i in 12..18 {
