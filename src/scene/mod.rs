@@ -93,15 +93,49 @@ pub fn load(src: &Source, sets: &[String]) -> Result<Loaded, SceneError> {
     Ok(Loaded { scene, run, output, source_dir })
 }
 
+/// Flow collections (`[`, `{`) nested deeper than this are refused before
+/// the YAML parser sees them: its scanner is quadratic in the nesting depth.
+pub const MAX_FLOW_DEPTH: usize = 64;
+
+/// Longest `--set` key path (scene keys are at most four levels deep).
+pub const MAX_SET_DEPTH: usize = 8;
+
 fn parse(src: &Source) -> Result<Scene, SceneError> {
-    if src.text.trim().is_empty() {
+    if src.text.lines().all(|l| l.trim().is_empty() || l.trim_start().starts_with('#')) {
         return Err(SceneError::new(
             &src.origin,
             None,
             "the scene file is empty; a scene needs at least name, seed, steps, lattice, model and initial",
         ));
     }
+    check_flow_depth(src)?;
     serde_yaml::from_str::<Scene>(&src.text).map_err(|e| from_yaml(src, &e))
+}
+
+fn check_flow_depth(src: &Source) -> Result<(), SceneError> {
+    let (mut depth, mut quote) = (0usize, None);
+    for (ln, line) in src.text.lines().enumerate() {
+        for (col, c) in line.chars().enumerate() {
+            match (quote, c) {
+                (None, '"' | '\'') => quote = Some(c),
+                (Some(q), c) if c == q => quote = None,
+                (None, '#') => break,
+                (None, '[' | '{') => {
+                    depth += 1;
+                    if depth > MAX_FLOW_DEPTH {
+                        return Err(SceneError::new(
+                            &src.origin,
+                            Some((ln + 1, col + 1)),
+                            format!("collections nested more than {MAX_FLOW_DEPTH} deep; scenes need at most 4 levels"),
+                        ));
+                    }
+                }
+                (None, ']' | '}') => depth = depth.saturating_sub(1),
+                _ => {}
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A YAML error with its position moved into the prefix, and duplicate keys
@@ -121,12 +155,26 @@ fn from_yaml(src: &Source, e: &serde_yaml::Error) -> SceneError {
             at = Some((l, c));
         }
     }
-    if at == Some((1, 1)) {
-        if let Some(field) = msg.strip_prefix("missing field `").and_then(|m| m.strip_suffix('`')) {
-            msg = format!("missing required key `{field}` at the top level");
+    // serde names nested fields with a path prefix; a bare one is top-level.
+    if let Some(field) = msg.strip_prefix("missing field `").and_then(|m| m.strip_suffix('`')) {
+        msg = format!("missing required key `{field}` at the top level");
+        at = None;
+    }
+    if msg.starts_with("found a tab character") {
+        if let Some((l, _)) = at {
+            msg = tab_message(&src.text, l);
         }
     }
     SceneError::new(&src.origin, at, msg)
+}
+
+/// "model.shift: indented with a tab", with the key's path found in the
+/// text with its tabs made spaces.
+fn tab_message(text: &str, line: usize) -> String {
+    let spaced = text.replace('\t', "  ");
+    let key = locate::keys(&spaced).into_iter().find(|(_, l, _)| *l == line).map(|(p, ..)| p);
+    let what = key.map_or_else(|| format!("line {line}"), |k| k);
+    format!("{what}: indented with a tab; YAML indentation must use spaces")
 }
 
 /// Apply `--set path=value` overrides one at a time, so an error names the
@@ -139,7 +187,15 @@ fn apply_sets(src: &Source, sets: &[String]) -> Result<Scene, SceneError> {
         let (path, raw) = set
             .split_once('=')
             .ok_or_else(|| SceneError::new(&origin, None, "expected key.path=value, e.g. --set model.shift=4"))?;
-        let keys: Vec<&str> = path.split('.').collect();
+        let keys: Vec<&str> = path.split('.').take(MAX_SET_DEPTH + 1).collect();
+        if keys.len() > MAX_SET_DEPTH {
+            let short: String = path.chars().take(40).collect();
+            return Err(SceneError::new(
+                format!("--set {short}…"),
+                None,
+                format!("the key path is longer than {MAX_SET_DEPTH} keys; scene keys are at most 4 deep"),
+            ));
+        }
         if keys.iter().any(|k| k.is_empty()) {
             return Err(SceneError::new(&origin, None, "the key path is empty or has an empty segment"));
         }

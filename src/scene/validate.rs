@@ -72,6 +72,7 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
             shift: m.shift,
             beta_erosion: m.beta_erosion.0,
             beta_deposition: m.beta_deposition.0,
+            defect: Default::default(),
         }),
         order: match s.update.order {
             schema::Order::Synchronous => Order::Synchronous,

@@ -1,0 +1,666 @@
+//! The command-line contract, driven through the real binary.
+//!
+//! Bad input (a malformed scene, a bad `--set`) must exit with code 2 and a
+//! one- or two-line message on stderr that names `file:line:column` (when the
+//! problem is in the file) and the field, must never panic, and must leave no
+//! output folder behind, not even a partial or hidden temporary one.
+//!
+//! Malformed scenes live in `tests/bad_scenes/`, one case per file, each
+//! opening with a comment that says what is wrong and where. Inputs that
+//! cannot sensibly be committed (empty, non-UTF-8, huge) are written at run
+//! time. Every case is a row of the `bad_input!` table below.
+
+use std::fs::File;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_ripples");
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// Upper bound on any single invocation; a run that takes longer is killed
+/// and counts as a failure.
+const DEFAULT_LIMIT: Duration = Duration::from_secs(20);
+
+fn bad_scenes_dir() -> PathBuf {
+    Path::new(ROOT).join("tests/bad_scenes")
+}
+
+fn scenes_dir() -> PathBuf {
+    Path::new(ROOT).join("scenes")
+}
+
+/// A valid scene file, for the `--set` cases.
+fn good_scene() -> PathBuf {
+    scenes_dir().join("ripple-evolution.yaml")
+}
+
+/// Small sizes for runs whose results do not matter, only their files.
+const QUICK: &[&str] = &["--set", "steps=20", "--set", "lattice.sites=128"];
+
+// ---------------------------------------------------------------------------
+// Running the binary
+// ---------------------------------------------------------------------------
+
+struct Outcome {
+    /// `None` when the process was killed by a signal (e.g. a stack overflow).
+    code: Option<i32>,
+    stdout: String,
+    stderr: String,
+    elapsed: Duration,
+    timed_out: bool,
+    shown: String,
+}
+
+impl Outcome {
+    fn describe(&self) -> String {
+        format!(
+            "`{}`\n  exit code: {:?}{}\n  took: {:?}\n  stdout: {}\n  stderr: {}",
+            self.shown,
+            self.code,
+            if self.timed_out { " (killed: time limit)" } else { "" },
+            self.elapsed,
+            clip(&self.stdout),
+            clip(&self.stderr),
+        )
+    }
+
+    fn digest(&self) -> String {
+        let last = self.stdout.lines().last().unwrap_or_default();
+        let hex = last.strip_prefix("digest: ").unwrap_or_else(|| {
+            panic!("the last stdout line should be `digest: <16 hex digits>`:\n{}", self.describe())
+        });
+        assert!(
+            hex.len() == 16 && hex.bytes().all(|b| b.is_ascii_hexdigit()),
+            "digest should be 16 hex digits, got {hex:?}:\n{}",
+            self.describe()
+        );
+        hex.to_owned()
+    }
+
+    fn assert_success(&self) -> &Self {
+        assert!(!self.timed_out && self.code == Some(0), "expected success:\n{}", self.describe());
+        self
+    }
+}
+
+/// Long outputs (a 120 KB `--set` argument echoed back) are shortened for
+/// failure messages.
+fn clip(s: &str) -> String {
+    const MAX: usize = 600;
+    if s.len() <= MAX {
+        return format!("{s:?}");
+    }
+    let mut head = MAX / 2;
+    while !s.is_char_boundary(head) {
+        head -= 1;
+    }
+    let mut tail = s.len() - MAX / 2;
+    while !s.is_char_boundary(tail) {
+        tail += 1;
+    }
+    format!("{:?} …[{} bytes]… {:?}", &s[..head], s.len(), &s[tail..])
+}
+
+/// Run `ripples ARGS` in `cwd` (a temp dir, so a stray default `out/` can
+/// never land in the repository), killing it after `limit`. Output goes to
+/// files rather than pipes so that a large message cannot block the child.
+fn ripples_in(cwd: &Path, args: &[&str], limit: Duration) -> Outcome {
+    let logs = tempfile::tempdir().unwrap();
+    let (out_path, err_path) = (logs.path().join("stdout"), logs.path().join("stderr"));
+    let started = Instant::now();
+    let mut child = Command::new(BIN)
+        .args(args)
+        .current_dir(cwd)
+        .stdin(Stdio::null())
+        .stdout(File::create(&out_path).unwrap())
+        .stderr(File::create(&err_path).unwrap())
+        .spawn()
+        .expect("start the ripples binary");
+    let mut timed_out = false;
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if started.elapsed() > limit {
+            timed_out = true;
+            let _ = child.kill();
+            break child.wait().unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let elapsed = started.elapsed();
+    let read = |p: &Path| String::from_utf8_lossy(&std::fs::read(p).unwrap()).into_owned();
+    let shown = std::iter::once("ripples".to_owned())
+        .chain(
+            args.iter().map(|a| if a.len() > 80 { format!("{}…({} chars)", &a[..60], a.len()) } else { a.to_string() }),
+        )
+        .collect::<Vec<_>>()
+        .join(" ");
+    Outcome { code: status.code(), stdout: read(&out_path), stderr: read(&err_path), elapsed, timed_out, shown }
+}
+
+fn ripples(args: &[&str]) -> Outcome {
+    let cwd = tempfile::tempdir().unwrap();
+    ripples_in(cwd.path(), args, DEFAULT_LIMIT)
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().expect("temp paths are UTF-8")
+}
+
+// ---------------------------------------------------------------------------
+// The bad-input table
+// ---------------------------------------------------------------------------
+
+/// Where the scene comes from.
+#[derive(Clone, Copy)]
+enum Input {
+    /// A file in `tests/bad_scenes/`.
+    Corpus(&'static str),
+    /// A file written at run time into a temp dir under this name.
+    Generated(&'static str, fn(&Path)),
+    /// The valid `scenes/ripple-evolution.yaml`; the problem is in `--set`.
+    GoodScene,
+}
+
+/// Where the message must say the problem is.
+#[derive(Clone, Copy, Debug)]
+enum At {
+    /// `FILE:LINE:COL: `
+    LineCol(usize, usize),
+    /// `FILE:LINE:` (any column)
+    Line(usize),
+    /// `FILE: ` — the file as a whole, no position (empty, too large).
+    WholeFile,
+    /// `FILE:` with or without a position (a missing key has no line).
+    File,
+    /// `--set ARG: ` — the override is to blame, not the file.
+    SetArg(&'static str),
+}
+
+#[derive(Clone, Copy)]
+struct Case {
+    input: Input,
+    sets: &'static [&'static str],
+    at: At,
+    /// Substrings stderr must contain: the field, and where sensible the
+    /// offending value and the allowed values.
+    names: &'static [&'static str],
+    /// The refusal must come within this time.
+    within: Duration,
+}
+
+const fn corpus(file: &'static str, at: At, names: &'static [&'static str]) -> Case {
+    Case { input: Input::Corpus(file), sets: &[], at, names, within: DEFAULT_LIMIT }
+}
+
+const fn generated(file: &'static str, make: fn(&Path), at: At, names: &'static [&'static str]) -> Case {
+    Case { input: Input::Generated(file, make), sets: &[], at, names, within: DEFAULT_LIMIT }
+}
+
+const fn set(sets: &'static [&'static str], at: At, names: &'static [&'static str]) -> Case {
+    Case { input: Input::GoodScene, sets, at, names, within: DEFAULT_LIMIT }
+}
+
+impl Case {
+    const fn within_secs(mut self, secs: u64) -> Case {
+        self.within = Duration::from_secs(secs);
+        self
+    }
+
+    /// `ripples run` (into a fresh, not-yet-existing `--out`) and `ripples
+    /// check` must both refuse the input the same way.
+    fn assert_refused(&self) {
+        let work = tempfile::tempdir().unwrap();
+        let scene = match self.input {
+            Input::Corpus(f) => bad_scenes_dir().join(f),
+            Input::Generated(f, make) => {
+                let p = work.path().join(f);
+                make(&p);
+                p
+            }
+            Input::GoodScene => good_scene(),
+        };
+        let scene = s(&scene).to_owned();
+        let set_args: Vec<&str> = self.sets.iter().flat_map(|a| ["--set", *a]).collect();
+
+        let out_root = tempfile::tempdir().unwrap();
+        let out = out_root.path().join("out");
+        let mut run_args = vec!["run", scene.as_str(), "--out", s(&out)];
+        run_args.extend(&set_args);
+        let run = ripples_in(work.path(), &run_args, self.within);
+        self.assert_message(&scene, &run);
+
+        assert!(!out.exists(), "the --out folder was created:\n{}", run.describe());
+        let left: Vec<String> = std::fs::read_dir(out_root.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert!(
+            left.is_empty(),
+            "left next to --out (e.g. out.partial or a .out.tmp-* folder): {left:?}\n{}",
+            run.describe()
+        );
+        assert!(!work.path().join("out").exists(), "a default out/ folder was created");
+
+        let mut check_args = vec!["check", scene.as_str()];
+        check_args.extend(&set_args);
+        let check = ripples_in(work.path(), &check_args, self.within);
+        self.assert_message(&scene, &check);
+        assert_eq!(run.stderr, check.stderr, "`run` and `check` should refuse the same way");
+    }
+
+    fn assert_message(&self, scene: &str, o: &Outcome) {
+        let d = o.describe();
+        assert!(!o.timed_out, "not refused within {:?}:\n{d}", self.within);
+        assert!(!o.stderr.contains("panicked"), "panicked:\n{d}");
+        assert!(!o.stderr.contains("overflowed its stack"), "stack overflow:\n{d}");
+        assert_eq!(o.code, Some(2), "bad input must exit with code 2:\n{d}");
+        let lines = o.stderr.lines().filter(|l| !l.trim().is_empty()).count();
+        assert!((1..=2).contains(&lines), "expected a one- or two-line message, got {lines} lines:\n{d}");
+        assert!(o.stdout.is_empty(), "nothing should be printed on stdout:\n{d}");
+        let (want, how) = match self.at {
+            At::LineCol(l, c) => (format!("{scene}:{l}:{c}: "), "file:line:column"),
+            At::Line(l) => (format!("{scene}:{l}:"), "file:line"),
+            At::WholeFile => (format!("{scene}: "), "file (no position)"),
+            At::File => (format!("{scene}:"), "file"),
+            At::SetArg(a) => (format!("--set {a}: "), "the --set argument"),
+        };
+        assert!(o.stderr.contains(&want), "stderr should name {how} as {want:?}:\n{d}");
+        for name in self.names {
+            assert!(o.stderr.contains(name), "stderr should mention {name:?}:\n{d}");
+        }
+    }
+}
+
+macro_rules! bad_input {
+    ($($test:ident: $case:expr;)*) => {
+        /// Every row, for the corpus bookkeeping test.
+        const CASES: &[Case] = &[$($case),*];
+        $(
+            #[test]
+            fn $test() {
+                $case.assert_refused();
+            }
+        )*
+    };
+}
+
+bad_input! {
+    // --- keys -------------------------------------------------------------
+    unknown_top_level_key_names_the_key_and_line:
+        corpus("unknown_top_level_key.yaml", At::LineCol(5, 1), &["colour", "initial"]);
+    unknown_nested_key_names_the_field_and_line:
+        corpus("unknown_nested_key.yaml", At::LineCol(8, 3), &["model", "windw", "window"]);
+    missing_required_key_names_the_key:
+        corpus("missing_initial.yaml", At::File, &["initial", "missing"]);
+    missing_nested_key_names_the_key:
+        corpus("missing_nested_key.yaml", At::File, &["model", "shift", "missing"]);
+    duplicate_top_level_key_names_the_second_occurrence:
+        corpus("duplicate_top_level_key.yaml", At::LineCol(5, 1), &["seed", "duplicate"]);
+    duplicate_nested_key_names_the_second_occurrence:
+        corpus("duplicate_nested_key.yaml", At::LineCol(9, 3), &["model.window", "duplicate"]);
+    duplicate_key_in_flow_mapping_names_its_column:
+        corpus("duplicate_key_in_flow_mapping.yaml", At::LineCol(6, 21), &["model.window", "duplicate"]);
+    duplicate_key_in_a_sequence_item_names_the_line:
+        corpus("duplicate_key_in_sequence_item.yaml", At::Line(11), &["position", "duplicate"]);
+
+    // --- types and ranges ---------------------------------------------------
+    string_for_an_integer_names_the_field_and_value:
+        corpus("wrong_type_string_for_integer.yaml", At::LineCol(4, 8), &["steps", "\"many\""]);
+    window_zero_names_the_field_and_allowed_range:
+        corpus("window_zero.yaml", At::LineCol(8, 11), &["model.window", "1..=16777216"]);
+    sites_zero_names_the_field_and_allowed_range:
+        corpus("sites_zero.yaml", At::LineCol(6, 10), &["lattice.sites", "1..=2147483648"]);
+    negative_beta_erosion_names_the_field_and_allowed_values:
+        corpus("beta_erosion_negative.yaml", At::LineCol(10, 17), &["model.beta_erosion", "-1", "finite numbers ≥ 0"]);
+    infinite_beta_deposition_is_refused:
+        corpus("beta_deposition_inf.yaml", At::LineCol(11, 20), &["model.beta_deposition", "inf", "finite numbers ≥ 0"]);
+    nan_beta_is_refused:
+        corpus("beta_erosion_nan.yaml", At::LineCol(10, 17), &["model.beta_erosion", "NaN", "finite numbers ≥ 0"]);
+    unknown_enum_variant_lists_the_variants:
+        corpus("unknown_enum_variant.yaml", At::LineCol(16, 10),
+               &["update.order", "sideways", "synchronous", "ascending", "descending", "random"]);
+    name_that_escapes_the_out_folder_is_refused:
+        corpus("name_with_path_separator.yaml", At::LineCol(2, 7), &["name", "../escape", "allowed"]);
+
+    // --- cross-field checks -------------------------------------------------
+    field_the_initial_kind_does_not_take_is_named:
+        corpus("flat_with_lo.yaml", At::LineCol(15, 3), &["initial.lo", "kind flat", "height", "noise"]);
+    initial_kind_missing_a_required_field_names_it:
+        corpus("uniform_missing_hi.yaml", At::LineCol(12, 1), &["initial", "uniform", "`hi`"]);
+    uniform_lo_above_hi_names_hi:
+        corpus("uniform_lo_above_hi.yaml", At::LineCol(15, 3), &["initial.hi", "lo = 9"]);
+    uniform_lo_above_hi_in_flow_style_names_the_column:
+        corpus("flow_style_lo_above_hi.yaml", At::LineCol(7, 34), &["initial.hi", "lo = 9"]);
+    duplicate_effect_is_named:
+        corpus("duplicate_effects.yaml", At::LineCol(15, 1), &["effects", "erosion", "twice"]);
+    mass_overflow_is_refused_before_running:
+        corpus("mass_overflow.yaml", At::LineCol(12, 1), &["initial", "mass", "limit"]);
+
+    // --- syntax and encoding ------------------------------------------------
+    tab_indentation_names_the_line_and_the_key:
+        corpus("tab_indentation.yaml", At::LineCol(9, 1), &["tab", "shift"]);
+    deeply_nested_yaml_is_refused_without_overflowing:
+        corpus("deeply_nested.yaml", At::LineCol(2, 71), &["nested more than 64 deep"]);
+    deeply_nested_yaml_under_the_size_limit_is_refused_quickly:
+        generated("deep_1mib.yaml", write_deep_1mib, At::LineCol(2, 71), &["nested more than 64 deep"]).within_secs(5);
+    comment_only_file_is_refused:
+        corpus("comment_only.yaml", At::File, &["name"]);
+    empty_file_is_refused_and_lists_the_required_keys:
+        generated("empty.yaml", write_empty, At::WholeFile, &["empty", "name", "initial"]);
+    whitespace_only_file_is_refused:
+        generated("blank.yaml", write_blank, At::WholeFile, &["empty", "name", "initial"]);
+    non_utf8_file_names_the_first_bad_byte:
+        generated("latin1.yaml", write_latin1, At::LineCol(3, 18), &["UTF-8"]);
+    hundred_megabyte_file_is_refused_quickly:
+        generated("huge.yaml", write_100mb, At::WholeFile, &["bytes", "limited"]).within_secs(10);
+
+    // --- --set ----------------------------------------------------------------
+    set_with_unknown_path_names_the_key:
+        set(&["model.shfit=4"], At::SetArg("model.shfit=4"), &["shfit", "shift"]);
+    set_with_wrong_type_names_the_value:
+        set(&["seed=abc"], At::SetArg("seed=abc"), &["\"abc\""]);
+    set_without_equals_shows_the_expected_form:
+        set(&["seed"], At::SetArg("seed"), &["key.path=value"]);
+    set_with_an_empty_path_segment_is_refused:
+        set(&["model..shift=4"], At::SetArg("model..shift=4"), &["empty segment"]);
+    set_out_of_range_names_the_allowed_range:
+        set(&["lattice.sites=0"], At::SetArg("lattice.sites=0"), &["1..=2147483648"]);
+    set_names_the_override_that_failed:
+        set(&["seed=7", "steps=-1", "lattice.sites=8"], At::SetArg("steps=-1"), &["-1"]);
+    set_that_breaks_a_cross_field_check_says_so:
+        set(&["initial.lo=1"], At::LineCol(12, 1), &["initial.lo", "kind flat", "after --set"]);
+    set_with_a_very_deep_key_path_is_refused:
+        set(&[DEEP_SET_PATH], At::SetArg("a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.a.…"), &["longer than 8 keys"]);
+}
+
+/// `a.a.a.…=1` with 60000 segments (just under the 128 KiB limit on one
+/// command-line argument).
+const DEEP_SET_PATH: &str = {
+    const N: usize = 60_000;
+    #[allow(clippy::large_const_arrays)] // evaluated once, at compile time
+    const BYTES: [u8; 2 * N + 1] = {
+        let mut b = [b'.'; 2 * N + 1];
+        let mut i = 0;
+        while i < N {
+            b[2 * i] = b'a';
+            i += 1;
+        }
+        b[2 * N - 1] = b'=';
+        b[2 * N] = b'1';
+        b
+    };
+    match std::str::from_utf8(&BYTES) {
+        Ok(s) => s,
+        Err(_) => panic!("ASCII"),
+    }
+};
+
+fn write_empty(p: &Path) {
+    std::fs::write(p, b"").unwrap();
+}
+
+fn write_blank(p: &Path) {
+    std::fs::write(p, b"  \n\n \t \n\n").unwrap();
+}
+
+/// A Latin-1 `é` at line 3, column 18.
+fn write_latin1(p: &Path) {
+    let mut b = b"# description is Latin-1, not UTF-8\nname: bad\ndescription: \"caf".to_vec();
+    b.push(0xE9);
+    b.extend_from_slice(b" au lait\"\nseed: 1\nsteps: 10\nlattice: { sites: 64 }\n");
+    b.extend_from_slice(b"model: { window: 4, shift: 1, beta_erosion: 1.0, beta_deposition: 1.0 }\n");
+    b.extend_from_slice(b"initial: { kind: flat, height: 5 }\n");
+    std::fs::write(p, b).unwrap();
+}
+
+/// A syntactically plausible scene of 100 MiB (a huge description).
+fn write_100mb(p: &Path) {
+    let mut f = std::io::BufWriter::new(File::create(p).unwrap());
+    f.write_all(b"# a 100 MiB scene\nname: huge\ndescription: \"").unwrap();
+    let chunk = vec![b'x'; 1 << 20];
+    for _ in 0..100 {
+        f.write_all(&chunk).unwrap();
+    }
+    f.write_all(b"\"\nseed: 1\nsteps: 10\nlattice: { sites: 64 }\n").unwrap();
+    f.write_all(b"model: { window: 4, shift: 1, beta_erosion: 1.0, beta_deposition: 1.0 }\n").unwrap();
+    f.write_all(b"initial: { kind: flat, height: 5 }\n").unwrap();
+    f.flush().unwrap();
+}
+
+/// 1 MiB of `[` — a quarter of the scene size limit.
+fn write_deep_1mib(p: &Path) {
+    let mut b = b"# one MiB of nested flow sequences\nname: ".to_vec();
+    b.resize(b.len() + (1 << 20), b'[');
+    b.push(b'\n');
+    std::fs::write(p, b).unwrap();
+}
+
+#[test]
+fn every_bad_scene_file_has_a_case_and_a_leading_comment() {
+    let covered: Vec<&str> = CASES
+        .iter()
+        .filter_map(|c| match c.input {
+            Input::Corpus(f) => Some(f),
+            _ => None,
+        })
+        .collect();
+    let mut files = Vec::new();
+    for e in std::fs::read_dir(bad_scenes_dir()).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().into_owned();
+        let text = std::fs::read_to_string(bad_scenes_dir().join(&name)).unwrap();
+        assert!(text.starts_with("# "), "{name} should open with a comment saying what is wrong");
+        assert!(covered.contains(&name.as_str()), "{name} has no row in the bad_input! table");
+        files.push(name);
+    }
+    for f in covered {
+        assert!(files.iter().any(|n| n == f), "the table names {f}, which is not in tests/bad_scenes/");
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Other refusals
+// ---------------------------------------------------------------------------
+
+#[test]
+fn threads_zero_is_refused_without_creating_the_out_folder() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("out");
+    let o = ripples(&["run", s(&good_scene()), "--threads", "0", "--out", s(&out)]);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("--threads"), "{}", o.describe());
+    assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 0, "nothing may be created next to --out");
+}
+
+#[test]
+fn out_pointing_at_a_file_is_refused() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("out");
+    std::fs::write(&out, "keep me").unwrap();
+    let mut args = vec!["run", "ripple-evolution", "--out", s(&out), "--force"];
+    args.extend(QUICK);
+    let o = ripples(&args);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains(s(&out)), "{}", o.describe());
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");
+    assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 1, "nothing else may be created next to --out");
+}
+
+#[test]
+fn existing_non_empty_out_is_refused_unless_force() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("precious.txt"), "old run").unwrap();
+    let mut args = vec!["run", "ripple-evolution", "--out", s(&out)];
+    args.extend(QUICK);
+
+    let refused = ripples(&args);
+    assert_eq!(refused.code, Some(2), "{}", refused.describe());
+    assert!(!refused.stderr.contains("panicked"), "{}", refused.describe());
+    assert!(refused.stderr.contains(s(&out)) && refused.stderr.contains("--force"), "{}", refused.describe());
+    assert_eq!(std::fs::read_to_string(out.join("precious.txt")).unwrap(), "old run", "refusal must not touch it");
+    assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 1, "no temp folder may be left next to --out");
+
+    args.push("--force");
+    ripples(&args).assert_success().digest();
+    assert!(!out.join("precious.txt").exists(), "--force replaces the folder");
+    assert!(out.join("final.csv").is_file());
+    let left: Vec<_> = std::fs::read_dir(root.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, ["out"], "no out.partial, .out.tmp-* or .old folder may be left next to --out");
+}
+
+#[test]
+fn existing_empty_out_is_used_without_force() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let mut args = vec!["run", "ripple-evolution", "--out", s(&out)];
+    args.extend(QUICK);
+    ripples(&args).assert_success();
+    assert!(out.join("final.csv").is_file());
+}
+
+// ---------------------------------------------------------------------------
+// Bundled scenes
+// ---------------------------------------------------------------------------
+
+fn scene_files() -> Vec<PathBuf> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(scenes_dir())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "yaml"))
+        .collect();
+    v.sort();
+    assert!(!v.is_empty(), "scenes/ has no .yaml files");
+    v
+}
+
+#[test]
+fn check_accepts_every_scene_file() {
+    for p in scene_files() {
+        let o = ripples(&["check", s(&p)]);
+        o.assert_success();
+        assert!(o.stdout.starts_with("ok: "), "{}", o.describe());
+        assert!(o.stderr.is_empty(), "{}", o.describe());
+    }
+}
+
+#[test]
+fn scenes_lists_every_bundled_scene() {
+    let o = ripples(&["scenes"]);
+    o.assert_success();
+    let listed: Vec<&str> = o.stdout.lines().filter_map(|l| l.split_whitespace().next()).collect();
+    for p in scene_files() {
+        let stem = p.file_stem().unwrap().to_str().unwrap();
+        assert!(listed.contains(&stem), "`ripples scenes` does not list {stem}:\n{}", o.stdout);
+        // …and each listed name can be checked by name, from any folder.
+        ripples(&["check", stem]).assert_success();
+    }
+    assert_eq!(listed.len(), scene_files().len(), "`ripples scenes` lists something not in scenes/:\n{}", o.stdout);
+}
+
+// ---------------------------------------------------------------------------
+// Runs
+// ---------------------------------------------------------------------------
+
+fn run_into(out: &Path, scene: &str, extra: &[&str]) -> Outcome {
+    let mut args = vec!["run", scene, "--out", s(out)];
+    args.extend(extra);
+    ripples(&args)
+}
+
+#[test]
+fn run_writes_scene_observables_and_final_csv() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("nested").join("out");
+    let o = run_into(&out, "ripple-evolution", QUICK);
+    o.assert_success().digest();
+    let read = |f: &str| std::fs::read_to_string(out.join(f)).unwrap_or_else(|e| panic!("{f}: {e}\n{}", o.describe()));
+
+    let scene = read("scene.yaml");
+    assert!(scene.contains("name: ripple-evolution"), "scene.yaml:\n{scene}");
+    assert!(scene.contains("steps: 20"), "scene.yaml should hold the resolved overrides:\n{scene}");
+    // The resolved scene is itself a valid scene.
+    ripples(&["check", s(&out.join("scene.yaml"))]).assert_success();
+
+    let obs = read("observables.csv");
+    assert!(obs.lines().next().unwrap_or_default().starts_with("step,"), "observables.csv:\n{obs}");
+    assert!(obs.lines().count() >= 2, "observables.csv has no rows:\n{obs}");
+
+    let fin = read("final.csv");
+    let mut lines = fin.lines();
+    assert_eq!(lines.next(), Some("site,height,flowing"));
+    assert_eq!(lines.count(), 128, "one row per site");
+
+    let left: Vec<_> = std::fs::read_dir(out.parent().unwrap()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, ["out"], "no temp folder may be left next to --out");
+}
+
+#[test]
+fn set_seed_changes_the_digest_and_is_recorded() {
+    let root = tempfile::tempdir().unwrap();
+    let (a, b, c) = (root.path().join("a"), root.path().join("b"), root.path().join("c"));
+    let default = run_into(&a, "ripple-evolution", QUICK).assert_success().digest();
+    let again = run_into(&b, "ripple-evolution", QUICK).assert_success().digest();
+    assert_eq!(default, again, "the same scene must give the same digest");
+    let mut seven = QUICK.to_vec();
+    seven.extend(["--set", "seed=7"]);
+    let seeded = run_into(&c, "ripple-evolution", &seven).assert_success().digest();
+    assert_ne!(default, seeded, "--set seed=7 should change the digest");
+    let scene = std::fs::read_to_string(c.join("scene.yaml")).unwrap();
+    assert!(scene.contains("seed: 7"), "scene.yaml should record the override:\n{scene}");
+}
+
+/// Every file of a run folder, by name.
+fn folder(dir: &Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            (e.file_name().to_string_lossy().into_owned(), std::fs::read(e.path()).unwrap())
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn thread_count_does_not_change_the_results() {
+    // 3000 sites are three random-number chunks (rng::CHUNK = 1024).
+    let rows: &[(&str, &[&str])] = &[("ripple-evolution", &[]), ("collision-merge", &["--set", "update.order=random"])];
+    let root = tempfile::tempdir().unwrap();
+    for (scene, extra) in rows {
+        let mut args = vec!["--set", "steps=300", "--set", "lattice.sites=3000"];
+        args.extend(*extra);
+        let runs: Vec<(PathBuf, Outcome)> = std::thread::scope(|sc| {
+            let handles: Vec<_> = ["1", "2"]
+                .iter()
+                .map(|t| {
+                    let out = root.path().join(format!("{scene}-{}-t{t}", extra.len()));
+                    let mut a = args.clone();
+                    a.extend(["--threads", t]);
+                    sc.spawn(move || {
+                        let o = run_into(&out, scene, &a);
+                        (out, o)
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        let (d1, d2) = (runs[0].1.assert_success().digest(), runs[1].1.assert_success().digest());
+        assert_eq!(d1, d2, "{scene} {extra:?}: --threads 1 and --threads 2 give different digests");
+        let (f1, f2) = (folder(&runs[0].0), folder(&runs[1].0));
+        for name in ["scene.yaml", "observables.csv", "final.csv"] {
+            assert!(f1.iter().any(|(n, _)| n == name), "{scene}: no {name}");
+        }
+        let names = |f: &[(String, Vec<u8>)]| f.iter().map(|(n, _)| n.clone()).collect::<Vec<_>>();
+        assert_eq!(names(&f1), names(&f2), "{scene}: different files written");
+        for ((name, a), (_, b)) in f1.iter().zip(&f2) {
+            assert!(a == b, "{scene} {extra:?}: {name} differs between --threads 1 and --threads 2");
+        }
+    }
+}
