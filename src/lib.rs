@@ -17,6 +17,7 @@ pub mod observe;
 pub mod report;
 pub mod rng;
 pub mod scene;
+pub mod stats;
 pub mod update;
 
 /// The crate version, recorded in every resolved scene.

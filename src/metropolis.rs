@@ -29,3 +29,49 @@ impl Accept {
         Accept { p: libm::exp(-x), q: -libm::expm1(-x) }
     }
 }
+
+/// [`Accept::of`] for a fixed `β/R`, tabulated for small `k`. Every entry is
+/// computed by `Accept::of` itself, so the table changes the speed of the
+/// kernel, never its values; larger `k` fall back to the direct formula.
+#[derive(Clone, Debug)]
+pub struct AcceptTable {
+    beta_over_r: f64,
+    table: std::sync::Arc<[Accept]>,
+}
+
+impl AcceptTable {
+    /// Entries for `k < LEN` (128 KiB): enough for height differences of
+    /// about `LEN / 2R` grains.
+    pub const LEN: usize = 8192;
+
+    pub fn new(beta_over_r: f64) -> AcceptTable {
+        let table = (0..Self::LEN as i64).map(|k| Accept::of(k, beta_over_r)).collect();
+        AcceptTable { beta_over_r, table }
+    }
+
+    #[inline]
+    pub fn get(&self, k: i64) -> Accept {
+        if k <= 0 {
+            Accept::CERTAIN
+        } else if (k as u64) < Self::LEN as u64 {
+            self.table[k as usize]
+        } else {
+            Accept::of(k, self.beta_over_r)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_table_is_the_formula() {
+        for b in [0.0, 1e-300, 0.03125, 1.0, 7.5, 1e300] {
+            let t = AcceptTable::new(b);
+            for k in (-5..20_000).chain([i64::MAX / 4, i64::MIN]) {
+                assert_eq!(t.get(k), Accept::of(k, b), "k {k} b {b}");
+            }
+        }
+    }
+}

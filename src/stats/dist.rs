@@ -2,8 +2,11 @@
 //! regularized incomplete beta and gamma functions they rest on.
 //!
 //! Every transcendental is `libm`, so values are the same on every platform.
-//! Accuracy is close to double precision (relative error around 1e-13 or
-//! better in the ranges used for confidence intervals and p-values). The
+//! Accuracy, checked against 40-digit references in the tests: relative
+//! error around 1e-13 for moderate parameters, degrading to about 1e-10 for
+//! Student-t with 10^5 – 10^7 degrees of freedom (the continued fraction
+//! cancels there; above 10^7 an expansion around the normal takes over),
+//! which is far below any statistical resolution. The
 //! functions are total on their documented domain; outside it they return
 //! NaN, which the callers in `stats` never let escape (they validate first).
 
@@ -23,8 +26,29 @@ pub fn ln_gamma(x: f64) -> f64 {
     libm::lgamma(x)
 }
 
+/// `ln Γ(x) - [(x - 1/2) ln x - x + ln √(2π)]` for `x >= 20`, by its
+/// asymptotic series (truncation error below 1e-17 there).
+fn stirling_remainder(x: f64) -> f64 {
+    let r = 1.0 / x;
+    let r2 = r * r;
+    r * (1.0 / 12.0 - r2 * (1.0 / 360.0 - r2 * (1.0 / 1260.0 - r2 * (1.0 / 1680.0 - r2 / 1188.0))))
+}
+
+/// `ln B(a, b)`. When the larger argument is at least 20, the difference
+/// `ln Γ(big) - ln Γ(big + small)` is formed from Stirling's series rather
+/// than by subtracting two large `ln Γ` values, which would lose about
+/// `log10(big ln big)` digits (9 at `big = 5·10^6`, as in a Student-t with
+/// `10^7` degrees of freedom).
 fn ln_beta(a: f64, b: f64) -> f64 {
-    ln_gamma(a) + ln_gamma(b) - ln_gamma(a + b)
+    let (big, small) = if a >= b { (a, b) } else { (b, a) };
+    if big < 20.0 {
+        return ln_gamma(a) + ln_gamma(b) - ln_gamma(a + b);
+    }
+    let sum = big + small;
+    let diff = -(big - 0.5) * libm::log1p(small / big) - small * libm::log(sum)
+        + small
+        + (stirling_remainder(big) - stirling_remainder(sum));
+    ln_gamma(small) + diff
 }
 
 /// The regularized incomplete beta function `I_x(a, b)` for `a, b > 0` and
@@ -45,21 +69,21 @@ pub(crate) fn beta_inc_xy(a: f64, b: f64, x: f64, y: f64) -> f64 {
     if y <= 0.0 {
         return 1.0;
     }
-    let front = libm::exp(a * libm::log(x) + b * libm::log(y) - ln_beta(a, b));
-    if x < (a + 1.0) / (a + b + 2.0) {
-        front * beta_cf(a, b, x) / a
-    } else {
-        1.0 - front * beta_cf(b, a, y) / b
-    }
+    // ln x from y when x is near 1 (and vice versa): the small one is accurate.
+    let ln_x = if x > 0.5 { libm::log1p(-y) } else { libm::log(x) };
+    let ln_y = if y > 0.5 { libm::log1p(-x) } else { libm::log(y) };
+    let front = libm::exp(a * ln_x + b * ln_y - ln_beta(a, b));
+    if x < (a + 1.0) / (a + b + 2.0) { front * beta_cf(a, b, x, y) / a } else { 1.0 - front * beta_cf(b, a, y, x) / b }
 }
 
 /// The continued fraction of `I_x(a, b)` (modified Lentz; Numerical Recipes
-/// `betacf`). Converges in O(√max(a, b)) terms where it is used.
-fn beta_cf(a: f64, b: f64, x: f64) -> f64 {
+/// `betacf`), `y = 1 - x`. Converges in O(√max(a, b)) terms where it is used.
+fn beta_cf(a: f64, b: f64, x: f64, y: f64) -> f64 {
     let max_iter = 1000 + (10.0 * libm::sqrt(a.max(b))) as usize;
     let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
     let mut c = 1.0;
-    let mut d = 1.0 - qab * x / qap;
+    // 1 - (a+b) x / (a+1); for x near 1 this cancels, so use y instead.
+    let mut d = if x > 0.5 { (1.0 - b + qab * y) / qap } else { 1.0 - qab * x / qap };
     if d.abs() < TINY {
         d = TINY;
     }
@@ -101,7 +125,7 @@ fn beta_cf(a: f64, b: f64, x: f64) -> f64 {
 /// The regularized incomplete gamma functions `(P(a, x), Q(a, x))` for
 /// `a > 0`, `x >= 0` (series below `a + 1`, continued fraction above).
 pub fn gamma_inc(a: f64, x: f64) -> (f64, f64) {
-    if !(a > 0.0) || !(x >= 0.0) {
+    if a.is_nan() || x.is_nan() || a <= 0.0 || x < 0.0 {
         return (f64::NAN, f64::NAN);
     }
     if x == 0.0 {
@@ -164,6 +188,7 @@ pub fn normal_cdf(x: f64) -> f64 {
 /// Acklam's rational approximation, polished by two Halley steps on the
 /// `libm` CDF; computed in the lower half and mirrored (`1 - p` is exact for
 /// `p >= 1/2`).
+#[allow(clippy::excessive_precision)] // Acklam's coefficients as published
 pub fn normal_quantile(p: f64) -> f64 {
     if p.is_nan() || !(0.0..=1.0).contains(&p) {
         return f64::NAN;
@@ -182,8 +207,13 @@ pub fn normal_quantile(p: f64) -> f64 {
         -3.066479806614716e+01,
         2.506628277459239e+00,
     ];
-    const B: [f64; 5] =
-        [-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02, 6.680131188771972e+01, -1.328068155288572e+01];
+    const B: [f64; 5] = [
+        -5.447609879822406e+01,
+        1.615858368580409e+02,
+        -1.556989798598866e+02,
+        6.680131188771972e+01,
+        -1.328068155288572e+01,
+    ];
     const C: [f64; 6] = [
         -7.784894002430293e-03,
         -3.223964580411365e-01,
@@ -220,7 +250,7 @@ pub fn normal_critical(level: f64) -> f64 {
 /// The Student-t CDF `P(T <= t)` with `df > 0` degrees of freedom (`df` may
 /// be fractional, as in Welch's test).
 pub fn student_t_cdf(t: f64, df: f64) -> f64 {
-    if t.is_nan() || !(df > 0.0) {
+    if t.is_nan() || df.is_nan() || df <= 0.0 {
         return f64::NAN;
     }
     let tail = 0.5 * student_t_two_sided(t, df); // P(T > |t|)
@@ -230,7 +260,7 @@ pub fn student_t_cdf(t: f64, df: f64) -> f64 {
 /// The two-sided tail probability `P(|T| >= |t|)` of a Student-t variable
 /// with `df > 0` degrees of freedom: the p-value of a two-sided t test.
 pub fn student_t_two_sided(t: f64, df: f64) -> f64 {
-    if t.is_nan() || !(df > 0.0) {
+    if t.is_nan() || df.is_nan() || df <= 0.0 {
         return f64::NAN;
     }
     if t.is_infinite() {
@@ -248,7 +278,7 @@ pub fn student_t_two_sided(t: f64, df: f64) -> f64 {
 
 /// The Student-t quantile: `t` with `P(T <= t) = q`, `q` in (0, 1), `df > 0`.
 pub fn student_t_quantile(q: f64, df: f64) -> f64 {
-    if q.is_nan() || !(0.0..=1.0).contains(&q) || !(df > 0.0) {
+    if !(0.0..=1.0).contains(&q) || df.is_nan() || df <= 0.0 {
         return f64::NAN;
     }
     if q == 0.5 {
@@ -261,7 +291,7 @@ pub fn student_t_quantile(q: f64, df: f64) -> f64 {
 /// The two-sided critical value `t` with `P(|T| > t) = 1 - level`, `level`
 /// in (0, 1), for `df > 0` degrees of freedom.
 pub fn student_t_critical(level: f64, df: f64) -> f64 {
-    if !(level > 0.0 && level < 1.0) || !(df > 0.0) {
+    if !(level > 0.0 && level < 1.0) || df.is_nan() || df <= 0.0 {
         return f64::NAN;
     }
     t_two_sided_inverse(1.0 - level, df)
@@ -338,6 +368,7 @@ pub(crate) fn beta_inc_inverse(a: f64, b: f64, q: f64) -> f64 {
 }
 
 #[cfg(test)]
+#[allow(clippy::excessive_precision)] // reference values as computed
 mod tests {
     use super::*;
 
@@ -378,14 +409,42 @@ mod tests {
         close(student_t_critical(0.95, 10.0), 2.2281388519862735, 1e-12);
         close(student_t_critical(0.95, 30.0), 2.0422724563012373, 1e-12);
         close(student_t_critical(0.99, 1.0), 63.65674116287399, 1e-12);
-        // Large df tends to the normal, continuously across the switch.
-        close(student_t_critical(0.95, 1e9), 1.959963984540054, 1e-9);
-        close(student_t_critical(0.95, 0.999e7), student_t_critical(0.95, 1.001e7), 1e-12);
-        close(student_t_two_sided(2.0, 0.999e7), student_t_two_sided(2.0, 1.001e7), 1e-9);
+        // Reference values (40-digit arithmetic), across the switch to the
+        // expansion at 10^7 degrees of freedom and at fractional df.
+        for &(df, crit, p2) in &[
+            (10.0, 2.2281388519862747, 0.07338803477074037),
+            (1e3, 1.962339080826408485, 0.045770346493251640),
+            (1e5, 1.9599877075346096, 0.045502963457506463),
+            (0.999e7, 1.9599642220046701, 0.045500290918865462),
+            (1.001e7, 1.9599642215302153, 0.045500290864874436),
+            (1e9, 1.9599639869123255, 0.045500264166313247),
+        ] {
+            close(student_t_critical(0.95, df), crit, 1e-10);
+            close(student_t_two_sided(2.0, df), p2, 1e-9);
+        }
+        close(student_t_critical(0.95, 0.5), 164.55767348048853, 1e-12);
+        close(student_t_critical(0.95, 3.7), 2.8675207071911895, 1e-13);
+        close(student_t_critical(0.95, 1e4), 1.9602012398906263, 1e-12);
         // Round trip at fractional df.
         let t = student_t_quantile(0.9, 7.3);
         close(student_t_cdf(t, 7.3), 0.9, 1e-13);
         assert!(student_t_quantile(0.9, 0.0).is_nan());
+    }
+
+    #[test]
+    fn ln_beta_paths_agree() {
+        // Where ln Γ is small both paths are accurate; they must agree.
+        for &(a, b) in &[(20.0, 0.5), (30.0, 2.5), (25.0, 25.0), (0.7, 40.0), (100.0, 3.0)] {
+            let direct = ln_gamma(a) + ln_gamma(b) - ln_gamma(a + b);
+            assert!((ln_beta(a, b) - direct).abs() < 2e-13, "{a} {b}: {} vs {direct}", ln_beta(a, b));
+        }
+        // B(a, 1) = 1/a exactly, for any size.
+        for &a in &[20.0, 1e3, 5e6, 1e12] {
+            close(ln_beta(a, 1.0), -libm::log(a), 1e-14);
+        }
+        // B(a, 1/2) ≈ √(π/a) (1 + 1/(8a)) for large a.
+        let a = 5e6;
+        close(ln_beta(a, 0.5), 0.5 * libm::log(PI / a) + 1.0 / (8.0 * a), 1e-14);
     }
 
     #[test]
@@ -403,6 +462,7 @@ mod tests {
         }
         close(chi_squared_sf(3.841458820694124, 1.0), 0.05, 1e-12);
         close(chi_squared_sf(18.307038053275146, 10.0), 0.05, 1e-12);
+        close(chi_squared_sf(12.5, 7.0), 0.08526927515826928, 1e-13);
         assert_eq!(chi_squared_sf(0.0, 3.0), 1.0);
         let (p, q) = gamma_inc(3.0, 2.0);
         close(p + q, 1.0, 1e-15);

@@ -32,7 +32,7 @@ pub fn mean_ci(xs: &[f64], level: f64) -> Outcome<Estimate> {
     let n = xs.len() as f64;
     let m = mean_unchecked(xs);
     let se = (variance_unchecked(xs, m) / n).sqrt();
-    Ok(Estimate::symmetric(m, dist::student_t_critical(level, n - 1.0) * se, level))
+    Estimate::symmetric(m, dist::student_t_critical(level, n - 1.0) * se, level)
 }
 
 /// The smallest number of resamples accepted at `level`: each tail of the
@@ -113,7 +113,7 @@ pub(crate) fn check_failures(resamples: usize, failed: usize, what: &str) -> Out
 
 #[cfg(test)]
 mod tests {
-    use super::super::testutil::{assert_undetermined, gen, normals};
+    use super::super::testutil::{assert_undetermined, normals, seeded};
     use super::super::{mean, quantile};
     use super::*;
 
@@ -136,7 +136,7 @@ mod tests {
 
     #[test]
     fn mean_ci_covers_truth_over_200_datasets() {
-        let mut g = gen(11);
+        let mut g = seeded(11);
         let mut covered = 0;
         let mut width = 0.0;
         for _ in 0..200 {
@@ -161,11 +161,12 @@ mod tests {
         assert_undetermined(mean_ci(&[f64::NAN, f64::NAN], 0.95), "non-finite");
         assert_undetermined(mean_ci(&[1.0, 2.0], 1.0), "level");
         assert_undetermined(mean_ci(&[1.0, 2.0], f64::NAN), "level");
+        assert_undetermined(mean_ci(&[1.7e308, 1.7e308, 1.0], 0.95), "overflow");
     }
 
     #[test]
     fn bootstrap_median_and_mean() {
-        let mut g = gen(12);
+        let mut g = seeded(12);
         let xs = normals(&mut g, 200, 5.0, 1.0);
         let e = bootstrap_ci(&xs, median, 1000, 0.95, 3).unwrap();
         assert_eq!(e.value, median(&xs));
@@ -200,7 +201,7 @@ mod tests {
         assert_undetermined(bootstrap_ci(&[2.0, f64::NAN], m, 100, 0.95, 0), "non-finite");
         assert_undetermined(bootstrap_ci(&[1.0, 2.0, 3.0], m, 39, 0.95, 0), "too few");
         assert_undetermined(bootstrap_ci(&[1.0, 2.0, 3.0], |_| f64::NAN, 100, 0.95, 0), "full sample");
-        // Undefined on every resample that repeats one value: 1/4 of them for n = 2.
+        // Undefined on every resample that repeats one value: half of them for n = 2.
         let spread = |s: &[f64]| if s[0] == s[1] { f64::NAN } else { 1.0 };
         assert_undetermined(bootstrap_ci(&[1.0, 2.0], spread, 400, 0.95, 0), "not finite");
     }

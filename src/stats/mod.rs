@@ -11,8 +11,9 @@
 //! Degenerate data (empty input, too few points, a constant series, a
 //! non-finite value, a singular fit, a fit that does not converge inside its
 //! search range) is reported as [`Undetermined`] with a human-readable
-//! reason: no function of this module returns a NaN estimate or panics on
-//! data. Observables that a replica could not determine are represented by
+//! reason: no estimator of this module returns a NaN or panics on data
+//! (the raw distribution functions of [`dist`] return NaN outside their
+//! domain; the estimators validate before calling them). Observables that a replica could not determine are represented by
 //! `None` or NaN by the caller and removed with [`present`], [`finite`] or
 //! [`finite_pairs`] before the call; the estimators themselves reject
 //! non-finite values instead of silently dropping them.
@@ -39,16 +40,16 @@ mod resample;
 mod saturation;
 
 pub use compare::{PairedComparison, WelchComparison, paired_difference, variance_reduction, welch};
-pub use counts::{GeometricFit, GoodnessOfFit, Histogram, geometric_goodness_of_fit, geometric_length, histogram, wilson};
+pub use counts::{
+    GeometricFit, GoodnessOfFit, Histogram, geometric_goodness_of_fit, geometric_length, histogram, wilson,
+};
 pub use interval::{MAX_FAILED_FRACTION, bootstrap_ci, mean_ci, min_resamples};
 pub use rank::{ranks, spearman, spearman_rho};
 pub use regression::{
     CoarseningComparison, CoarseningLaw, LinearFit, LogFit, PowerLawFit, compare_coarsening, linear_fit, log_fit,
     power_law_fit,
 };
-pub use saturation::{
-    Offset, SaturationCi, SaturationFit, SaturationOptions, saturation_fit, saturation_fit_ensemble,
-};
+pub use saturation::{Offset, SaturationCi, SaturationFit, SaturationOptions, saturation_fit, saturation_fit_ensemble};
 
 /// The conventional confidence level, 95 %.
 pub const DEFAULT_LEVEL: f64 = 0.95;
@@ -87,10 +88,16 @@ impl Estimate {
         !self.contains(0.0)
     }
 
-    /// The symmetric interval `value ± half`, used by the t- and z-based
-    /// estimators.
-    pub(crate) fn symmetric(value: f64, half: f64, level: f64) -> Estimate {
-        Estimate { value, lo: value - half, hi: value + half, level }
+    /// The symmetric interval `value ± half`, used by the t-based
+    /// estimators; Undetermined if the arithmetic overflowed.
+    pub(crate) fn symmetric(value: f64, half: f64, level: f64) -> Outcome<Estimate> {
+        let e = Estimate { value, lo: value - half, hi: value + half, level };
+        if !(e.value.is_finite() && e.lo.is_finite() && e.hi.is_finite()) {
+            return Err(Undetermined::new(format!(
+                "arithmetic overflow (estimate {value}, half width {half}): the values are too large in magnitude"
+            )));
+        }
+        Ok(e)
     }
 
     /// The image of this estimate under a monotone map `f` (increasing or
@@ -269,7 +276,7 @@ pub(crate) mod testutil {
     use rand_pcg::Pcg64Mcg;
 
     /// A test generator.
-    pub fn gen(seed: u64) -> Pcg64Mcg {
+    pub fn seeded(seed: u64) -> Pcg64Mcg {
         crate::rng::stream(seed, 0, 0, crate::rng::Lane::Initial)
     }
 

@@ -9,7 +9,7 @@ mod sequential;
 mod synchronous;
 
 use crate::binomial;
-use crate::metropolis::Accept;
+use crate::metropolis::{Accept, AcceptTable};
 use crate::rng::{substream, unit, unit_open0};
 use crate::update::{Effects, Order, Sampler};
 use rand::Rng;
@@ -27,6 +27,21 @@ pub struct BfsParams {
     pub shift: i64,
     pub beta_erosion: f64,
     pub beta_deposition: f64,
+    /// A planted defect, for calibrating the acceptance suite only.
+    pub defect: Defect,
+}
+
+/// Deliberate errors the acceptance suite must detect (its calibration
+/// plants them; no scene can select them). Defects that are scene changes
+/// (a flipped `S`, swapped `β`s, transport off) need no kernel support.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Defect {
+    #[default]
+    None,
+    /// `ΔE` without its `+½`: `k_er = 2Σ − 2R·h`, `k_dep = 2R·h − 2Σ`.
+    DropHalf,
+    /// `P_dep` frozen at its flat-bed value `exp(−β_d)` (`k_dep = R`).
+    FrozenDeposition,
 }
 
 /// Where each site's window lies, reduced modulo `N` once per scene.
@@ -112,13 +127,20 @@ impl Slider {
     }
 }
 
-/// The per-site rule, shared by every update order.
-#[derive(Clone, Copy, Debug)]
+/// The per-site rule, shared by every update order. The energy numerators
+/// are `k_dep = dep_h·h − dep_s·Σ + dep_c` and `k_er = er_s·Σ − er_h·h + er_c`;
+/// the coefficients are `(2R, 2, R)` for the model and differ only for a
+/// planted [`Defect`], so a defect costs no branch.
+#[derive(Clone, Debug)]
 pub struct Rule {
-    r: i64,
-    two_r: i64,
-    bd_over_r: f64,
-    be_over_r: f64,
+    dep_h: i64,
+    dep_s: i64,
+    dep_c: i64,
+    er_h: i64,
+    er_s: i64,
+    er_c: i64,
+    dep: AcceptTable,
+    ero: AcceptTable,
     /// Change of `k_dep` per grain the site itself deposits: `2R − 2·self_count`.
     dep_step: i64,
     /// Change of the window sum per grain the site gains or loses.
@@ -128,35 +150,42 @@ pub struct Rule {
 impl Rule {
     pub fn new(p: &BfsParams, geo: &Geometry) -> Rule {
         let r = p.window as i64;
+        let half = if p.defect == Defect::DropHalf { 0 } else { r };
+        let (dep_h, dep_s) = if p.defect == Defect::FrozenDeposition { (0, 0) } else { (2 * r, 2) };
+        let dep_c = if p.defect == Defect::FrozenDeposition { r } else { half };
         Rule {
-            r,
-            two_r: 2 * r,
-            bd_over_r: p.beta_deposition / p.window as f64,
-            be_over_r: p.beta_erosion / p.window as f64,
-            dep_step: 2 * r - 2 * geo.self_count as i64,
+            dep_h,
+            dep_s,
+            dep_c,
+            er_h: 2 * r,
+            er_s: 2,
+            er_c: half,
+            dep: AcceptTable::new(p.beta_deposition / p.window as f64),
+            ero: AcceptTable::new(p.beta_erosion / p.window as f64),
+            dep_step: dep_h - dep_s * geo.self_count as i64,
             self_count: geo.self_count,
         }
     }
 
     #[inline]
     pub fn k_dep(&self, h: u64, sum: u64) -> i64 {
-        self.two_r * h as i64 - 2 * sum as i64 + self.r
+        self.dep_h * h as i64 - self.dep_s * sum as i64 + self.dep_c
     }
 
     #[inline]
     pub fn k_er(&self, h: u64, sum: u64) -> i64 {
-        2 * sum as i64 - self.two_r * h as i64 + self.r
+        self.er_s * sum as i64 - self.er_h * h as i64 + self.er_c
     }
 
     #[inline]
     pub fn p_dep(&self, h: u64, sum: u64) -> Accept {
-        Accept::of(self.k_dep(h, sum), self.bd_over_r)
+        self.dep.get(self.k_dep(h, sum))
     }
 
     /// Whether a site of height `h > 0` erodes one grain, from its draw.
     #[inline]
     pub fn erodes(&self, h: u64, sum: u64, draw: u64) -> bool {
-        h > 0 && unit(draw) < Accept::of(self.k_er(h, sum), self.be_over_r).p
+        h > 0 && unit(draw) < self.ero.get(self.k_er(h, sum)).p
     }
 }
 
@@ -193,20 +222,20 @@ fn per_grain(rule: &Rule, n: u64, k0: i64, draw: u64) -> u64 {
     }
     if rule.dep_step == 0 {
         // The probability cannot change: this is exactly a binomial.
-        return binomial::sample(n, Accept::of(k0, rule.bd_over_r), draw);
+        return binomial::sample(n, rule.dep.get(k0), draw);
     }
-    let b = rule.bd_over_r;
+    let b = &rule.dep;
     let step = rule.dep_step;
     let mut g = substream(draw);
     let (mut left, mut d, mut k) = (n, 0u64, k0);
     while left > 0 {
-        let a = Accept::of(k, b);
+        let a = b.get(k);
         if a.p == 1.0 {
             // Largest run j ≤ left with p(k + (j−1)·step) == 1; p falls in k.
             let (mut lo, mut hi) = (1u64, left);
             while lo < hi {
                 let mid = lo + (hi - lo).div_ceil(2);
-                if Accept::of(k + (mid - 1) as i64 * step, b).p == 1.0 { lo = mid } else { hi = mid - 1 }
+                if b.get(k + (mid - 1) as i64 * step).p == 1.0 { lo = mid } else { hi = mid - 1 }
             }
             d += lo;
             left -= lo;
@@ -237,7 +266,7 @@ pub fn acceptances(p: &BfsParams, h: &[u64]) -> Vec<(Accept, Accept)> {
     let mut w = Slider::at(&geo, h, 0, total);
     (0..h.len())
         .map(|i| {
-            let a = (rule.p_dep(h[i], w.sum), Accept::of(rule.k_er(h[i], w.sum), rule.be_over_r));
+            let a = (rule.p_dep(h[i], w.sum), rule.ero.get(rule.k_er(h[i], w.sum)));
             w.forward(h);
             a
         })
@@ -245,7 +274,7 @@ pub fn acceptances(p: &BfsParams, h: &[u64]) -> Vec<(Accept, Accept)> {
 }
 
 /// Everything a BFS stepper needs, resolved once per scene.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct Kernel {
     pub seed: u64,
     pub geo: Geometry,
@@ -328,7 +357,7 @@ mod tests {
     /// deposits (k ≤ 0) into the exponential tail.
     #[test]
     fn per_grain_sampler_matches_the_literal_grain_loop() {
-        let p = BfsParams { window: 4, shift: 1, beta_erosion: 1.0, beta_deposition: 0.7 };
+        let p = BfsParams { window: 4, shift: 1, beta_erosion: 1.0, beta_deposition: 0.7, defect: Default::default() };
         let geo = Geometry::new(50, 4, 1);
         let rule = Rule::new(&p, &geo);
         let (n, h, sum) = (40u64, 3u64, 20u64); // k0 = 24 − 40 + 4 = −12
@@ -360,7 +389,7 @@ mod tests {
 
     #[test]
     fn energy_changes_are_the_papers_formulas_times_r() {
-        let p = BfsParams { window: 4, shift: 0, beta_erosion: 1.0, beta_deposition: 1.0 };
+        let p = BfsParams { window: 4, shift: 0, beta_erosion: 1.0, beta_deposition: 1.0, defect: Default::default() };
         let geo = Geometry::new(10, 4, 0);
         let rule = Rule::new(&p, &geo);
         // h_i = 3, Σ = 10 (h_m = 2.5): ΔE_er = 2(2.5 − 3 + 0.5) = 0, ΔE_dep = 2(3 − 2.5 + 0.5) = 2.

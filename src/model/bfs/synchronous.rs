@@ -24,7 +24,8 @@ pub struct Synchronous<D> {
 
 impl<D: Deposit> Synchronous<D> {
     pub fn new(k: Kernel, pool: Arc<rayon::ThreadPool>) -> Self {
-        Synchronous { k, pool, scratch: vec![0; k.geo.sites], _d: PhantomData }
+        let scratch = vec![0; k.geo.sites];
+        Synchronous { k, pool, scratch, _d: PhantomData }
     }
 }
 
