@@ -71,7 +71,13 @@ fn kernel(c: &Case, order: Order, sampler: Sampler) -> KernelSpec {
     KernelSpec {
         seed: 77,
         sites: c.sites,
-        model: ModelParams::Bfs(BfsParams { window: c.window, shift: c.shift, beta_erosion: c.beta_e, beta_deposition: c.beta_d }),
+        model: ModelParams::Bfs(BfsParams {
+            window: c.window,
+            shift: c.shift,
+            beta_erosion: c.beta_e,
+            beta_deposition: c.beta_d,
+            defect: Default::default(),
+        }),
         order,
         sampler,
         effects: Effects::ALL,
@@ -198,4 +204,33 @@ fn binomial_with_1e12_trials_has_the_right_mean_and_variance() {
         println!("p = {p}: mean {mean} (theory {mu}, z {z_mean:.2}), variance {var} (theory {sigma2}, z {z_var:.2})");
         assert!(z_mean.abs() < 4.0 && z_var.abs() < 4.0, "p = {p}: z_mean {z_mean}, z_var {z_var}");
     }
+}
+
+/// Fits on degenerate series — constant, two points, all undetermined —
+/// return "undetermined" with a reason, never NaN or a panic.
+#[test]
+fn fits_on_degenerate_series_are_undetermined_with_a_reason() {
+    use ripples::stats::{self, SaturationOptions};
+    let t: Vec<f64> = (1..=20).map(f64::from).collect();
+    let constant = vec![7.0; 20];
+    let nan = vec![f64::NAN; 20];
+    let series: [(&str, &[f64], &[f64]); 3] =
+        [("constant", &t, &constant), ("two points", &t[..2], &constant[..2]), ("all undetermined", &t, &nan)];
+    for (what, x, y) in series {
+        let reasons = [
+            stats::linear_fit(x, y, 0.95).map(|_| ()),
+            stats::power_law_fit(x, y, 0.95).map(|_| ()),
+            stats::log_fit(x, y, 0.95).map(|_| ()),
+            stats::saturation_fit(x, y, &SaturationOptions::default()).map(|_| ()),
+            stats::spearman(x, y, 0.95, 200, 1).map(|_| ()),
+            stats::mean_ci(y, 0.95).map(|_| ()),
+        ];
+        for (i, r) in reasons.into_iter().enumerate() {
+            match r {
+                Err(u) => assert!(!u.reason.is_empty(), "{what}: fit {i} has an empty reason"),
+                Ok(()) => panic!("{what}: fit {i} claims a result on degenerate data"),
+            }
+        }
+    }
+    assert!(stats::geometric_length(&[], 0.95).is_err());
 }
