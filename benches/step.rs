@@ -16,7 +16,13 @@ fn kernel(order: Order, sampler: Sampler) -> KernelSpec {
     KernelSpec {
         seed: 1,
         sites: SITES,
-        model: ModelParams::Bfs(BfsParams { window: 32, shift: 8, beta_erosion: 1.0, beta_deposition: 1.0 }),
+        model: ModelParams::Bfs(BfsParams {
+            window: 32,
+            shift: 8,
+            beta_erosion: 1.0,
+            beta_deposition: 1.0,
+            defect: Default::default(),
+        }),
         order,
         sampler,
         effects: Effects::ALL,
@@ -31,6 +37,7 @@ fn developed() -> ripples::lattice::State {
         steps: 1500,
         profile: Profile::Flat { height: 20, noise: 2 },
         flowing: 0,
+        tracers: None,
     };
     ripples::engine::run(&spec, 0).expect("thread pool")
 }

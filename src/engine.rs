@@ -5,6 +5,7 @@
 use crate::init::{self, Profile};
 use crate::lattice::State;
 use crate::model::{self, KernelSpec, Stepper};
+use crate::tracers::{TracerSpec, Tracers};
 use std::sync::Arc;
 
 /// A complete, validated run description in core form.
@@ -15,6 +16,8 @@ pub struct RunSpec {
     pub profile: Profile,
     /// Flowing grains initially on every site.
     pub flowing: u64,
+    /// Passive tracers, when the scene asks for them.
+    pub tracers: Option<TracerSpec>,
 }
 
 /// Something that looks at the state on a schedule (observables, profiles,
@@ -27,11 +30,20 @@ pub trait Probe {
 
 pub struct Simulation {
     pub state: State,
+    /// Passive tracers (they do not enter the state or its digest).
+    pub tracers: Option<Tracers>,
     stepper: Box<dyn Stepper>,
+    seed: u64,
+    /// Tracer moves per step: `hop mod N` when transport is on, else 0.
+    tracer_hop: usize,
     /// The scene's last step: probes also record there.
     final_step: u64,
     /// Whether the probes still have to see the initial state.
     initial_pending: bool,
+}
+
+fn tracer_hop(k: &KernelSpec) -> usize {
+    if k.effects.transport { (k.hop % k.sites as u64) as usize } else { 0 }
 }
 
 /// A rayon pool of exactly `threads` workers (`0` means all cores).
@@ -42,9 +54,13 @@ pub fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>, rayon::ThreadPoolB
 impl Simulation {
     pub fn new(spec: &RunSpec, pool: Arc<rayon::ThreadPool>) -> Simulation {
         let k = &spec.kernel;
+        let hop = tracer_hop(k);
         Simulation {
             state: init::build(&spec.profile, spec.flowing, k.sites, k.seed),
+            tracers: spec.tracers.map(|t| Tracers::new(t, k.sites, hop, k.seed)),
             stepper: model::stepper(k, pool),
+            seed: k.seed,
+            tracer_hop: hop,
             final_step: spec.steps,
             initial_pending: true,
         }
@@ -54,7 +70,21 @@ impl Simulation {
     /// The state must have `kernel.sites` sites.
     pub fn from_state(state: State, kernel: &KernelSpec, pool: Arc<rayon::ThreadPool>) -> Simulation {
         assert_eq!(state.sites(), kernel.sites, "state and kernel disagree on the number of sites");
-        Simulation { state, stepper: model::stepper(kernel, pool), final_step: u64::MAX, initial_pending: false }
+        Simulation {
+            state,
+            tracers: None,
+            stepper: model::stepper(kernel, pool),
+            seed: kernel.seed,
+            tracer_hop: tracer_hop(kernel),
+            final_step: u64::MAX,
+            initial_pending: false,
+        }
+    }
+
+    /// Continue with tracers restored from a checkpoint.
+    pub fn with_tracers(mut self, tracers: Option<Tracers>) -> Simulation {
+        self.tracers = tracers;
+        self
     }
 
     /// Set the step at which probes take their last record.
@@ -64,6 +94,9 @@ impl Simulation {
     }
 
     pub fn step(&mut self) {
+        if let Some(t) = self.tracers.as_mut() {
+            t.step(&self.state.h, &*self.stepper, self.seed, self.state.step, self.tracer_hop);
+        }
         self.stepper.step(&mut self.state);
     }
 

@@ -8,6 +8,7 @@
 pub mod binomial;
 pub mod bundled;
 pub mod engine;
+pub mod ensemble;
 pub mod fenwick;
 pub mod init;
 pub mod lattice;
@@ -18,6 +19,7 @@ pub mod report;
 pub mod rng;
 pub mod scene;
 pub mod stats;
+pub mod tracers;
 pub mod update;
 
 /// The crate version, recorded in every resolved scene.

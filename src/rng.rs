@@ -26,6 +26,8 @@ pub enum Lane {
     Initial = 2,
     /// The visit permutation of the `random` order (chunk 0).
     Permutation = 3,
+    /// Passive tracers: two draws per tracer per step.
+    Tracer = 4,
 }
 
 /// SplitMix64's finaliser: a bijection on u64 with full avalanche.

@@ -15,6 +15,10 @@ use std::sync::Arc;
 /// (allocated at construction) and never allocate inside `step`.
 pub trait Stepper: Send {
     fn step(&mut self, state: &mut State);
+
+    /// The probability that one flowing grain at `site` deposits, for the
+    /// heights `h` (passive tracers use it; not on the kernel's hot path).
+    fn deposition_acceptance(&self, h: &[u64], site: usize) -> f64;
 }
 
 /// Model parameters in core form, one variant per model.

@@ -31,6 +31,7 @@ pub struct Checkpoint {
     pub spacetime: Vec<Vec<f64>>,
     /// Length of `profiles.csv` at the checkpoint, if it is being written.
     pub profiles_len: Option<u64>,
+    pub tracers: Option<crate::tracers::Tracers>,
 }
 
 /// Why a checkpoint cannot be used.
@@ -119,6 +120,15 @@ impl Checkpoint {
             row.iter().for_each(|x| w.u64(x.to_bits()));
         }
         w.opt(self.profiles_len);
+        w.u64(self.tracers.is_some() as u64);
+        if let Some(t) = &self.tracers {
+            w.u64(t.pos.len() as u64);
+            t.pos.iter().for_each(|&p| w.u64(p as u64));
+            for v in [&t.dist, &t.hist] {
+                w.u64(v.len() as u64);
+                v.iter().for_each(|&x| w.u64(x));
+            }
+        }
         let payload = w.0;
         let mut out = Vec::with_capacity(payload.len() + 32);
         out.extend_from_slice(MAGIC);
@@ -163,11 +173,38 @@ impl Checkpoint {
             spacetime.push(r.vec()?.into_iter().map(f64::from_bits).collect());
         }
         let profiles_len = r.opt()?;
+        let tracers = match r.u64()? {
+            0 => None,
+            1 => {
+                let pos = r
+                    .vec()?
+                    .into_iter()
+                    .map(|p| u32::try_from(p).map_err(|_| Invalid::Payload("tracer position")))
+                    .collect::<Result<Vec<_>, _>>()?;
+                let dist = r.vec()?;
+                let hist = r.vec()?;
+                if pos.len() != dist.len() || hist.is_empty() || pos.iter().any(|&p| p as usize >= h.len()) {
+                    return Err(Invalid::Payload("tracers do not fit the lattice"));
+                }
+                Some(crate::tracers::Tracers { pos, dist, hist })
+            }
+            _ => return Err(Invalid::Payload("bad tracer tag")),
+        };
         if !r.0.is_empty() {
             return Err(Invalid::Payload("trailing bytes"));
         }
         let state = State { step, h, n };
-        Ok(Checkpoint { version, scene_yaml, scene_dir, checkpoint_every, state, observables, spacetime, profiles_len })
+        Ok(Checkpoint {
+            version,
+            scene_yaml,
+            scene_dir,
+            checkpoint_every,
+            state,
+            observables,
+            spacetime,
+            profiles_len,
+            tracers,
+        })
     }
 
     /// Write atomically into `dir`: temporary file, fsync, rename, fsync of
@@ -201,6 +238,7 @@ mod tests {
             observables: "step,h_max\n0,2\n".into(),
             spacetime: vec![vec![1.5, 2.0], vec![0.25, 3.0]],
             profiles_len: None,
+            tracers: Some(crate::tracers::Tracers { pos: vec![0, 2], dist: vec![1, 4], hist: vec![0, 3, 1] }),
         }
     }
 

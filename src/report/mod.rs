@@ -3,6 +3,7 @@
 
 pub mod checkpoint;
 mod outdir;
+pub mod plot;
 mod probes;
 pub mod spacetime;
 
@@ -140,7 +141,10 @@ pub fn resume(out: &Path, threads: usize, progress: &mut dyn FnMut(u64), stop: &
         dir: ck.scene_dir.as_ref().map(PathBuf::from),
     };
     let scene = crate::scene::load(&src, &[])?;
-    if ck.state.sites() != scene.run.kernel.sites || ck.state.step > scene.run.steps {
+    if ck.state.sites() != scene.run.kernel.sites
+        || ck.state.step > scene.run.steps
+        || ck.tracers.is_some() != scene.run.tracers.is_some()
+    {
         return Err(Error::Checkpoint { path, reason: "its state does not fit its scene".into() });
     }
     let pool = engine::pool(threads).map_err(|source| Error::Threads { threads, source })?;
@@ -159,7 +163,9 @@ pub fn resume(out: &Path, threads: usize, progress: &mut dyn FnMut(u64), stop: &
         scene_dir: ck.scene_dir,
         checkpoint_every: ck.checkpoint_every,
         steps: scene.run.steps,
-        sim: Simulation::from_state(ck.state, &scene.run.kernel, pool).with_final_step(scene.run.steps),
+        sim: Simulation::from_state(ck.state, &scene.run.kernel, pool)
+            .with_final_step(scene.run.steps)
+            .with_tracers(ck.tracers),
         dir,
         target,
     }
@@ -222,6 +228,7 @@ impl Recording {
             observables: self.obs.csv().to_owned(),
             spacetime: self.spacetime.as_ref().map(|s| s.rows().to_vec()).unwrap_or_default(),
             profiles_len,
+            tracers: self.sim.tracers.clone(),
         }
         .save(self.dir.path())?;
         self.dir.keep = true;
@@ -238,6 +245,9 @@ impl Recording {
             s.write_png(&dir.join("spacetime.png"))?;
         }
         write_file(&dir.join("final.csv"), final_csv(&self.sim.state).as_bytes())?;
+        if let Some(t) = &self.sim.tracers {
+            write_file(&dir.join("tracers.csv"), tracers_csv(t).as_bytes())?;
+        }
         // The checkpoint goes only after the rename: a crash before it leaves
         // a resumable partial folder, a crash after it a complete one.
         let out = self.dir.commit()?;
@@ -256,6 +266,17 @@ fn final_csv(s: &State) -> String {
     for (i, (h, n)) in s.h.iter().zip(&s.n).enumerate() {
         use std::fmt::Write;
         let _ = writeln!(out, "{i},{h},{n}");
+    }
+    out
+}
+
+/// `distance,count`: deposits per travelled distance (sites); the last row
+/// counts every distance at or beyond it.
+fn tracers_csv(t: &crate::tracers::Tracers) -> String {
+    use std::fmt::Write;
+    let mut out = String::from("distance,count\n");
+    for (l, c) in t.hist.iter().enumerate() {
+        let _ = writeln!(out, "{l},{c}");
     }
     out
 }
@@ -312,7 +333,8 @@ pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
     let spec = &scene.output;
     let observables = rows(spec.observe_every) * (8 + 24 * spec.quantities.len() as u64);
     let spacetime = spec.spacetime_every.map_or(0, |e| rows(e) * 8 * n.min(1024));
-    let records = observables + spacetime + 64 * 1024;
+    let tracers = scene.run.tracers.map_or(0, |t| 12 * t.count as u64 + 8 * (t.max_distance + 1));
+    let records = observables + spacetime + tracers + 64 * 1024;
     let checkpoint = if checkpoints { state + records } else { 0 };
     Memory { state, kernel, records, checkpoint }
 }

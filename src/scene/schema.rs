@@ -173,6 +173,9 @@ pub struct Scene {
     pub effects: Vec<Effect>,
     #[serde(default)]
     pub transport: Transport,
+    /// Settings of the `tracers` effect.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracers: Option<TracersBlock>,
     pub initial: Initial,
     #[serde(default)]
     pub observe: Observe,
@@ -237,6 +240,8 @@ pub enum Effect {
     Deposition,
     Erosion,
     Transport,
+    /// Passive tracers measuring deposition distances (see `tracers`).
+    Tracers,
 }
 
 pub fn default_effects() -> Vec<Effect> {
@@ -257,6 +262,38 @@ fn one_hop() -> Hop {
 impl Default for Transport {
     fn default() -> Self {
         Transport { hop: one_hop() }
+    }
+}
+
+bounded!(
+    /// Tracer count: at most 2^24.
+    TracerCount, 1, 1 << 24
+);
+bounded!(
+    /// Histogram length of tracer distances: at most 2^24 bins.
+    MaxDistance, 1, 1 << 24
+);
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TracersBlock {
+    #[serde(default = "thousand")]
+    pub count: TracerCount,
+    #[serde(default = "ten_thousand")]
+    pub max_distance: MaxDistance,
+}
+
+fn thousand() -> TracerCount {
+    TracerCount(1000)
+}
+
+fn ten_thousand() -> MaxDistance {
+    MaxDistance(10_000)
+}
+
+impl Default for TracersBlock {
+    fn default() -> Self {
+        TracersBlock { count: thousand(), max_distance: ten_thousand() }
     }
 }
 

@@ -8,6 +8,7 @@ use crate::model::bfs::BfsParams;
 use crate::model::{KernelSpec, ModelParams};
 use crate::observe::Quantity;
 use crate::report::OutputSpec;
+use crate::tracers::TracerSpec;
 use crate::update::{Effects, Order, Sampler};
 
 /// Errors located at a key path of the scene text.
@@ -39,7 +40,20 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
     let cx = Ctx { src, overridden };
     let sites = s.lattice.sites.0;
     let m = &s.model;
-    let effects = effects(&cx, &s.effects)?;
+    let (effects, with_tracers) = effects(&cx, &s.effects)?;
+    let tracers = match (with_tracers, s.tracers) {
+        (false, Some(_)) => {
+            return Err(cx.err("tracers", "is set but `tracers` is not in effects; add it or remove this block"));
+        }
+        (true, _) if !effects.transport => {
+            return Err(cx.err("effects", "tracers move with the flowing grains: they need `transport` in effects"));
+        }
+        (true, block) => {
+            let b = block.unwrap_or_default();
+            Some(TracerSpec { count: b.count.0 as usize, max_distance: b.max_distance.0 })
+        }
+        (false, None) => None,
+    };
     let quantities = quantities(&cx, &s.observe.quantities)?;
     let profile = profile(&cx, &s.initial, sites)?;
     let flowing = s.initial.flowing;
@@ -96,23 +110,26 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
             .spacetime
             .then(|| s.output.spacetime_every.map_or(s.steps.div_ceil(500).max(1), |e| e.0)),
     };
-    Ok((RunSpec { kernel, steps: s.steps, profile, flowing }, output))
+    Ok((RunSpec { kernel, steps: s.steps, profile, flowing, tracers }, output))
 }
 
-fn effects(cx: &Ctx, list: &[Effect]) -> Result<Effects, SceneError> {
+/// The kernel's processes, and whether tracers are on.
+fn effects(cx: &Ctx, list: &[Effect]) -> Result<(Effects, bool), SceneError> {
     let mut e = Effects { deposition: false, erosion: false, transport: false };
+    let mut tracers = false;
     for x in list {
         let slot = match x {
             Effect::Deposition => &mut e.deposition,
             Effect::Erosion => &mut e.erosion,
             Effect::Transport => &mut e.transport,
+            Effect::Tracers => &mut tracers,
         };
         if *slot {
             return Err(cx.err("effects", format!("{x:?} is listed twice; each effect may appear once").to_lowercase()));
         }
         *slot = true;
     }
-    Ok(e)
+    Ok((e, tracers))
 }
 
 fn quantities(cx: &Ctx, list: &[QuantityName]) -> Result<Vec<Quantity>, SceneError> {

@@ -289,6 +289,12 @@ impl Kernel {
         Kernel { seed, geo, rule: Rule::new(p, &geo), effects, hop: (hop % sites as u64) as usize }
     }
 
+    /// `P_dep` at `site`, with the window sum computed directly.
+    pub fn deposition_acceptance(&self, h: &[u64], site: usize) -> f64 {
+        let total = if self.geo.cycles > 0 { h.iter().sum() } else { 0 };
+        self.rule.p_dep(h[site], self.geo.sum_at(h, self.geo.start(site), total)).p
+    }
+
     /// Transport: every flowing grain moves `hop` sites downwind.
     #[inline]
     pub fn transport(&self, n: &mut [u64]) {

@@ -148,4 +148,8 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Stepper for Sequential<D, DEP
         self.k.transport(&mut s.n);
         s.step += 1;
     }
+
+    fn deposition_acceptance(&self, h: &[u64], site: usize) -> f64 {
+        self.k.deposition_acceptance(h, site)
+    }
 }

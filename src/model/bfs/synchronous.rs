@@ -85,4 +85,8 @@ impl<D: Deposit> Stepper for Synchronous<D> {
         k.transport(&mut s.n);
         s.step += 1;
     }
+
+    fn deposition_acceptance(&self, h: &[u64], site: usize) -> f64 {
+        self.k.deposition_acceptance(h, site)
+    }
 }
