@@ -21,6 +21,7 @@ pub mod scene;
 pub mod stats;
 pub mod tracers;
 pub mod update;
+pub mod verify;
 
 /// The crate version, recorded in every resolved scene.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");

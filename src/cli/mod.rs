@@ -2,6 +2,7 @@
 //! (scene, `--set`, arguments, output folder), 1 any other failure.
 
 mod run;
+mod verify;
 
 use clap::{Parser, Subcommand};
 use ripples::scene::{self, SceneError, Source};
@@ -31,6 +32,8 @@ enum Command {
     },
     /// List the bundled scenes.
     Scenes,
+    /// Run the statistical acceptance suite (the paper's laws).
+    Verify(verify::VerifyArgs),
 }
 
 /// An error the user can fix by changing what they asked for (exit 2).
@@ -45,6 +48,7 @@ pub fn main() -> ExitCode {
         Some(Command::Run(args)) => run::run(args),
         Some(Command::Resume(args)) => run::resume(args),
         Some(Command::Check { scene, set }) => check(&scene, &set),
+        Some(Command::Verify(args)) => verify::verify(args),
         Some(Command::Scenes) => {
             list_scenes();
             Ok(())

@@ -72,7 +72,7 @@ pub fn resume(a: ResumeArgs) -> anyhow::Result<()> {
     report_outcome(outcome)
 }
 
-fn threads(arg: Option<usize>) -> anyhow::Result<usize> {
+pub fn threads(arg: Option<usize>) -> anyhow::Result<usize> {
     match arg {
         Some(0) => Err(InputError("--threads 0: allowed: 1 or more".into()).into()),
         Some(t) => Ok(t),

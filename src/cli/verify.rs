@@ -1,0 +1,65 @@
+//! `ripples verify`: the acceptance suite as a table (and JUnit XML).
+
+use super::InputError;
+use clap::Args;
+use indicatif::ProgressBar;
+use ripples::verify::{self, Config, Mode, Row};
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct VerifyArgs {
+    /// The CI suite (the default): a few replicas per law.
+    #[arg(long, conflicts_with = "full")]
+    quick: bool,
+    /// Four times the replicas of --quick.
+    #[arg(long)]
+    full: bool,
+    /// Also write the results as JUnit XML.
+    #[arg(long, value_name = "FILE")]
+    junit: Option<PathBuf>,
+    /// Worker threads (replicas run in parallel) [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Run only the laws whose name contains this.
+    #[arg(long, value_name = "NAME")]
+    law: Option<String>,
+}
+
+pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
+    let threads = super::run::threads(a.threads)?;
+    let mode = if a.full { Mode::Full } else { Mode::Quick };
+    if let Some(f) = &a.law {
+        if !verify::LAWS.iter().any(|(n, _)| n.contains(f.as_str())) {
+            let names: Vec<&str> = verify::LAWS.iter().map(|l| l.0).collect();
+            return Err(InputError(format!("--law {f}: no such law; allowed: {}", names.join(", "))).into());
+        }
+    }
+    let bar = ProgressBar::new(verify::LAWS.len() as u64);
+    let start = std::time::Instant::now();
+    let rows = verify::run(&Config::new(mode, threads), a.law.as_deref(), &mut |name| {
+        bar.set_message(name.to_owned());
+        bar.inc(1)
+    });
+    bar.finish_and_clear();
+    print_table(&rows);
+    let secs = start.elapsed().as_secs_f64();
+    if let Some(path) = &a.junit {
+        std::fs::write(path, verify::junit(&rows, secs)).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    }
+    let failed = rows.iter().filter(|r| r.verdict == verify::Verdict::Fail).count();
+    println!("{} rows, {} failed, {:.0} s, {threads} threads", rows.len(), failed, secs);
+    if verify::passed(&rows) { Ok(()) } else { Err(Failed.into()) }
+}
+
+pub fn print_table(rows: &[Row]) {
+    for r in rows {
+        println!("{:<8} {:<18} {}", r.verdict.name(), r.law, r.regime);
+        println!("{:<8} {:<18}   measured: {}", "", "", r.measured);
+        println!("{:<8} {:<18}   expected: {}", "", "", r.expected);
+    }
+}
+
+/// The suite ran and a law failed (exit code 1).
+#[derive(Debug, thiserror::Error)]
+#[error("the acceptance suite failed")]
+pub struct Failed;

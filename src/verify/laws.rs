@@ -1,0 +1,419 @@
+//! The seven laws. Every regime, seed and threshold is stated here and in
+//! docs/acceptance.md; seeds are `BASE + cfg.seed_offset`.
+
+use super::{Config, Row, Verdict, bfs};
+use crate::engine::RunSpec;
+use crate::ensemble::{self, Replica};
+use crate::lattice::State;
+use crate::observe::ripples::{Segmentation, stats};
+use crate::observe::{Quantity, measure_one};
+use crate::stats::{self, Estimate, Offset, SaturationOptions};
+
+const LEVEL: f64 = 0.95;
+
+/// Columns of [`profile`].
+const HMAX: usize = 0;
+const ROUGH: usize = 1;
+const COUNT: usize = 2;
+const SIGMA: usize = 3;
+const WAVE: usize = 4;
+
+/// h_max, roughness, ripple count, median σ, wavelength N/count (NaN when
+/// undetermined).
+fn profile(s: &State) -> Vec<f64> {
+    let st = stats(&s.h, &Segmentation::default());
+    vec![
+        measure_one(s, Quantity::HMax).as_f64().unwrap_or(f64::NAN),
+        measure_one(s, Quantity::Roughness).as_f64().unwrap_or(f64::NAN),
+        st.count as f64,
+        st.sigma_median.unwrap_or(f64::NAN),
+        st.wavelength_count.unwrap_or(f64::NAN),
+    ]
+}
+
+fn set_window(spec: &mut RunSpec, window: u64) {
+    let crate::model::ModelParams::Bfs(p) = &mut spec.kernel.model;
+    p.window = window;
+}
+
+fn ensemble(cfg: &Config, mut spec: RunSpec, base: u64, replicas: usize, every: u64) -> Vec<Replica> {
+    cfg.planted.apply(&mut spec);
+    ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(replicas), every, cfg.threads, profile)
+}
+
+/// Column `col` at observation `k` of every replica, undetermined dropped.
+fn column(reps: &[Replica], k: usize, col: usize) -> Vec<f64> {
+    reps.iter().map(|r| r.series[k][col]).filter(|x| x.is_finite()).collect()
+}
+
+/// The ensemble mean of column `col` at every observation (NaN where no
+/// replica has a value).
+fn mean_series(reps: &[Replica], col: usize) -> Vec<f64> {
+    (0..reps[0].steps.len()).map(|k| stats::mean(&column(reps, k, col)).unwrap_or(f64::NAN)).collect()
+}
+
+fn times(reps: &[Replica]) -> Vec<f64> {
+    reps[0].steps.iter().map(|&t| t as f64).collect()
+}
+
+fn index_of(reps: &[Replica], t: u64) -> usize {
+    reps[0].steps.iter().position(|&s| s == t).expect("an observation at t")
+}
+
+fn row(law: &'static str, regime: impl Into<String>, measured: String, expected: impl Into<String>, ok: bool) -> Row {
+    Row {
+        law,
+        regime: regime.into(),
+        measured,
+        expected: expected.into(),
+        verdict: if ok { Verdict::Pass } else { Verdict::Fail },
+    }
+}
+
+fn undetermined(
+    law: &'static str,
+    regime: impl Into<String>,
+    why: impl std::fmt::Display,
+    expected: impl Into<String>,
+) -> Row {
+    row(law, regime, format!("undetermined: {why}"), expected, false)
+}
+
+fn est(e: &Estimate) -> String {
+    format!("{:.3} [{:.3}, {:.3}]", e.value, e.lo, e.hi)
+}
+
+/// Per-replica OLS slopes of column `col` over observations `from..`.
+fn slopes(reps: &[Replica], col: usize, from: usize) -> Vec<f64> {
+    reps.iter()
+        .filter_map(|r| {
+            let t: Vec<f64> = r.steps[from..].iter().map(|&t| t as f64).collect();
+            let y: Vec<f64> = r.series[from..].iter().map(|v| v[col]).collect();
+            let (t, y) = stats::finite_pairs(&t, &y).ok()?;
+            slope(&t, &y)
+        })
+        .collect()
+}
+
+/// The least-squares slope; 0 for a constant series (a constant is a
+/// perfectly measured zero trend, not an undetermined one).
+fn slope(t: &[f64], y: &[f64]) -> Option<f64> {
+    if t.len() < 2 {
+        return None;
+    }
+    let (mt, my) = (t.iter().sum::<f64>() / t.len() as f64, y.iter().sum::<f64>() / y.len() as f64);
+    let sxx: f64 = t.iter().map(|x| (x - mt) * (x - mt)).sum();
+    let sxy: f64 = t.iter().zip(y).map(|(x, v)| (x - mt) * (v - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+/// A mean with its CI, where identical values are an exact result.
+fn mean_or_exact(xs: &[f64]) -> Result<Estimate, String> {
+    if !xs.is_empty() && xs.iter().all(|&x| x == xs[0]) {
+        return Ok(Estimate { value: xs[0], lo: xs[0], hi: xs[0], level: LEVEL });
+    }
+    stats::mean_ci(xs, LEVEL).map_err(|u| u.reason)
+}
+
+// ---------------------------------------------------------------- 1
+
+pub fn instability(cfg: &Config) -> Vec<Row> {
+    const LAW: &str = "instability";
+    let regime = "N=1024 R=32 S=8 beta=1, flat bed 30±2; roughness at t=1000 over t=0";
+    let reps = ensemble(cfg, bfs(1024, 30, 8, 1.0, 1.0, 1000), 1_000, 8, 1000);
+    let ratios: Vec<f64> = reps.iter().map(|r| r.series[1][ROUGH] / r.series[0][ROUGH]).collect();
+    let mut rows = vec![match stats::mean_ci(&ratios, LEVEL) {
+        Ok(e) => row(LAW, regime, format!("growth {}", est(&e)), "CI above 10", e.lo >= 10.0),
+        Err(u) => undetermined(LAW, regime, u, "CI above 10"),
+    }];
+    // An odd window is exactly centred at S = 0; with R even the window
+    // i-R/2 .. i+R/2-1 reaches one site further upwind (docs/findings.md).
+    let regime = "same, S=0 with R=33 (an exactly centred window), t=3000: median sigma of the ripples that form";
+    let mut spec = bfs(1024, 30, 0, 1.0, 1.0, 3000);
+    set_window(&mut spec, 33);
+    let reps = ensemble(cfg, spec, 1_100, 8, 3000);
+    let sig = column(&reps, 1, SIGMA);
+    let expected = "no ripples, or symmetric: sigma CI inside [0.8, 1.25]";
+    rows.push(if sig.len() < 3 {
+        row(LAW, regime, format!("no ripples in {} of {} replicas", reps.len() - sig.len(), reps.len()), expected, true)
+    } else {
+        match stats::mean_ci(&sig, LEVEL) {
+            Ok(e) => row(LAW, regime, format!("sigma {}", est(&e)), expected, e.lo >= 0.8 && e.hi <= 1.25),
+            Err(u) => undetermined(LAW, regime, u, expected),
+        }
+    });
+    rows
+}
+
+// ---------------------------------------------------------------- 2
+
+pub fn coarsening(cfg: &Config) -> Vec<Row> {
+    const LAW: &str = "coarsening";
+    let regime = "N=2048 S=8 beta=1, bed 60±2, t=1000..6000: per-replica trends";
+    let reps = ensemble(cfg, bfs(2048, 60, 8, 1.0, 1.0, 6000), 2_000, 6, 500);
+    let from = index_of(&reps, 1000);
+    let mut rows = Vec::new();
+    for (col, what, sign) in
+        [(COUNT, "ripple count slope (1/step)", -1.0), (WAVE, "wavelength slope (sites/step)", 1.0)]
+    {
+        let expected = if sign < 0.0 { "CI below 0 (count falls)" } else { "CI above 0 (wavelength grows)" };
+        rows.push(match mean_or_exact(&slopes(&reps, col, from)) {
+            Ok(e) => {
+                let ok = if sign < 0.0 { e.hi < 0.0 } else { e.lo > 0.0 };
+                row(LAW, regime, format!("{what} {:.2e} [{:.2e}, {:.2e}]", e.value, e.lo, e.hi), expected, ok)
+            }
+            Err(u) => undetermined(LAW, regime, u, expected),
+        });
+    }
+    let t = times(&reps)[from..].to_vec();
+    let wl = mean_series(&reps, WAVE)[from..].to_vec();
+    let expected = "a growth law is measured (power law or logarithmic)";
+    rows.push(match stats::compare_coarsening(&t, &wl, LEVEL) {
+        Ok(c) => row(
+            LAW,
+            "mean wavelength vs t, t=1000..6000",
+            format!(
+                "power exponent {} (R2 {:.3}); log slope {:.1} (R2 {:.3}); preferred {:?}",
+                est(&c.power.exponent),
+                c.power.r_squared,
+                c.log.slope.value,
+                c.log.r_squared,
+                c.preferred
+            ),
+            expected,
+            c.power.exponent.lo > 0.0,
+        ),
+        Err(u) => undetermined(LAW, "mean wavelength vs t", u, expected),
+    });
+    let regime = "N=2048 S=8, shallow bed 15±2, t=2000..6000: arrested";
+    let reps = ensemble(cfg, bfs(2048, 15, 8, 1.0, 1.0, 6000), 2_100, 6, 500);
+    let expected = "count slope CI contains 0 (coarsening stops)";
+    rows.push(match mean_or_exact(&slopes(&reps, COUNT, index_of(&reps, 2000))) {
+        Ok(e) => row(
+            LAW,
+            regime,
+            format!("count slope {:.2e} [{:.2e}, {:.2e}]", e.value, e.lo, e.hi),
+            expected,
+            e.lo <= 0.0 && e.hi >= 0.0,
+        ),
+        Err(u) => undetermined(LAW, regime, u, expected),
+    });
+    rows
+}
+
+// ---------------------------------------------------------------- 3
+
+pub fn sigma_saturation(cfg: &Config) -> Vec<Row> {
+    const LAW: &str = "sigma-saturation";
+    let mut rows = Vec::new();
+    let mut plateaus = Vec::new();
+    for (k, shift) in [2i64, 4, 8, 12, 16].into_iter().enumerate() {
+        let regime = format!(
+            "N=4096 R=32 S={shift} beta=1, bed 20±2, sigma(t) every 100 to t=3000, from when the ripple count reaches 3/4 of its final value"
+        );
+        let reps = ensemble(cfg, bfs(4096, 20, shift, 1.0, 1.0, 3000), 3_000 + 100 * k as u64, 6, 100);
+        let count = mean_series(&reps, COUNT);
+        let last = *count.last().unwrap_or(&0.0);
+        let start = count.iter().position(|&c| c >= 0.75 * last).unwrap_or(count.len());
+        let (t, s) =
+            stats::finite_pairs(&times(&reps)[start..], &mean_series(&reps, SIGMA)[start..]).unwrap_or_default();
+        let opts = SaturationOptions { offset: Offset::Zero, seed: 3 + k as u64, ..Default::default() };
+        // The ansatz is monotone: it holds for small S/R; larger shifts
+        // overshoot and relax (a finding, see docs/findings.md).
+        let small = shift <= 4;
+        let expected = if small {
+            "plateau CI above 1; fits sigma_as(1-exp(-alpha t)) with R2 >= 0.9"
+        } else {
+            "plateau CI above 1 (the monotone ansatz is a finding at this S/R)"
+        };
+        // The plateau, model-free: each replica's mean sigma over t >= 2000.
+        let late = index_of(&reps, 2000);
+        let per_replica: Vec<f64> = reps
+            .iter()
+            .filter_map(|r| {
+                stats::mean(&stats::finite(&r.series[late..].iter().map(|v| v[SIGMA]).collect::<Vec<_>>())).ok()
+            })
+            .collect();
+        let plateau = match stats::mean_ci(&per_replica, LEVEL) {
+            Ok(e) => e,
+            Err(u) => {
+                rows.push(undetermined(LAW, regime, u, expected));
+                continue;
+            }
+        };
+        plateaus.push((shift as f64 / 32.0, plateau));
+        let fit = stats::saturation_fit(&t, &s, &opts);
+        let fits = fit.as_ref().is_ok_and(|f| f.r_squared >= 0.9);
+        let verdict = match (plateau.lo > 1.0, fits, small) {
+            (false, ..) => Verdict::Fail,
+            (true, true, _) => Verdict::Pass,
+            (true, false, true) => Verdict::Fail,
+            (true, false, false) => Verdict::Finding,
+        };
+        let fitted = match &fit {
+            Ok(f) => format!("ansatz sigma_as {} alpha {:.2e} R2 {:.3}", est(&f.amplitude), f.rate.value, f.r_squared),
+            Err(u) => format!("ansatz {}", u.reason),
+        };
+        rows.push(Row {
+            law: LAW,
+            regime,
+            measured: format!("plateau (t>=2000) {}; {fitted}", est(&plateau)),
+            expected: expected.into(),
+            verdict,
+        });
+    }
+    // The paper: sigma_as increases with S/R. Spearman over the shifts.
+    let regime = "sigma_as over S/R = 1/16 .. 1/2";
+    let expected = "increases with S/R (paper, fig. 8 inset)";
+    if plateaus.len() >= 4 {
+        let x: Vec<f64> = plateaus.iter().map(|p| p.0).collect();
+        let y: Vec<f64> = plateaus.iter().map(|p| p.1.value).collect();
+        let rho = stats::spearman_rho(&x, &y).unwrap_or(f64::NAN);
+        let list: Vec<String> = plateaus.iter().map(|(x, e)| format!("{x:.3}:{:.2}", e.value)).collect();
+        rows.push(Row {
+            law: LAW,
+            regime: regime.into(),
+            measured: format!("Spearman {rho:.2}; sigma_as by S/R {}", list.join(" ")),
+            expected: expected.into(),
+            verdict: if rho > 0.8 { Verdict::Pass } else { Verdict::Finding },
+        });
+    } else {
+        rows.push(undetermined(LAW, regime, "fewer than four sigma_as values", expected));
+    }
+    rows
+}
+
+// ---------------------------------------------------------------- 4
+
+pub fn hmax_saturation(cfg: &Config) -> Vec<Row> {
+    const LAW: &str = "hmax-saturation";
+    let mut rows = Vec::new();
+    let mut plateaus = Vec::new();
+    for (k, depth) in [10u64, 20, 30].into_iter().enumerate() {
+        let regime = format!("N=2048 S=8 beta=1, bed {depth}±2, h_max every 100 to t=4000");
+        let reps = ensemble(cfg, bfs(2048, depth, 8, 1.0, 1.0, 4000), 4_000 + 100 * k as u64, 6, 100);
+        let t = times(&reps);
+        let series: Vec<Vec<f64>> = reps.iter().map(|r| r.series.iter().map(|v| v[HMAX]).collect()).collect();
+        let opts = SaturationOptions { offset: Offset::Free, seed: 40 + k as u64, ..Default::default() };
+        let expected = "fits h_sat(1-exp(-t/tau)) + offset, R2 >= 0.9; late slope (t >= 2500) CI contains 0";
+        let late = slopes(&reps, HMAX, index_of(&reps, 2500));
+        match (stats::saturation_fit_ensemble(&t, &series, &opts), mean_or_exact(&late)) {
+            (Ok(f), Ok(s)) => {
+                plateaus.push((depth, f.amplitude));
+                rows.push(row(
+                    LAW,
+                    regime,
+                    format!(
+                        "h_sat {} tau {:.0} R2 {:.3}; late slope {:.2e} [{:.2e}, {:.2e}]",
+                        est(&f.amplitude),
+                        f.tau.value,
+                        f.r_squared,
+                        s.value,
+                        s.lo,
+                        s.hi
+                    ),
+                    expected,
+                    f.r_squared >= 0.9 && s.lo <= 0.0 && s.hi >= 0.0,
+                ));
+            }
+            (Err(u), _) => rows.push(undetermined(LAW, regime, u, expected)),
+            (_, Err(u)) => rows.push(undetermined(LAW, regime, u, expected)),
+        }
+    }
+    let expected = "h_sat increases with the bed depth (CIs of the shallowest and deepest apart)";
+    let ok = plateaus.len() == 3
+        && plateaus.windows(2).all(|w| w[0].1.value < w[1].1.value)
+        && plateaus[0].1.hi < plateaus[2].1.lo;
+    let list: Vec<String> = plateaus.iter().map(|(d, e)| format!("{d}:{:.1}", e.value)).collect();
+    rows.push(row(LAW, "h_sat over bed depth 10, 20, 30", format!("h_sat by depth {}", list.join(" ")), expected, ok));
+    rows
+}
+
+// ---------------------------------------------------------------- 5
+
+/// The decay length `−1/ln(1 − p̂)` of a geometric fit to tracer distances
+/// (in hops), with its interval mapped from `p`'s.
+fn decay_length(reps: &[Replica]) -> Result<(Estimate, usize), String> {
+    let mut samples = Vec::new();
+    for r in reps {
+        let t = r.tracers.as_ref().ok_or("no tracers")?;
+        for (l, &c) in t.hist.iter().enumerate() {
+            samples.extend(std::iter::repeat_n(l as u64, c as usize));
+        }
+    }
+    if samples.contains(&0) {
+        return Err("tracers deposited without moving".into());
+    }
+    let f = stats::geometric_length(&samples, LEVEL).map_err(|u| u.reason)?;
+    Ok((f.e_folding_length(), f.n))
+}
+
+pub fn deposition_length(cfg: &Config) -> Vec<Row> {
+    const LAW: &str = "deposition-length";
+    let mut rows = Vec::new();
+    for (k, bd) in [0.5, 1.0, 2.0, 3.0].into_iter().enumerate() {
+        let mut spec = bfs(512, 20, 8, 1.0, bd, 2000);
+        spec.profile = crate::init::Profile::Flat { height: 20, noise: 0 };
+        spec.kernel.effects = crate::update::Effects { deposition: false, erosion: false, transport: true };
+        spec.tracers = Some(crate::tracers::TracerSpec { count: 1000, max_distance: 1 << 20 });
+        let regime = format!("flat frozen bed N=512, beta_e=1, beta_d={bd}, 1000 tracers x 2000 steps");
+        let theory = -1.0 / (1.0 - (-bd as f64).exp()).ln();
+        let expected = format!("lambda = -1/ln(1-exp(-beta_d)) = {theory:.4} within 2 %");
+        let reps = ensemble(cfg, spec, 5_000 + 100 * k as u64, 2, 2000);
+        rows.push(match decay_length(&reps) {
+            Ok((e, n)) => row(
+                LAW,
+                regime,
+                format!("lambda {} from {n} deposits", est(&e)),
+                expected,
+                (e.value / theory - 1.0).abs() <= 0.02,
+            ),
+            Err(why) => undetermined(LAW, regime, why, expected),
+        });
+    }
+    let mut lengths = Vec::new();
+    for (k, bd) in [0.5, 1.0, 2.0].into_iter().enumerate() {
+        let mut spec = bfs(1024, 20, 8, 1.0, bd, 3000);
+        spec.tracers = Some(crate::tracers::TracerSpec { count: 1000, max_distance: 1 << 20 });
+        let reps = ensemble(cfg, spec, 5_500 + 100 * k as u64, 2, 3000);
+        if let Ok((e, _)) = decay_length(&reps) {
+            lengths.push((bd, e));
+        }
+    }
+    let ok = lengths.len() == 3 && lengths.windows(2).all(|w| w[0].1.hi < w[1].1.lo);
+    let list: Vec<String> = lengths.iter().map(|(b, e)| format!("{b}:{}", est(e))).collect();
+    rows.push(row(
+        LAW,
+        "developing bed N=1024, bed 20±2, S=8, tracers from t=0 to 3000",
+        format!("lambda by beta_d {}", list.join(" ")),
+        "lambda increases with beta_d (disjoint CIs)",
+        ok,
+    ));
+    rows
+}
+
+// ---------------------------------------------------------------- 6
+
+pub fn size_speed(cfg: &Config) -> Vec<Row> {
+    let _ = cfg;
+    vec![Row {
+        law: "size-speed",
+        regime: "pending".into(),
+        measured: "not yet measured".into(),
+        expected: "negative rank correlation".into(),
+        verdict: Verdict::Fail,
+    }]
+}
+
+// ---------------------------------------------------------------- 7
+
+pub fn collisions(cfg: &Config) -> Vec<Row> {
+    let _ = cfg;
+    vec![Row {
+        law: "collisions",
+        regime: "pending".into(),
+        measured: "not yet measured".into(),
+        expected: "merge / exchange".into(),
+        verdict: Verdict::Fail,
+    }]
+}

@@ -1,0 +1,161 @@
+//! The statistical acceptance suite: the paper's laws as tests over
+//! ensembles with fixed, documented seeds, each reporting its measured
+//! parameters with confidence intervals and a verdict.
+//!
+//! Each law states its regime (where the model under our conventions shows
+//! it). A claim of the paper that the model does not reproduce under the
+//! documented conventions is reported with the verdict `finding` and its
+//! evidence, not bent into a pass (see docs/findings.md).
+
+mod laws;
+pub mod planted;
+
+pub use planted::Planted;
+
+use crate::engine::RunSpec;
+use crate::init::Profile;
+use crate::model::bfs::BfsParams;
+use crate::model::{KernelSpec, ModelParams};
+use crate::update::{Effects, Order, Sampler};
+
+/// How much work a suite run does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// What CI runs: a few replicas per law.
+    Quick,
+    /// Four times the replicas: tighter intervals.
+    Full,
+}
+
+impl Mode {
+    fn replicas(self, quick: usize) -> usize {
+        match self {
+            Mode::Quick => quick,
+            Mode::Full => 4 * quick,
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Verdict {
+    Pass,
+    Fail,
+    /// The paper's claim is not reproduced under our conventions: recorded,
+    /// not counted as a failure of the implementation.
+    Finding,
+}
+
+impl Verdict {
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Pass => "pass",
+            Verdict::Fail => "FAIL",
+            Verdict::Finding => "finding",
+        }
+    }
+}
+
+/// One line of the verification table.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Row {
+    pub law: &'static str,
+    pub regime: String,
+    pub measured: String,
+    pub expected: String,
+    pub verdict: Verdict,
+}
+
+/// How to run the suite.
+#[derive(Clone, Copy, Debug)]
+pub struct Config {
+    pub mode: Mode,
+    pub threads: usize,
+    /// Added to every law's documented base seed (0 in CI; the calibration
+    /// varies it to draw independent ensembles).
+    pub seed_offset: u64,
+    pub planted: Planted,
+}
+
+impl Config {
+    pub fn new(mode: Mode, threads: usize) -> Config {
+        Config { mode, threads, seed_offset: 0, planted: Planted::None }
+    }
+}
+
+/// The laws, in the order of the issue: name and function.
+pub const LAWS: [(&str, fn(&Config) -> Vec<Row>); 7] = [
+    ("instability", laws::instability),
+    ("coarsening", laws::coarsening),
+    ("sigma-saturation", laws::sigma_saturation),
+    ("hmax-saturation", laws::hmax_saturation),
+    ("deposition-length", laws::deposition_length),
+    ("size-speed", laws::size_speed),
+    ("collisions", laws::collisions),
+];
+
+/// Run every law (or those whose name contains `filter`), calling
+/// `progress` after each.
+pub fn run(cfg: &Config, filter: Option<&str>, progress: &mut dyn FnMut(&str)) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for (name, law) in LAWS {
+        if filter.is_some_and(|f| !name.contains(f)) {
+            continue;
+        }
+        rows.extend(law(cfg));
+        progress(name);
+    }
+    rows
+}
+
+/// All rows pass (findings do not fail the suite).
+pub fn passed(rows: &[Row]) -> bool {
+    rows.iter().all(|r| r.verdict != Verdict::Fail)
+}
+
+/// A BFS scene in core form: `N` sites, a flat bed of `height ± 2`, `R = 32`.
+pub(crate) fn bfs(sites: usize, height: u64, shift: i64, beta_e: f64, beta_d: f64, steps: u64) -> RunSpec {
+    RunSpec {
+        kernel: KernelSpec {
+            seed: 0,
+            sites,
+            model: ModelParams::Bfs(BfsParams {
+                window: 32,
+                shift,
+                beta_erosion: beta_e,
+                beta_deposition: beta_d,
+                defect: Default::default(),
+            }),
+            order: Order::Synchronous,
+            sampler: Sampler::Binomial,
+            effects: Effects::ALL,
+            hop: 1,
+        },
+        steps,
+        profile: Profile::Flat { height, noise: 2 },
+        flowing: 0,
+        tracers: None,
+    }
+}
+
+/// The suite as JUnit XML (one test case per row).
+pub fn junit(rows: &[Row], seconds: f64) -> String {
+    let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;");
+    let failures = rows.iter().filter(|r| r.verdict == Verdict::Fail).count();
+    let mut x = format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n<testsuite name=\"ripples verify\" tests=\"{}\" failures=\"{failures}\" time=\"{seconds:.1}\">\n",
+        rows.len()
+    );
+    for r in rows {
+        let name = esc(&format!("{}: {}", r.law, r.regime));
+        x.push_str(&format!("<testcase classname=\"ripples.{}\" name=\"{name}\">\n", r.law));
+        let body = esc(&format!("measured {}; expected {}", r.measured, r.expected));
+        match r.verdict {
+            Verdict::Fail => x.push_str(&format!("<failure message=\"{body}\"/>\n")),
+            Verdict::Finding => x.push_str(&format!("<system-out>finding: {body}</system-out>\n")),
+            Verdict::Pass => x.push_str(&format!("<system-out>{body}</system-out>\n")),
+        }
+        x.push_str("</testcase>\n");
+    }
+    x.push_str("</testsuite>\n</testsuites>\n");
+    x
+}
