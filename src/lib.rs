@@ -7,6 +7,7 @@
 
 pub mod binomial;
 pub mod bundled;
+pub mod compare;
 pub mod engine;
 pub mod ensemble;
 pub mod fenwick;

@@ -1,6 +1,7 @@
 //! Argument parsing, dispatch and exit codes: 0 success, 2 bad input
 //! (scene, `--set`, arguments, output folder), 1 any other failure.
 
+mod compare;
 mod run;
 mod verify;
 
@@ -32,6 +33,8 @@ enum Command {
     },
     /// List the bundled scenes.
     Scenes,
+    /// Compare update orders on one scene, with CIs and paired differences.
+    Compare(compare::CompareArgs),
     /// Run the statistical acceptance suite (the paper's laws).
     Verify(verify::VerifyArgs),
 }
@@ -49,6 +52,7 @@ pub fn main() -> ExitCode {
         Some(Command::Resume(args)) => run::resume(args),
         Some(Command::Check { scene, set }) => check(&scene, &set),
         Some(Command::Verify(args)) => verify::verify(args),
+        Some(Command::Compare(args)) => compare::compare(args),
         Some(Command::Scenes) => {
             list_scenes();
             Ok(())

@@ -23,6 +23,16 @@ pub struct VerifyArgs {
     /// Run only the laws whose name contains this.
     #[arg(long, value_name = "NAME")]
     law: Option<String>,
+    /// Calibrate instead: failure rates of every law over independent seeds,
+    /// for the correct model and each planted defect (slow).
+    #[arg(long)]
+    calibrate: bool,
+    /// Seeds of the correct model in --calibrate.
+    #[arg(long, default_value_t = 100, requires = "calibrate")]
+    seeds: u64,
+    /// Seeds per planted defect in --calibrate.
+    #[arg(long, default_value_t = 20, requires = "calibrate")]
+    defect_seeds: u64,
 }
 
 pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
@@ -33,6 +43,9 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
             let names: Vec<&str> = verify::LAWS.iter().map(|l| l.0).collect();
             return Err(InputError(format!("--law {f}: no such law; allowed: {}", names.join(", "))).into());
         }
+    }
+    if a.calibrate {
+        return calibrate(mode, threads, a.seeds, a.defect_seeds, a.law.as_deref());
     }
     let bar = ProgressBar::new(verify::LAWS.len() as u64);
     let start = std::time::Instant::now();
@@ -63,3 +76,23 @@ pub fn print_table(rows: &[Row]) {
 #[derive(Debug, thiserror::Error)]
 #[error("the acceptance suite failed")]
 pub struct Failed;
+
+fn calibrate(mode: Mode, threads: usize, seeds: u64, defect_seeds: u64, law: Option<&str>) -> anyhow::Result<()> {
+    use ripples::verify::Planted;
+    let variants = std::iter::once((Planted::None, seeds)).chain(Planted::DEFECTS.iter().map(|&d| (d, defect_seeds)));
+    println!("| variant | seeds | {} | suite fails |", law_names(law).join(" | "));
+    println!("|---|---|{}---|", "---|".repeat(law_names(law).len()));
+    for (variant, n) in variants {
+        let bar = ProgressBar::new(n);
+        bar.set_message(variant.name());
+        let c = verify::calibrate(mode, threads, variant, n, law, &mut |k| bar.set_position(k));
+        bar.finish_and_clear();
+        let cells: Vec<String> = c.laws.iter().map(|(_, f, r)| format!("{f}/{r}")).collect();
+        println!("| {} | {} | {} | {}/{} |", variant.name(), n, cells.join(" | "), c.suite_failures, c.runs);
+    }
+    Ok(())
+}
+
+fn law_names(filter: Option<&str>) -> Vec<&'static str> {
+    verify::LAWS.iter().map(|l| l.0).filter(|n| filter.is_none_or(|f| n.contains(f))).collect()
+}

@@ -208,10 +208,12 @@ pub fn sigma_saturation(cfg: &Config) -> Vec<Row> {
     let mut rows = Vec::new();
     let mut plateaus = Vec::new();
     for (k, shift) in [2i64, 4, 8, 12, 16].into_iter().enumerate() {
+        // The ansatz rows (small S/R, slow growth) need the larger lattice.
+        let sites = if shift <= 4 { 4096 } else { 2048 };
         let regime = format!(
-            "N=4096 R=32 S={shift} beta=1, bed 20±2, sigma(t) every 100 to t=3000, from when the ripple count reaches 3/4 of its final value"
+            "N={sites} R=32 S={shift} beta=1, bed 20±2, sigma(t) every 100 to t=3000, from when the ripple count reaches 3/4 of its final value"
         );
-        let reps = ensemble(cfg, bfs(4096, 20, shift, 1.0, 1.0, 3000), 3_000 + 100 * k as u64, 6, 100);
+        let reps = ensemble(cfg, bfs(sites, 20, shift, 1.0, 1.0, 3000), 3_000 + 100 * k as u64, 6, 100);
         let count = mean_series(&reps, COUNT);
         let last = *count.last().unwrap_or(&0.0);
         let start = count.iter().position(|&c| c >= 0.75 * last).unwrap_or(count.len());

@@ -112,6 +112,51 @@ pub fn passed(rows: &[Row]) -> bool {
     rows.iter().all(|r| r.verdict != Verdict::Fail)
 }
 
+/// Calibration: how often each law fails, over `seeds` independent
+/// ensembles (seed offsets `1..=seeds`, times 10^6 so they never meet the
+/// documented bases), for the correct model and each planted defect.
+pub struct Calibration {
+    pub variant: Planted,
+    /// `(law, failures, runs)`.
+    pub laws: Vec<(&'static str, usize, usize)>,
+    /// Runs in which at least one law failed.
+    pub suite_failures: usize,
+    pub runs: usize,
+}
+
+pub fn calibrate(
+    mode: Mode,
+    threads: usize,
+    variant: Planted,
+    seeds: u64,
+    filter: Option<&str>,
+    progress: &mut dyn FnMut(u64),
+) -> Calibration {
+    let mut laws: Vec<(&'static str, usize, usize)> = Vec::new();
+    let mut suite_failures = 0;
+    for k in 1..=seeds {
+        let cfg = Config { mode, threads, seed_offset: k * 1_000_000, planted: variant };
+        let mut any = false;
+        for (name, law) in LAWS {
+            if filter.is_some_and(|f| !name.contains(f)) {
+                continue;
+            }
+            let failed = !passed(&law(&cfg));
+            any |= failed;
+            match laws.iter_mut().find(|l| l.0 == name) {
+                Some(l) => {
+                    l.1 += failed as usize;
+                    l.2 += 1;
+                }
+                None => laws.push((name, failed as usize, 1)),
+            }
+        }
+        suite_failures += any as usize;
+        progress(k);
+    }
+    Calibration { variant, laws, suite_failures, runs: seeds as usize }
+}
+
 /// A BFS scene in core form: `N` sites, a flat bed of `height ± 2`, `R = 32`.
 pub(crate) fn bfs(sites: usize, height: u64, shift: i64, beta_e: f64, beta_d: f64, steps: u64) -> RunSpec {
     RunSpec {

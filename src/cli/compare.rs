@@ -1,0 +1,72 @@
+//! `ripples compare`: update-order variants side by side, with CIs.
+
+use super::{InputError, source};
+use clap::Args;
+use ripples::compare;
+use ripples::scene;
+use ripples::update::Order;
+
+#[derive(Args)]
+pub struct CompareArgs {
+    /// A scene file, or the name of a bundled scene.
+    scene: String,
+    /// Orders to compare; the first is the reference.
+    #[arg(long, value_delimiter = ',', default_value = "synchronous,ascending,descending,random")]
+    orders: Vec<String>,
+    /// Replicas per order (the same seeds in every order).
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u64).range(2..))]
+    replicas: u64,
+    /// Worker threads (replicas run in parallel) [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Override a scene value, e.g. --set steps=1000 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+fn order(name: &str) -> anyhow::Result<Order> {
+    Order::ALL.into_iter().find(|o| o.name() == name).ok_or_else(|| {
+        InputError(format!("--orders: unknown order {name:?}; allowed: synchronous, ascending, descending, random"))
+            .into()
+    })
+}
+
+pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
+    let loaded = scene::load(&source(&a.scene)?, &a.set)?;
+    let orders = a.orders.iter().map(|o| order(o)).collect::<anyhow::Result<Vec<_>>>()?;
+    let threads = super::run::threads(a.threads)?;
+    let c = compare::compare(&loaded.run, &loaded.output.quantities, &orders, a.replicas as usize, threads);
+    println!(
+        "{} at step {}, {} replicas per order, common random numbers (replica r has the same seed in every order)",
+        loaded.scene.name.0, loaded.run.steps, c.replicas
+    );
+    for (q, name) in c.observables.iter().enumerate() {
+        println!("\n{name}");
+        for (o, order) in c.orders.iter().enumerate() {
+            let cell = &c.cells[o][q];
+            let mean = match &cell.mean {
+                Ok(e) => format!("{:.4} [{:.4}, {:.4}]", e.value, e.lo, e.hi),
+                Err(why) => format!("undetermined ({why})"),
+            };
+            let diff = match &cell.versus_reference {
+                None => "reference".to_string(),
+                Some((Ok(d), vr)) => format!(
+                    "diff {:+.4} [{:+.4}, {:+.4}] p={:.3}{}; pairing removed {}",
+                    d.difference.value,
+                    d.difference.lo,
+                    d.difference.hi,
+                    d.p_value,
+                    if d.p_value < 0.05 { " *" } else { "" },
+                    vr.map_or("n/a".to_string(), |v| format!("{:.0}% of the variance", 100.0 * v))
+                ),
+                Some((Err(why), _)) => format!("diff undetermined ({why})"),
+            };
+            println!("  {:<12} {mean:<36} {diff}", order.name());
+        }
+    }
+    println!("\ncost per site-update (this machine, {threads} threads):");
+    for (o, ns) in c.orders.iter().zip(&c.ns_per_site_update) {
+        println!("  {:<12} {ns:.1} ns", o.name());
+    }
+    Ok(())
+}
