@@ -20,10 +20,24 @@ pub enum Quantity {
     Flowing,
     /// Total mass `Σh + Σn` (conserved: a built-in self-check).
     Mass,
+    /// Number of ripples (see [`ripples::segment`]).
+    Ripples,
+    /// `N / ripples`.
+    Wavelength,
+    /// `N / k*` at the peak of the structure factor `|FFT(h − mean)|²`.
+    WavelengthSpectral,
+    /// Median aspect ratio `x_s / x_l` over the ripples.
+    Sigma,
+    /// Mean aspect ratio over the ripples.
+    SigmaMean,
+    /// Mean dynamic repose angle `atan(height / x_l)`, in degrees.
+    Repose,
+    /// Mean ripple height (crest above the mean of its troughs).
+    RippleHeight,
 }
 
 impl Quantity {
-    pub const ALL: [Quantity; 7] = [
+    pub const ALL: [Quantity; 14] = [
         Quantity::HMax,
         Quantity::Crest,
         Quantity::Trough,
@@ -31,6 +45,13 @@ impl Quantity {
         Quantity::Roughness,
         Quantity::Flowing,
         Quantity::Mass,
+        Quantity::Ripples,
+        Quantity::Wavelength,
+        Quantity::WavelengthSpectral,
+        Quantity::Sigma,
+        Quantity::SigmaMean,
+        Quantity::Repose,
+        Quantity::RippleHeight,
     ];
 
     pub fn name(self) -> &'static str {
@@ -42,7 +63,28 @@ impl Quantity {
             Quantity::Roughness => "roughness",
             Quantity::Flowing => "flowing",
             Quantity::Mass => "mass",
+            Quantity::Ripples => "ripples",
+            Quantity::Wavelength => "wavelength",
+            Quantity::WavelengthSpectral => "wavelength_spectral",
+            Quantity::Sigma => "sigma",
+            Quantity::SigmaMean => "sigma_mean",
+            Quantity::Repose => "repose",
+            Quantity::RippleHeight => "ripple_height",
         }
+    }
+
+    /// Whether the quantity needs the ripple segmentation.
+    fn segmented(self) -> bool {
+        matches!(
+            self,
+            Quantity::Ripples
+                | Quantity::Wavelength
+                | Quantity::WavelengthSpectral
+                | Quantity::Sigma
+                | Quantity::SigmaMean
+                | Quantity::Repose
+                | Quantity::RippleHeight
+        )
     }
 }
 
@@ -78,10 +120,33 @@ impl std::fmt::Display for Value {
 /// Evaluate `quantities` on `s`, in order. Serial and in site order, so
 /// float results are bitwise reproducible.
 pub fn measure(s: &State, quantities: &[Quantity]) -> Vec<Value> {
-    quantities.iter().map(|&q| measure_one(s, q)).collect()
+    // The segmentation is done once, and only when a ripple quantity is asked.
+    let seg = quantities.iter().any(|q| q.segmented()).then(|| ripples::stats(&s.h, &ripples::Segmentation::default()));
+    quantities
+        .iter()
+        .map(|&q| seg.as_ref().and_then(|st| ripple_value(st, q)).unwrap_or_else(|| measure_one(s, q)))
+        .collect()
+}
+
+fn ripple_value(st: &ripples::RippleStats, q: Quantity) -> Option<Value> {
+    let f = |x: Option<f64>| Some(x.map_or(Value::None, Value::Float));
+    match q {
+        Quantity::Ripples => Some(Value::Int(st.count as u64)),
+        Quantity::Wavelength => f(st.wavelength_count),
+        Quantity::WavelengthSpectral => f(st.wavelength_spectral),
+        Quantity::Sigma => f(st.sigma_median),
+        Quantity::SigmaMean => f(st.sigma_mean),
+        Quantity::Repose => f(st.repose_mean.map(f64::to_degrees)),
+        Quantity::RippleHeight => f(st.height_mean),
+        _ => None,
+    }
 }
 
 pub fn measure_one(s: &State, q: Quantity) -> Value {
+    if q.segmented() {
+        let st = ripples::stats(&s.h, &ripples::Segmentation::default());
+        return ripple_value(&st, q).unwrap_or(Value::None);
+    }
     let h = &s.h;
     let min = h.iter().copied().min();
     let max = h.iter().copied().max();

@@ -419,6 +419,13 @@ pub enum QuantityName {
     Roughness,
     Flowing,
     Mass,
+    Ripples,
+    Wavelength,
+    WavelengthSpectral,
+    Sigma,
+    SigmaMean,
+    Repose,
+    RippleHeight,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

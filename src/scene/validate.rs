@@ -143,6 +143,13 @@ fn quantities(cx: &Ctx, list: &[QuantityName]) -> Result<Vec<Quantity>, SceneErr
             QuantityName::Roughness => Quantity::Roughness,
             QuantityName::Flowing => Quantity::Flowing,
             QuantityName::Mass => Quantity::Mass,
+            QuantityName::Ripples => Quantity::Ripples,
+            QuantityName::Wavelength => Quantity::Wavelength,
+            QuantityName::WavelengthSpectral => Quantity::WavelengthSpectral,
+            QuantityName::Sigma => Quantity::Sigma,
+            QuantityName::SigmaMean => Quantity::SigmaMean,
+            QuantityName::Repose => Quantity::Repose,
+            QuantityName::RippleHeight => Quantity::RippleHeight,
         };
         if out.contains(&q) {
             return Err(
