@@ -17,7 +17,17 @@ macro_rules! scenes {
     };
 }
 
-scenes!["ripple-evolution", "shallow-bed", "deep-bed", "symmetric-window", "collision-exchange", "collision-merge"];
+scenes![
+    "ripple-evolution",
+    "shallow-bed",
+    "deep-bed",
+    "symmetric-window",
+    "collision-exchange",
+    "collision-merge",
+    "sigma-evolution",
+    "deposition-length",
+    "hmax-growth",
+];
 
 pub fn find(name: &str) -> Option<Bundled> {
     ALL.iter().copied().find(|b| b.name == name)

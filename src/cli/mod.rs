@@ -2,6 +2,7 @@
 //! (scene, `--set`, arguments, output folder), 1 any other failure.
 
 mod compare;
+mod reproduce;
 mod run;
 mod verify;
 
@@ -35,6 +36,8 @@ enum Command {
     Scenes,
     /// Compare update orders on one scene, with CIs and paired differences.
     Compare(compare::CompareArgs),
+    /// Regenerate the paper's figures (PNG and the CSV behind each).
+    Reproduce(reproduce::ReproduceArgs),
     /// Run the statistical acceptance suite (the paper's laws).
     Verify(verify::VerifyArgs),
 }
@@ -53,6 +56,7 @@ pub fn main() -> ExitCode {
         Some(Command::Check { scene, set }) => check(&scene, &set),
         Some(Command::Verify(args)) => verify::verify(args),
         Some(Command::Compare(args)) => compare::compare(args),
+        Some(Command::Reproduce(args)) => reproduce::reproduce(args),
         Some(Command::Scenes) => {
             list_scenes();
             Ok(())

@@ -5,6 +5,7 @@ pub mod checkpoint;
 mod outdir;
 pub mod plot;
 mod probes;
+pub mod reproduce;
 pub mod spacetime;
 
 pub use outdir::{OutDir, partial_path};

@@ -1,0 +1,289 @@
+//! `ripples reproduce`: the paper's figures as PNG, each with the CSV behind
+//! it, from the bundled scene of each figure.
+
+use super::plot::{self, Chart, Series};
+use super::{Error, OutDir, io};
+use crate::engine::{RunSpec, Simulation, pool};
+use crate::ensemble;
+use crate::observe::ripples::{Segmentation, stats as ripple_stats};
+use crate::observe::{Quantity, measure_one};
+use crate::scene::{self, Loaded};
+use crate::stats;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// A written figure.
+pub struct Figure {
+    pub name: &'static str,
+    pub caption: String,
+    pub files: Vec<PathBuf>,
+}
+
+fn bundled(name: &str) -> Loaded {
+    let b = crate::bundled::find(name).expect("figure scenes are bundled");
+    scene::load(&b.source(), &[]).expect("bundled scenes are valid")
+}
+
+fn write(path: &Path, text: &str) -> Result<(), Error> {
+    std::fs::write(path, text).map_err(io(path))
+}
+
+fn with_shift(spec: &RunSpec, shift: i64) -> RunSpec {
+    let mut s = spec.clone();
+    let crate::model::ModelParams::Bfs(p) = &mut s.kernel.model;
+    p.shift = shift;
+    s
+}
+
+fn with_beta_d(spec: &RunSpec, bd: f64) -> RunSpec {
+    let mut s = spec.clone();
+    let crate::model::ModelParams::Bfs(p) = &mut s.kernel.model;
+    p.beta_deposition = bd;
+    s
+}
+
+/// Snapshots of one run at `count` evenly spaced steps (figs. 4–6).
+fn snapshots(dir: &Path, name: &'static str, scene: &str, caption: &str, count: u64) -> Result<Figure, Error> {
+    let l = bundled(scene);
+    let mut sim = Simulation::new(&l.run, pool(1).expect("thread pool"));
+    let mut panels = Vec::new();
+    let mut csv = String::from("step,site,height\n");
+    for k in 0..count {
+        let t = l.run.steps * k / (count - 1);
+        sim.run_to(t, &mut [], &mut |_| true);
+        for (i, h) in sim.state.h.iter().enumerate() {
+            let _ = writeln!(csv, "{t},{i},{h}");
+        }
+        panels.push((format!("t = {t}"), sim.state.h.clone()));
+    }
+    let (png, data) = (dir.join(format!("{name}.png")), dir.join(format!("{name}.csv")));
+    plot::profile_panels(&png, &format!("{caption} (scene {scene})"), &panels, 1000, 180 * count as u32 + 80)?;
+    write(&data, &csv)?;
+    Ok(Figure { name, caption: caption.into(), files: vec![png, data] })
+}
+
+/// Mean and 95 % CI over replicas at every observation, as a series with
+/// a band. Observations where a replica's value is undetermined (e.g. sigma
+/// before every replica has ripples) are left out.
+fn mean_band(label: String, reps: &[ensemble::Replica], col: usize) -> Series {
+    let mut points = Vec::new();
+    let mut band = Vec::new();
+    for (k, &t) in reps[0].steps.iter().enumerate() {
+        let xs = stats::finite(&reps.iter().map(|r| r.series[k][col]).collect::<Vec<_>>());
+        if xs.len() < reps.len() {
+            continue;
+        }
+        if let Ok(m) = stats::mean(&xs) {
+            points.push((t as f64, m));
+            if let Ok(e) = stats::mean_ci(&xs, 0.95) {
+                band.push((t as f64, e.lo, e.hi));
+            }
+        }
+    }
+    Series { label, points, band: Some(band), markers: false }
+}
+
+const SHIFTS: [i64; 4] = [2, 4, 8, 16];
+
+fn sigma_and_repose(s: &crate::lattice::State) -> Vec<f64> {
+    let st = ripple_stats(&s.h, &Segmentation::default());
+    vec![
+        st.sigma_median.unwrap_or(f64::NAN),
+        st.repose_mean.map_or(f64::NAN, f64::to_degrees),
+        measure_one(s, Quantity::HMax).as_f64().unwrap_or(f64::NAN),
+    ]
+}
+
+/// Figs. 8 and 10 share their runs: sigma(t), the repose angle and h_max(t)
+/// for each shift.
+fn shift_sweep(dir: &Path, threads: usize, replicas: usize) -> Result<Vec<Figure>, Error> {
+    let sig = bundled("sigma-evolution");
+    let hm = bundled("hmax-growth");
+    let (mut s_series, mut h_series) = (Vec::new(), Vec::new());
+    let (mut s_as, mut theta) = (Vec::new(), Vec::new());
+    let mut csv8 = String::from("shift,s_over_r,step,replica,sigma,repose_deg\n");
+    let mut csv10 = String::from("shift,s_over_r,step,replica,h_max\n");
+    for shift in SHIFTS {
+        let x = shift as f64 / 32.0;
+        let reps =
+            ensemble::run(&with_shift(&sig.run, shift), sig.run.kernel.seed, replicas, 100, threads, sigma_and_repose);
+        for (r, rep) in reps.iter().enumerate() {
+            for (k, v) in rep.series.iter().enumerate() {
+                let _ = writeln!(csv8, "{shift},{x},{},{r},{},{}", rep.steps[k], v[0], v[1]);
+            }
+        }
+        s_series.push(mean_band(format!("S/R = {x}"), &reps, 0));
+        let late = reps[0].steps.len() * 2 / 3;
+        for (col, out) in [(0, &mut s_as), (1, &mut theta)] {
+            let per: Vec<f64> = reps
+                .iter()
+                .filter_map(|r| {
+                    stats::mean(&stats::finite(&r.series[late..].iter().map(|v| v[col]).collect::<Vec<_>>())).ok()
+                })
+                .collect();
+            if let Ok(e) = stats::mean_ci(&per, 0.95) {
+                out.push((x, e));
+            }
+        }
+        let reps =
+            ensemble::run(&with_shift(&hm.run, shift), hm.run.kernel.seed, replicas, 100, threads, sigma_and_repose);
+        for (r, rep) in reps.iter().enumerate() {
+            for (k, v) in rep.series.iter().enumerate() {
+                let _ = writeln!(csv10, "{shift},{x},{},{r},{}", rep.steps[k], v[2]);
+            }
+        }
+        h_series.push(mean_band(format!("S/R = {x}"), &reps, 2));
+    }
+    let inset = |title: &str, y: &str, pts: &[(f64, stats::Estimate)]| Chart {
+        title: title.into(),
+        x_label: "S/R".into(),
+        y_label: y.into(),
+        series: vec![Series {
+            label: title.into(),
+            points: pts.iter().map(|(x, e)| (*x, e.value)).collect(),
+            band: Some(pts.iter().map(|(x, e)| (*x, e.lo, e.hi)).collect()),
+            markers: true,
+        }],
+        ..Chart::default()
+    };
+    let mut insets = String::from("s_over_r,sigma_as,sigma_lo,sigma_hi,repose_deg,repose_lo,repose_hi\n");
+    for ((x, a), (_, b)) in s_as.iter().zip(&theta) {
+        let _ = writeln!(insets, "{x},{},{},{},{},{},{}", a.value, a.lo, a.hi, b.value, b.lo, b.hi);
+    }
+    let chart8 = Chart {
+        title: format!("Fig. 8: ripple asymmetry sigma(t), {replicas} replicas, 95% CI bands"),
+        x_label: "time t (steps)".into(),
+        y_label: "aspect ratio sigma = x_s / x_l".into(),
+        series: s_series,
+        inset: Some(Box::new(inset("sigma_as (late mean)", "sigma_as", &s_as))),
+        inset2: Some(Box::new(inset("repose angle", "theta_r (degrees)", &theta))),
+        ..Chart::default()
+    };
+    let chart10 = Chart {
+        title: format!("Fig. 10: maximum ripple height h_max(t), {replicas} replicas, 95% CI bands"),
+        x_label: "time t (steps)".into(),
+        y_label: "h_max = max h - min h (grains)".into(),
+        series: h_series,
+        ..Chart::default()
+    };
+    let names = ["fig8_sigma.png", "fig8_sigma.csv", "fig8_insets.csv", "fig10_hmax.png", "fig10_hmax.csv"];
+    let p: Vec<PathBuf> = names.iter().map(|n| dir.join(n)).collect();
+    plot::line_chart(&p[0], &chart8, 1000, 650)?;
+    write(&p[1], &csv8)?;
+    write(&p[2], &insets)?;
+    plot::line_chart(&p[3], &chart10, 1000, 650)?;
+    write(&p[4], &csv10)?;
+    Ok(vec![
+        Figure {
+            name: "fig8",
+            caption: "sigma(t) for several S/R; insets: sigma_as(S/R) and theta_r(S/R)".into(),
+            files: p[..3].to_vec(),
+        },
+        Figure { name: "fig10", caption: "h_max(t) for several S/R".into(), files: p[3..].to_vec() },
+    ])
+}
+
+/// Fig. 9: ρ(l) for β_d = 0.1 and 1 with the flat-bed theory, inset λ(β_d).
+fn deposition(dir: &Path, threads: usize) -> Result<Figure, Error> {
+    let l = bundled("deposition-length");
+    let mut series = Vec::new();
+    let mut csv = String::from("beta_d,distance,count,rho,rho_theory\n");
+    let mut lambda = Vec::new();
+    let mut theory = Vec::new();
+    for bd in [0.1, 0.25, 0.5, 1.0, 2.0, 3.0] {
+        let reps = ensemble::run(&with_beta_d(&l.run, bd), l.run.kernel.seed, 2, l.run.steps, threads, |_| Vec::new());
+        let mut hist = vec![0u64; 0];
+        for r in &reps {
+            let t = r.tracers.as_ref().expect("the scene has tracers");
+            hist.resize(hist.len().max(t.hist.len()), 0);
+            for (a, b) in hist.iter_mut().zip(&t.hist) {
+                *a += b;
+            }
+        }
+        let total: u64 = hist.iter().sum();
+        let p = (-bd as f64).exp();
+        let samples: Vec<u64> =
+            hist.iter().enumerate().flat_map(|(d, &c)| std::iter::repeat_n(d as u64, c as usize)).collect();
+        if let Ok(f) = stats::geometric_length(&samples, 0.95) {
+            lambda.push((bd, f.e_folding_length()));
+        }
+        theory.push((bd, -1.0 / (1.0 - p).ln()));
+        let last = hist.iter().rposition(|&c| c > 0).unwrap_or(0);
+        let mut pts = Vec::new();
+        let mut th = Vec::new();
+        for (d, &c) in hist.iter().enumerate().take(last + 1).skip(1) {
+            let rho = c as f64 / total.max(1) as f64;
+            let rt = (1.0 - p).powi(d as i32 - 1) * p;
+            let _ = writeln!(csv, "{bd},{d},{c},{rho},{rt}");
+            pts.push((d as f64, rho));
+            th.push((d as f64, rt));
+        }
+        if bd == 0.1 || bd == 1.0 {
+            series.push(Series { label: format!("beta_d = {bd}"), points: pts, band: None, markers: true });
+            series.push(Series { label: format!("theory, beta_d = {bd}"), points: th, band: None, markers: false });
+        }
+    }
+    let inset = Chart {
+        title: "decay length".into(),
+        x_label: "beta_d".into(),
+        y_label: "lambda (sites)".into(),
+        series: vec![
+            Series {
+                label: "measured".into(),
+                points: lambda.iter().map(|(b, e)| (*b, e.value)).collect(),
+                band: Some(lambda.iter().map(|(b, e)| (*b, e.lo, e.hi)).collect()),
+                markers: true,
+            },
+            Series { label: "-1/ln(1-exp(-beta_d))".into(), points: theory, band: None, markers: false },
+        ],
+        log_y: true,
+        ..Chart::default()
+    };
+    let chart = Chart {
+        title: "Fig. 9: density of tracers by deposition distance (flat frozen bed)".into(),
+        x_label: "deposition distance l (sites)".into(),
+        y_label: "rho(l) (fraction of deposits)".into(),
+        series,
+        log_y: true,
+        inset: Some(Box::new(inset)),
+        ..Chart::default()
+    };
+    let (png, data) = (dir.join("fig9_deposition.png"), dir.join("fig9_deposition.csv"));
+    plot::line_chart(&png, &chart, 1000, 650)?;
+    write(&data, &csv)?;
+    Ok(Figure {
+        name: "fig9",
+        caption: "rho(l) for beta_d = 0.1 and 1; inset lambda(beta_d)".into(),
+        files: vec![png, data],
+    })
+}
+
+/// Write every figure into `out` (atomically, like a run folder).
+pub fn reproduce(
+    out: &Path,
+    force: bool,
+    threads: usize,
+    replicas: usize,
+    progress: &mut dyn FnMut(&str),
+) -> Result<(PathBuf, Vec<Figure>), Error> {
+    let dir = OutDir::create(out, force)?;
+    let d = dir.path().to_path_buf();
+    let mut figs = Vec::new();
+    progress("fig4");
+    figs.push(snapshots(&d, "fig4", "ripple-evolution", "Fig. 4: ripples form and coarsen", 6)?);
+    progress("fig5");
+    figs.push(snapshots(&d, "fig5", "collision-exchange", "Fig. 5: two ripples of similar size meet", 4)?);
+    progress("fig6");
+    figs.push(snapshots(&d, "fig6", "collision-merge", "Fig. 6: a small ripple runs into a large one", 4)?);
+    progress("fig8, fig10");
+    figs.extend(shift_sweep(&d, threads, replicas)?);
+    progress("fig9");
+    figs.push(deposition(&d, threads)?);
+    let out = dir.commit()?;
+    for f in &mut figs {
+        for p in &mut f.files {
+            *p = out.join(p.file_name().expect("a file name"));
+        }
+    }
+    Ok((out, figs))
+}
