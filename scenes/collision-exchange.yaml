@@ -1,16 +1,20 @@
-# The paper's fig. 5: two ripples of similar size; the rear (upwind) one is
-# a little smaller, hence faster, and catches up with the front one.
+# The paper's fig. 5: two ripples of similar size on bedrock (no sand
+# between them, so no new ripples form there). The rear, smaller one is
+# faster, catches up, and the two exchange roles: the front ripple loses
+# mass to the rear one, speeds up and detaches. Needs a small shift: at
+# S = 8 ripples of this size all move at the same speed and never meet
+# (docs/findings.md).
 name: collision-exchange
-description: "Fig. 5: two ripples of similar size meet and exchange"
+description: "Fig. 5: two ripples of similar size meet on bedrock and exchange (S=3)"
 seed: 5
-steps: 4000
+steps: 2000
 lattice: { sites: 512 }
-model: { window: 32, shift: 8, beta_erosion: 1.0, beta_deposition: 1.0 }
+model: { window: 32, shift: 3, beta_erosion: 1.0, beta_deposition: 1.0 }
 initial:
   kind: bumps
-  base: 10
+  base: 0
   bumps:
-    - { shape: triangle, position: 100, height: 36, width: 80 }
-    - { shape: triangle, position: 250, height: 44, width: 90 }
-observe: { every: 20, quantities: [h_max, crest, roughness, flowing] }
-output: { profiles_every: 500, spacetime: true }
+    - { shape: triangle, position: 100, height: 20, width: 40 }
+    - { shape: triangle, position: 185, height: 25, width: 50 }
+observe: { every: 10, quantities: [h_max, crest, ripples, flowing] }
+output: { profiles_every: 250, spacetime: true }

@@ -1,5 +1,6 @@
 //! Observables of a state, computed only when a scene asks for them.
 
+pub mod islands;
 pub mod ripples;
 pub mod velocity;
 use crate::lattice::State;

@@ -57,7 +57,7 @@ fn snapshots(dir: &Path, name: &'static str, scene: &str, caption: &str, count: 
         panels.push((format!("t = {t}"), sim.state.h.clone()));
     }
     let (png, data) = (dir.join(format!("{name}.png")), dir.join(format!("{name}.csv")));
-    plot::profile_panels(&png, &format!("{caption} (scene {scene})"), &panels, 1000, 180 * count as u32 + 80)?;
+    plot::profile_panels(&png, caption, &panels, 1000, 180 * count as u32 + 80)?;
     write(&data, &csv)?;
     Ok(Figure { name, caption: caption.into(), files: vec![png, data] })
 }
@@ -272,9 +272,15 @@ pub fn reproduce(
     progress("fig4");
     figs.push(snapshots(&d, "fig4", "ripple-evolution", "Fig. 4: ripples form and coarsen", 6)?);
     progress("fig5");
-    figs.push(snapshots(&d, "fig5", "collision-exchange", "Fig. 5: two ripples of similar size meet", 4)?);
+    figs.push(snapshots(&d, "fig5", "collision-exchange", "Fig. 5: two ripples of similar size meet and exchange", 5)?);
     progress("fig6");
-    figs.push(snapshots(&d, "fig6", "collision-merge", "Fig. 6: a small ripple runs into a large one", 4)?);
+    figs.push(snapshots(
+        &d,
+        "fig6",
+        "collision-merge",
+        "Fig. 6: a small ripple runs into a large one and they merge",
+        5,
+    )?);
     progress("fig8, fig10");
     figs.extend(shift_sweep(&d, threads, replicas)?);
     progress("fig9");

@@ -396,26 +396,188 @@ pub fn deposition_length(cfg: &Config) -> Vec<Row> {
 
 // ---------------------------------------------------------------- 6
 
+/// Triangular bumps on bedrock (base 0).
+fn bumps_on_bedrock(sites: usize, shift: i64, steps: u64, bumps: &[(f64, u64, f64)]) -> RunSpec {
+    let mut spec = bfs(sites, 0, shift, 1.0, 1.0, steps);
+    spec.profile = crate::init::Profile::Bumps {
+        base: 0,
+        bumps: bumps
+            .iter()
+            .map(|&(position, height, width)| crate::init::Bump {
+                shape: crate::init::BumpShape::Triangle,
+                position,
+                height,
+                width,
+            })
+            .collect(),
+    };
+    spec
+}
+
 pub fn size_speed(cfg: &Config) -> Vec<Row> {
-    let _ = cfg;
-    vec![Row {
-        law: "size-speed",
-        regime: "pending".into(),
-        measured: "not yet measured".into(),
-        expected: "negative rank correlation".into(),
-        verdict: Verdict::Fail,
-    }]
+    const LAW: &str = "size-speed";
+    let seg = Segmentation::default();
+    let mut rows = Vec::new();
+    let cases: [(&str, RunSpec, u64, u64, bool); 2] = [
+        (
+            "six triangles on bedrock N=2048 R=32 S=3 (heights 80..12), crests tracked t=300..400",
+            bumps_on_bedrock(
+                2048,
+                3,
+                400,
+                &[
+                    (200.0, 80, 160.0),
+                    (600.0, 60, 120.0),
+                    (950.0, 45, 90.0),
+                    (1250.0, 30, 60.0),
+                    (1500.0, 20, 40.0),
+                    (1750.0, 12, 24.0),
+                ],
+            ),
+            300,
+            6_000,
+            true,
+        ),
+        (
+            "developed field N=2048 R=32 S=8, bed 30±2, crests tracked t=1000..1100",
+            bfs(2048, 30, 8, 1.0, 1.0, 1100),
+            1000,
+            6_100,
+            false,
+        ),
+    ];
+    for (regime, mut spec, t0, base, is_law) in cases {
+        cfg.planted.apply(&mut spec);
+        let dt = 100;
+        let reps = ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(8), t0, cfg.threads, |s| {
+            s.h.iter().map(|&h| h as f64).collect()
+        });
+        let (mut hs, mut vs) = (Vec::new(), Vec::new());
+        for r in &reps {
+            let at = |t: u64| -> Option<Vec<u64>> {
+                let k = r.steps.iter().position(|&s| s == t)?;
+                Some(r.series[k].iter().map(|&x| x as u64).collect())
+            };
+            if let (Some(a), Some(b)) = (at(t0), at(t0 + dt)) {
+                for (h, v) in crate::observe::velocity::size_speed(&a, &b, dt, &seg, Some(dt as usize)) {
+                    hs.push(h);
+                    vs.push(v);
+                }
+            }
+        }
+        let expected = "smaller ripples move faster: Spearman(height, velocity) CI below 0";
+        let result = stats::spearman(&hs, &vs, LEVEL, 1000, base);
+        rows.push(match result {
+            Ok(e) => Row {
+                law: LAW,
+                regime: regime.into(),
+                measured: format!("Spearman {} over {} tracked crests", est(&e), hs.len()),
+                expected: expected.into(),
+                verdict: match (e.hi < 0.0, is_law) {
+                    (true, _) => Verdict::Pass,
+                    (false, true) => Verdict::Fail,
+                    (false, false) => Verdict::Finding,
+                },
+            },
+            Err(u) => undetermined(LAW, regime, u, expected),
+        });
+    }
+    rows
 }
 
 // ---------------------------------------------------------------- 7
 
+/// How a two-ripple collision on bedrock ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Outcome {
+    Merge,
+    Exchange,
+    /// Two islands at the end, but the mass order did not flip, or they
+    /// never touched.
+    Other,
+}
+
+/// Islands every 5 steps: the count, and for two islands the front one's
+/// centre and both masses (front = downwind of the shorter gap).
+fn island_record(s: &State) -> Vec<f64> {
+    let is = crate::observe::islands::islands(s, 3, 0.05);
+    if is.len() != 2 {
+        return vec![is.len() as f64, f64::NAN, f64::NAN, f64::NAN];
+    }
+    let n = s.sites();
+    // Gap after island 0 (to island 1) and after island 1 (to island 0).
+    let gap01 = (is[1].start + n - (is[0].start + is[0].len) % n) % n;
+    let gap10 = (is[0].start + n - (is[1].start + is[1].len) % n) % n;
+    let (rear, front) = if gap01 <= gap10 { (is[0], is[1]) } else { (is[1], is[0]) };
+    vec![2.0, front.centre(n), front.mass as f64, rear.mass as f64]
+}
+
+/// Merge: one island in at least 90 % of the last 200 steps. Exchange: two
+/// islands in at least 90 % of them after having touched (one island at
+/// some time), with the front island the lighter at the end though it was
+/// the heavier at the start (the ripples exchanged their roles).
+fn classify(r: &Replica) -> Outcome {
+    let k: Vec<f64> = r.series.iter().map(|v| v[0]).collect();
+    let window = r.series.len().saturating_sub(40);
+    let tail = &k[window..];
+    let share = |c: f64| tail.iter().filter(|&&x| x == c).count() as f64 / tail.len().max(1) as f64;
+    if share(1.0) >= 0.9 {
+        return Outcome::Merge;
+    }
+    let touched = k[..window].contains(&1.0);
+    let phi = |v: &Vec<f64>| v[2] / (v[2] + v[3]);
+    let first = &r.series[0];
+    let last = r.series.iter().rev().find(|v| v[0] == 2.0);
+    match last {
+        Some(l) if share(2.0) >= 0.9 && touched && phi(first) > 0.5 && phi(l) < 0.5 => Outcome::Exchange,
+        _ => Outcome::Other,
+    }
+}
+
 pub fn collisions(cfg: &Config) -> Vec<Row> {
-    let _ = cfg;
-    vec![Row {
-        law: "collisions",
-        regime: "pending".into(),
-        measured: "not yet measured".into(),
-        expected: "merge / exchange".into(),
-        verdict: Verdict::Fail,
-    }]
+    const LAW: &str = "collisions";
+    let cases = [
+        (
+            "merge",
+            "small (20) behind large (60) on bedrock, N=512 S=3, t=2000",
+            [(100.0, 20, 40.0), (220.0, 60, 120.0)],
+            Outcome::Merge,
+            7_000,
+        ),
+        (
+            "exchange",
+            "similar sizes (20 behind 25) on bedrock, N=512 S=3, t=2000",
+            [(100.0, 20, 40.0), (185.0, 25, 50.0)],
+            Outcome::Exchange,
+            7_100,
+        ),
+    ];
+    let mut rows = Vec::new();
+    for (what, regime, bumps, want, base) in cases {
+        let mut spec = bumps_on_bedrock(512, 3, 2000, &bumps);
+        cfg.planted.apply(&mut spec);
+        let reps = ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(20), 5, cfg.threads, island_record);
+        let outcomes: Vec<Outcome> = reps.iter().map(classify).collect();
+        let count = |o: Outcome| outcomes.iter().filter(|&&x| x == o).count();
+        let hits = count(want) as u64;
+        let expected = format!("{what} in most replicas (Wilson 95% CI above 1/2)");
+        rows.push(match stats::wilson(hits, outcomes.len() as u64, LEVEL) {
+            Ok(e) => row(
+                LAW,
+                regime,
+                format!(
+                    "{what} fraction {} (merge {}, exchange {}, other {} of {})",
+                    est(&e),
+                    count(Outcome::Merge),
+                    count(Outcome::Exchange),
+                    count(Outcome::Other),
+                    outcomes.len()
+                ),
+                expected,
+                e.lo > 0.5,
+            ),
+            Err(u) => undetermined(LAW, regime, u, expected),
+        });
+    }
+    rows
 }
