@@ -149,29 +149,40 @@ pub fn instability(cfg: &Config) -> Vec<Row> {
 
 pub fn coarsening(cfg: &Config) -> Vec<Row> {
     const LAW: &str = "coarsening";
-    let regime = "N=2048 S=8 beta=1, bed 60±2, t=1000..6000: per-replica trends";
-    let reps = ensemble(cfg, bfs(2048, 60, 8, 1.0, 1.0, 6000), 2_000, 6, 500);
+    let regime = "N=4096 S=8 beta=1, bed 45±2: change from t=1000 to t=5000, mean over replicas";
+    let reps = ensemble(cfg, bfs(4096, 45, 8, 1.0, 1.0, 5000), 2_000, 8, 500);
     let from = index_of(&reps, 1000);
     let mut rows = Vec::new();
-    for (col, what, sign) in
-        [(COUNT, "ripple count slope (1/step)", -1.0), (WAVE, "wavelength slope (sites/step)", 1.0)]
-    {
-        let expected = if sign < 0.0 { "CI below 0 (count falls)" } else { "CI above 0 (wavelength grows)" };
-        rows.push(match mean_or_exact(&slopes(&reps, col, from)) {
-            Ok(e) => {
-                let ok = if sign < 0.0 { e.hi < 0.0 } else { e.lo > 0.0 };
-                row(LAW, regime, format!("{what} {:.2e} [{:.2e}, {:.2e}]", e.value, e.lo, e.hi), expected, ok)
-            }
-            Err(u) => undetermined(LAW, regime, u, expected),
-        });
-    }
+    // The trend test on the ensemble: the mean count's change from t=1000
+    // to t=5000 (t interval over replicas), and the change of the mean
+    // wavelength N / mean count (bootstrap over replicas; the mean of N/count
+    // itself is dominated by the rare replica with few ripples).
+    let end = reps[0].steps.len() - 1;
+    let (c0, c1): (Vec<f64>, Vec<f64>) = reps.iter().map(|r| (r.series[from][COUNT], r.series[end][COUNT])).unzip();
+    let change: Vec<f64> = c0.iter().zip(&c1).map(|(a, b)| b - a).collect();
+    let expected = "mean change CI below 0 (count falls)";
+    rows.push(match stats::mean_ci(&change, LEVEL) {
+        Ok(e) => row(LAW, regime, format!("ripple count change {}", est(&e)), expected, e.hi < 0.0),
+        Err(u) => undetermined(LAW, regime, u, expected),
+    });
+    let sites = reps[0].last.sites() as f64;
+    let index: Vec<f64> = (0..reps.len()).map(|i| i as f64).collect();
+    let grow = |idx: &[f64]| {
+        let m = |c: &[f64]| idx.iter().map(|&i| c[i as usize]).sum::<f64>() / idx.len() as f64;
+        sites / m(&c1) - sites / m(&c0)
+    };
+    let expected = "CI above 0 (wavelength grows)";
+    rows.push(match stats::bootstrap_ci(&index, grow, 1000, LEVEL, 21) {
+        Ok(e) => row(LAW, regime, format!("mean wavelength N/<count> change {} sites", est(&e)), expected, e.lo > 0.0),
+        Err(u) => undetermined(LAW, regime, u, expected),
+    });
     let t = times(&reps)[from..].to_vec();
     let wl = mean_series(&reps, WAVE)[from..].to_vec();
     let expected = "a growth law is measured (power law or logarithmic)";
     rows.push(match stats::compare_coarsening(&t, &wl, LEVEL) {
         Ok(c) => row(
             LAW,
-            "mean wavelength vs t, t=1000..6000",
+            "mean wavelength vs t, t=1000..5000",
             format!(
                 "power exponent {} (R2 {:.3}); log slope {:.1} (R2 {:.3}); preferred {:?}",
                 est(&c.power.exponent),
