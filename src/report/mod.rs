@@ -248,6 +248,7 @@ impl Recording {
         write_file(&dir.join("final.csv"), final_csv(&self.sim.state).as_bytes())?;
         if let Some(t) = &self.sim.tracers {
             write_file(&dir.join("tracers.csv"), tracers_csv(t).as_bytes())?;
+            write_file(&dir.join("tracers_fit.txt"), tracer_fit(t).as_bytes())?;
         }
         // The checkpoint goes only after the rename: a crash before it leaves
         // a resumable partial folder, a crash after it a complete one.
@@ -280,6 +281,24 @@ fn tracers_csv(t: &crate::tracers::Tracers) -> String {
         let _ = writeln!(out, "{l},{c}");
     }
     out
+}
+
+/// The fitted decay length of the tracer distances (geometric in hops:
+/// `λ = −1/ln(1 − p̂)`), or why it could not be fitted.
+fn tracer_fit(t: &crate::tracers::Tracers) -> String {
+    let samples: Vec<u64> =
+        t.hist.iter().enumerate().flat_map(|(l, &c)| std::iter::repeat_n(l as u64, c as usize)).collect();
+    let overflow = *t.hist.last().unwrap_or(&0);
+    match crate::stats::geometric_length(&samples, 0.95) {
+        Ok(f) => {
+            let l = f.e_folding_length();
+            format!(
+                "deposits: {}\nmean distance: {:.6} [{:.6}, {:.6}] (95%)\ndecay length lambda = -1/ln(1-p): {:.6} [{:.6}, {:.6}] (95%)\nin the last (overflow) bin: {overflow}\n",
+                f.n, f.length.value, f.length.lo, f.length.hi, l.value, l.lo, l.hi
+            )
+        }
+        Err(u) => format!("deposits: {}\ndecay length: undetermined: {}\n", samples.len(), u.reason),
+    }
 }
 
 fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
