@@ -711,6 +711,19 @@ impl Frame {
     }
 }
 
+/// Grid lines at the major ticks of both axes.
+fn grid(c: &Canvas, fr: &Frame, xtk: &Ticks, ytk: &Ticks) -> Drawn {
+    for (v, _) in &xtk.major {
+        let px = fr.px((*v, fr.y.lo)).0;
+        c.rule(&[(px, fr.plot.y0), (px, fr.plot.y1)], GRID)?;
+    }
+    for (v, _) in &ytk.major {
+        let py = fr.px((fr.x.lo, *v)).1;
+        c.rule(&[(fr.plot.x0, py), (fr.plot.x1, py)], GRID)?;
+    }
+    Ok(())
+}
+
 /// Contiguous drawable runs of a series' points.
 fn runs(points: &[(f64, f64)], lx: bool, ly: bool) -> Vec<Vec<(f64, f64)>> {
     let mut out = vec![];
@@ -875,15 +888,7 @@ fn draw_chart(c: &Canvas, chart: &Chart, area: Rect, u: f64, top: bool) -> Drawn
     let plot = Rect { x0: left_x, y0: top_y, x1: right_x.max(left_x + 1.0), y1: top_y + plot_h };
     let fr = Frame { plot, x, y };
 
-    // Grid.
-    for (v, _) in &xtk.major {
-        let px = fr.px((*v, y.lo)).0;
-        c.rule(&[(px, plot.y0), (px, plot.y1)], GRID)?;
-    }
-    for (v, _) in &ytk.major {
-        let py = fr.px((x.lo, *v)).1;
-        c.rule(&[(plot.x0, py), (plot.x1, py)], GRID)?;
-    }
+    grid(c, &fr, &xtk, &ytk)?;
 
     // Bands under lines, then lines, then markers; collect samples of where
     // ink is for placing insets and the legend.
@@ -1101,14 +1106,7 @@ fn draw_profiles(c: &Canvas, title: &str, panels: &[(String, Vec<u64>)], w: f64,
         let plot = Rect { x0: left_x, y0, x1: right_x, y1: y0 + plot_h };
         let y = ya.unwrap_or(Axis::empty(false));
         let fr = Frame { plot, x, y };
-        for (v, _) in &xtk.major {
-            let px = fr.px((*v, y.lo)).0;
-            c.rule(&[(px, plot.y0), (px, plot.y1)], GRID)?;
-        }
-        for (v, _) in &ytk.major {
-            let py = fr.px((x.lo, *v)).1;
-            c.rule(&[(plot.x0, py), (plot.x1, py)], GRID)?;
-        }
+        grid(c, &fr, &xtk, ytk)?;
         if prof.is_empty() {
             let (cx, cy) = ((plot.x0 + plot.x1) / 2.0, (plot.y0 + plot.y1) / 2.0);
             c.text("no data", cx, cy, s.tick, HPos::Center, VAlign::Middle, false, false, MUTED)?;
