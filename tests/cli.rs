@@ -476,6 +476,26 @@ fn threads_zero_is_refused_without_creating_the_out_folder() {
 }
 
 #[test]
+fn the_resource_guard_refuses_before_allocating_with_the_estimate() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("out");
+    // 2^31 sites need about 48 GiB: above the default (half the available
+    // memory on any machine this runs on) and above an explicit limit.
+    for extra in [&[][..], &["--memory-limit", "64M"][..]] {
+        let mut args = vec!["run", "ripple-evolution", "--set", "lattice.sites=2147483648", "--out", s(&out)];
+        args.extend_from_slice(extra);
+        let o = ripples(&args);
+        assert_eq!(o.code, Some(2), "{}", o.describe());
+        assert!(o.stderr.contains("MiB (state") && o.stderr.contains("limit"), "{}", o.describe());
+        assert!(o.elapsed < Duration::from_secs(5), "refused before allocating: {}", o.describe());
+        assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 0, "nothing may be created next to --out");
+    }
+    let o = ripples(&["run", "ripple-evolution", "--memory-limit", "lots", "--out", s(&out)]);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("512M"), "the allowed form is named: {}", o.describe());
+}
+
+#[test]
 fn out_pointing_at_a_file_is_refused() {
     let root = tempfile::tempdir().unwrap();
     let out = root.path().join("out");

@@ -169,19 +169,31 @@ fn the_loader_accepts_the_mass_limit_and_rejects_one_grain_more() {
     }
 }
 
-/// 10^8 steps on a two-site lattice: the step counter and all counts stay
-/// exact (ascending order: no thread pool in the loop).
+/// 10^8 steps on a two-site lattice with a tracer: the step counter, the
+/// counts, the tracer's distances and its histogram stay exact (ascending
+/// order: no thread pool in the loop).
 #[test]
 fn hundred_million_steps_do_not_overflow_a_counter() {
+    use ripples::tracers::{TracerSpec, Tracers};
     let c = case("long_run", 2);
     let init = State::new(vec![3, 4], vec![1, 0]);
     let k = kernel(&c, Order::Ascending, Sampler::Binomial);
-    let mut sim = Simulation::from_state(init, &k, pool(1).unwrap());
-    for _ in 0..100_000_000u64 {
+    let tracers = Tracers::new(TracerSpec { count: 1, max_distance: 1 << 20 }, 2, 1, 77);
+    let mut sim = Simulation::from_state(init, &k, pool(1).unwrap()).with_tracers(Some(tracers));
+    const STEPS: u64 = 100_000_000;
+    for _ in 0..STEPS {
         sim.step();
     }
-    assert_eq!(sim.state.step, 100_000_000);
+    assert_eq!(sim.state.step, STEPS);
     assert_eq!(sim.state.mass(), 8);
+    let t = sim.tracers.unwrap();
+    // The tracer starts one hop out; each step it either deposits (its trip
+    // is recorded and it restarts one hop out) or travels one more site, so
+    // the recorded distances plus the current trip add up to STEPS + 1.
+    assert!(*t.hist.last().unwrap() == 0, "no trip reached the overflow bin");
+    let recorded: u64 = t.hist.iter().enumerate().map(|(l, &c)| l as u64 * c).sum();
+    assert_eq!(recorded + t.dist[0], STEPS + 1);
+    assert!(t.deposited() > STEPS / 10);
 }
 
 /// Binomial(10^12, p) from the site sampler: mean and variance against

@@ -44,7 +44,13 @@ fn scene(max_sites: usize) -> impl Strategy<Value = (KernelSpec, State)> {
                 Just(KernelSpec {
                     seed,
                     sites,
-                    model: ModelParams::Bfs(BfsParams { window, shift, beta_erosion: be, beta_deposition: bd }),
+                    model: ModelParams::Bfs(BfsParams {
+                        window,
+                        shift,
+                        beta_erosion: be,
+                        beta_deposition: bd,
+                        defect: Default::default(),
+                    }),
                     order,
                     sampler: if per_grain { Sampler::PerGrain } else { Sampler::Binomial },
                     effects,

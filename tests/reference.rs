@@ -116,7 +116,7 @@ proptest! {
     ) {
         let k = KernelSpec {
             seed, sites,
-            model: ModelParams::Bfs(BfsParams { window, shift, beta_erosion: be, beta_deposition: bd }),
+            model: ModelParams::Bfs(BfsParams { window, shift, beta_erosion: be, beta_deposition: bd, defect: Default::default() }),
             order, sampler: Sampler::Binomial,
             effects: Effects { deposition: effects.0, erosion: effects.1, transport: effects.2 },
             hop,
