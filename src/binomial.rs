@@ -78,7 +78,10 @@ fn stirling_tail(k: f64) -> f64 {
 }
 
 /// Hörmann (1993), "The generation of binomial random variates", algorithm
-/// BTRS. Exact; requires `s <= 0.5` and `n·s >= 10`.
+/// BTRS. Exact up to floating-point rounding; requires `s <= 0.5` and
+/// `n·s >= 10`. (The log-ratios below lose about `n · 1e-16` in absolute
+/// terms at very large `n`; a `log1p` form would be tighter but is a
+/// value-breaking change, left for a release that can take one.)
 fn btrs(n: u64, s: f64, draw: u64) -> u64 {
     let mut g = substream(draw);
     let nf = n as f64;

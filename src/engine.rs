@@ -42,7 +42,8 @@ pub struct Simulation {
     initial_pending: bool,
 }
 
-fn tracer_hop(k: &KernelSpec) -> usize {
+/// How far tracers move per step: `hop mod N` with transport, else 0.
+pub fn tracer_hop(k: &KernelSpec) -> usize {
     if k.effects.transport { (k.hop % k.sites as u64) as usize } else { 0 }
 }
 

@@ -18,6 +18,25 @@ use crate::model::Stepper;
 use crate::rng::{CHUNK, Lane, stream, unit};
 use rand::Rng;
 
+/// A fit of tracer distances (see [`Tracers::fit`]).
+#[derive(Clone, Copy, Debug)]
+pub struct TracerFit {
+    /// Geometric fit in hops.
+    pub fit: crate::stats::GeometricFit,
+    pub hop: u64,
+    /// Deposits in the censored last bin, not used by the fit.
+    pub censored: u64,
+}
+
+impl TracerFit {
+    /// The decay length `λ = −1/ln(1 − p̂)` of `ρ(l) ∝ (1 − p)^l`, in sites.
+    pub fn decay_length(&self) -> crate::stats::Estimate {
+        let e = self.fit.e_folding_length();
+        let h = self.hop as f64;
+        crate::stats::Estimate { value: e.value * h, lo: e.lo * h, hi: e.hi * h, level: e.level }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TracerSpec {
     pub count: usize,
@@ -54,6 +73,24 @@ impl Tracers {
 
     pub fn deposited(&self) -> u64 {
         self.hist.iter().sum()
+    }
+
+    /// The geometric fit of the deposition distances, in hops of `hop` sites
+    /// (distances are multiples of `hop`). The last bin is censored (it
+    /// holds every distance at or beyond it) and is left out of the fit; the
+    /// result says how many deposits that was.
+    pub fn fit(&self, hop: u64, level: f64) -> Result<TracerFit, crate::stats::Undetermined> {
+        use crate::stats::Undetermined;
+        if hop == 0 {
+            return Err(Undetermined::new("the tracers never move (no transport, or hop a multiple of N)"));
+        }
+        let last = self.hist.len() - 1;
+        let mut hops = vec![0u64; last / hop as usize + 1];
+        for (l, &c) in self.hist[..last].iter().enumerate() {
+            hops[l / hop as usize] += c;
+        }
+        let fit = crate::stats::geometric_length_counts(&hops, level)?;
+        Ok(TracerFit { fit, hop, censored: self.hist[last] })
     }
 
     /// One step at step number `t`, before the bed update of that step.

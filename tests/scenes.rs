@@ -115,6 +115,9 @@ fn file_profiles_are_read_relative_to_the_scene() {
     std::fs::write(dir.path().join("s.yaml"), scene).unwrap();
     let l = scene::load(&Source::read(&dir.path().join("s.yaml")).unwrap(), &[]).unwrap();
     assert_eq!(l.run.profile, Profile::Heights(vec![3, 4, 5]));
+    // The resolved scene names the profile absolutely: it reloads from anywhere.
+    let again = scene::load(&Source::from_text("elsewhere.yaml", l.resolved_yaml()), &[]).unwrap();
+    assert_eq!(again.run, l.run);
     std::fs::write(dir.path().join("bed.csv"), "height\n3\n4\n").unwrap();
     let e = scene::load(&Source::read(&dir.path().join("s.yaml")).unwrap(), &[]).unwrap_err();
     assert!(e.to_string().contains("has 2 heights but lattice.sites is 3"), "{e}");

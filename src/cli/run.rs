@@ -72,9 +72,14 @@ pub fn resume(a: ResumeArgs) -> anyhow::Result<()> {
     report_outcome(outcome)
 }
 
+/// More worker threads than this is a typo, not a machine.
+const MAX_THREADS: usize = 1024;
+
 pub fn threads(arg: Option<usize>) -> anyhow::Result<usize> {
     match arg {
-        Some(0) => Err(InputError("--threads 0: allowed: 1 or more".into()).into()),
+        Some(t) if t == 0 || t > MAX_THREADS => {
+            Err(InputError(format!("--threads {t}: allowed: 1..={MAX_THREADS}")).into())
+        }
         Some(t) => Ok(t),
         None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
     }

@@ -29,12 +29,17 @@ pub struct OutputSpec {
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    #[error("{path}: {source}")]
+    /// Displayed without its source: callers print the chain (`{:#}`).
+    #[error("{path}")]
     Io { path: PathBuf, source: std::io::Error },
     #[error("{path} exists and is not empty; choose another --out or pass --force to replace it")]
     OutputExists { path: PathBuf },
     #[error("{path} exists and is not a folder")]
     OutputNotDir { path: PathBuf },
+    #[error("{path}: names ending in .partial are reserved for interrupted runs; choose another --out")]
+    OutputNamedPartial { path: PathBuf },
+    #[error("cannot create {path}")]
+    OutputUnusable { path: PathBuf, source: std::io::Error },
     #[error(
         "{path}.partial holds an interrupted run; continue it with `ripples resume {path}`, or pass --force to start over"
     )]
@@ -43,7 +48,7 @@ pub enum Error {
     Checkpoint { path: PathBuf, reason: String },
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
-    #[error("cannot start {threads} worker threads: {source}")]
+    #[error("cannot start {threads} worker threads")]
     Threads { threads: usize, source: rayon::ThreadPoolBuildError },
 }
 
@@ -55,6 +60,8 @@ impl Error {
             self,
             Error::OutputExists { .. }
                 | Error::OutputNotDir { .. }
+                | Error::OutputNamedPartial { .. }
+                | Error::OutputUnusable { .. }
                 | Error::PartialExists { .. }
                 | Error::Checkpoint { .. }
                 | Error::Scene(_)
@@ -117,6 +124,7 @@ pub fn execute(scene: &Loaded, opt: RunOptions) -> Result<Outcome, Error> {
         scene_dir: scene.source_dir.clone(),
         checkpoint_every: opt.checkpoint_every,
         steps: scene.run.steps,
+        kernel: scene.run.kernel,
         sim,
         dir,
         target: opt.out.to_path_buf(),
@@ -164,6 +172,7 @@ pub fn resume(out: &Path, threads: usize, progress: &mut dyn FnMut(u64), stop: &
         scene_dir: ck.scene_dir,
         checkpoint_every: ck.checkpoint_every,
         steps: scene.run.steps,
+        kernel: scene.run.kernel,
         sim: Simulation::from_state(ck.state, &scene.run.kernel, pool)
             .with_final_step(scene.run.steps)
             .with_tracers(ck.tracers),
@@ -185,6 +194,7 @@ struct Recording {
     scene_dir: Option<String>,
     checkpoint_every: Option<u64>,
     steps: u64,
+    kernel: crate::model::KernelSpec,
 }
 
 impl Recording {
@@ -248,7 +258,8 @@ impl Recording {
         write_file(&dir.join("final.csv"), final_csv(&self.sim.state).as_bytes())?;
         if let Some(t) = &self.sim.tracers {
             write_file(&dir.join("tracers.csv"), tracers_csv(t).as_bytes())?;
-            write_file(&dir.join("tracers_fit.txt"), tracer_fit(t).as_bytes())?;
+            let hop = crate::engine::tracer_hop(&self.kernel) as u64;
+            write_file(&dir.join("tracers_fit.txt"), tracer_fit(t, hop).as_bytes())?;
         }
         // The checkpoint goes only after the rename: a crash before it leaves
         // a resumable partial folder, a crash after it a complete one.
@@ -283,21 +294,20 @@ fn tracers_csv(t: &crate::tracers::Tracers) -> String {
     out
 }
 
-/// The fitted decay length of the tracer distances (geometric in hops:
-/// `λ = −1/ln(1 − p̂)`), or why it could not be fitted.
-fn tracer_fit(t: &crate::tracers::Tracers) -> String {
-    let samples: Vec<u64> =
-        t.hist.iter().enumerate().flat_map(|(l, &c)| std::iter::repeat_n(l as u64, c as usize)).collect();
-    let overflow = *t.hist.last().unwrap_or(&0);
-    match crate::stats::geometric_length(&samples, 0.95) {
+/// The fitted decay length of the tracer distances, or why it could not be
+/// fitted.
+fn tracer_fit(t: &crate::tracers::Tracers, hop: u64) -> String {
+    match t.fit(hop, 0.95) {
         Ok(f) => {
-            let l = f.e_folding_length();
+            let (m, l) = (f.fit.length, f.decay_length());
             format!(
-                "deposits: {}\nmean distance: {:.6} [{:.6}, {:.6}] (95%)\ndecay length lambda = -1/ln(1-p): {:.6} [{:.6}, {:.6}] (95%)\nin the last (overflow) bin: {overflow}\n",
-                f.n, f.length.value, f.length.lo, f.length.hi, l.value, l.lo, l.hi
+                "deposits fitted: {}\nhop: {hop} sites\nmean distance (hops): {:.6} [{:.6}, {:.6}] (95%)\n\
+                 decay length lambda = -hop/ln(1-p) (sites): {:.6} [{:.6}, {:.6}] (95%)\n\
+                 deposits in the censored last bin (not fitted): {}\n",
+                f.fit.n, m.value, m.lo, m.hi, l.value, l.lo, l.hi, f.censored
             )
         }
-        Err(u) => format!("deposits: {}\ndecay length: undetermined: {}\n", samples.len(), u.reason),
+        Err(u) => format!("deposits: {}\ndecay length: undetermined: {}\n", t.deposited(), u.reason),
     }
 }
 
@@ -318,7 +328,7 @@ pub struct Memory {
 
 impl Memory {
     pub fn total(&self) -> u64 {
-        self.state + self.kernel + self.records + self.checkpoint
+        self.state.saturating_add(self.kernel).saturating_add(self.records).saturating_add(self.checkpoint)
     }
 }
 
@@ -338,8 +348,10 @@ impl std::fmt::Display for Memory {
 }
 
 /// An upper estimate of the memory `scene` needs, computed before anything
-/// is allocated (the resource guard compares it with a limit).
+/// is allocated (the resource guard compares it with a limit). Saturating
+/// arithmetic: an absurd scene gets an absurd estimate, never a wrapped one.
 pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
+    use crate::observe::Quantity;
     use crate::update::Order;
     let n = scene.run.kernel.sites as u64;
     let state = 16 * n;
@@ -349,12 +361,36 @@ pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
         Order::Random => 16 * n + 4 * n + 8 * (n + 1),
     };
     let steps = scene.run.steps;
-    let rows = |every: u64| steps / every + 2;
+    let rows = |every: u64| (steps / every).saturating_add(2);
     let spec = &scene.output;
-    let observables = rows(spec.observe_every) * (8 + 24 * spec.quantities.len() as u64);
-    let spacetime = spec.spacetime_every.map_or(0, |e| rows(e) * 8 * n.min(1024));
+    let observables = rows(spec.observe_every).saturating_mul(8 + 24 * spec.quantities.len() as u64);
+    let spacetime = spec.spacetime_every.map_or(0, |e| rows(e).saturating_mul(8 * n.min(1024)));
     let tracers = scene.run.tracers.map_or(0, |t| 12 * t.count as u64 + 8 * (t.max_distance + 1));
-    let records = observables + spacetime + tracers + 64 * 1024;
-    let checkpoint = if checkpoints { state + records } else { 0 };
+    // Scratch of one observation: the smoothed profile of the segmentation,
+    // and the FFT buffers of the structure factor (Bluestein: up to 4N
+    // complex values, twice).
+    let segmented = spec.quantities.iter().any(|q| {
+        !matches!(
+            q,
+            Quantity::HMax
+                | Quantity::Crest
+                | Quantity::Trough
+                | Quantity::Mean
+                | Quantity::Roughness
+                | Quantity::Flowing
+                | Quantity::Mass
+        )
+    });
+    let spectral = spec.quantities.contains(&Quantity::WavelengthSpectral);
+    let scratch = if segmented { 16 * n } else { 0 } + if spectral { 160 * n } else { 0 };
+    // final.csv is built in memory (up to about 40 bytes a site).
+    let records =
+        observables.saturating_add(spacetime).saturating_add(tracers).saturating_add(scratch + 40 * n + (64 << 10));
+    // A checkpoint clones the state and records, then encodes them.
+    let checkpoint = if checkpoints {
+        (state + tracers).saturating_add(observables).saturating_add(spacetime).saturating_mul(3)
+    } else {
+        0
+    };
     Memory { state, kernel, records, checkpoint }
 }

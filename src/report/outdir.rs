@@ -33,7 +33,7 @@ impl OutDir {
         if partial.exists() {
             std::fs::remove_dir_all(&partial).map_err(io(&partial))?;
         }
-        std::fs::create_dir_all(&partial).map_err(io(&partial))?;
+        std::fs::create_dir_all(&partial).map_err(|source| Error::OutputUnusable { path: partial.clone(), source })?;
         Ok(OutDir { partial, target: target.to_path_buf(), keep: false, done: false })
     }
 
@@ -44,8 +44,11 @@ impl OutDir {
 
     /// Fails early, before any work, when the target cannot be used.
     pub fn check_target(target: &Path, force: bool) -> Result<(), Error> {
-        if target.file_name().is_none() {
-            return Err(Error::OutputNotDir { path: target.to_path_buf() });
+        let name = target.file_name().map(|n| n.to_string_lossy().into_owned());
+        match name {
+            None => return Err(Error::OutputNotDir { path: target.to_path_buf() }),
+            Some(n) if n.ends_with(".partial") => return Err(Error::OutputNamedPartial { path: target.to_path_buf() }),
+            Some(_) => {}
         }
         if let Ok(meta) = std::fs::symlink_metadata(target) {
             if !meta.is_dir() {
@@ -68,16 +71,32 @@ impl OutDir {
     }
 
     /// Move the finished folder into place, replacing an old one (`--force`).
+    /// The old folder is first moved aside under a name of this process, so
+    /// a stale leftover of a crashed run cannot block the rename. If a
+    /// rename fails, the finished partial folder is kept, never deleted.
     pub fn commit(mut self) -> Result<PathBuf, Error> {
+        self.keep = true;
         if self.target.exists() {
-            let mut old = self.partial.clone().into_os_string();
-            old.push(".old");
-            let old = PathBuf::from(old);
-            std::fs::rename(&self.target, &old).map_err(io(&self.target))?;
-            std::fs::rename(&self.partial, &self.target).map_err(io(&self.target))?;
-            std::fs::remove_dir_all(&old).map_err(io(&old))?;
+            let mut aside = self.partial.clone().into_os_string();
+            aside.push(format!(".replaced-{}", std::process::id()));
+            let aside = PathBuf::from(aside);
+            if aside.exists() {
+                std::fs::remove_dir_all(&aside).map_err(io(&aside))?;
+            }
+            std::fs::rename(&self.target, &aside).map_err(io(&self.target))?;
+            if let Err(e) = std::fs::rename(&self.partial, &self.target) {
+                let _ = std::fs::rename(&aside, &self.target);
+                return Err(Error::Io { path: self.target.clone(), source: e });
+            }
+            // Cleaning up the replaced folder is not part of the result.
+            let _ = std::fs::remove_dir_all(&aside);
         } else {
             std::fs::rename(&self.partial, &self.target).map_err(io(&self.target))?;
+        }
+        if let Some(parent) = self.target.parent().filter(|p| !p.as_os_str().is_empty()) {
+            if let Ok(d) = std::fs::File::open(parent) {
+                let _ = d.sync_all();
+            }
         }
         self.done = true;
         Ok(self.target.clone())

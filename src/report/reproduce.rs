@@ -192,20 +192,21 @@ fn deposition(dir: &Path, threads: usize) -> Result<Figure, Error> {
     let mut theory = Vec::new();
     for bd in [0.1, 0.25, 0.5, 1.0, 2.0, 3.0] {
         let reps = ensemble::run(&with_beta_d(&l.run, bd), l.run.kernel.seed, 2, l.run.steps, threads, |_| Vec::new());
-        let mut hist = vec![0u64; 0];
+        let mut pooled: Option<crate::tracers::Tracers> = None;
         for r in &reps {
             let t = r.tracers.as_ref().expect("the scene has tracers");
-            hist.resize(hist.len().max(t.hist.len()), 0);
-            for (a, b) in hist.iter_mut().zip(&t.hist) {
-                *a += b;
+            match pooled.as_mut() {
+                None => pooled = Some(t.clone()),
+                Some(acc) => acc.hist.iter_mut().zip(&t.hist).for_each(|(a, b)| *a += b),
             }
         }
+        let pooled = pooled.expect("two replicas");
+        let hist = pooled.hist.clone();
         let total: u64 = hist.iter().sum();
         let p = (-bd as f64).exp();
-        let samples: Vec<u64> =
-            hist.iter().enumerate().flat_map(|(d, &c)| std::iter::repeat_n(d as u64, c as usize)).collect();
-        if let Ok(f) = stats::geometric_length(&samples, 0.95) {
-            lambda.push((bd, f.e_folding_length()));
+        let hop = crate::engine::tracer_hop(&l.run.kernel) as u64;
+        if let Ok(f) = pooled.fit(hop, 0.95) {
+            lambda.push((bd, f.decay_length()));
         }
         theory.push((bd, -1.0 / (1.0 - p).ln()));
         let last = hist.iter().rposition(|&c| c > 0).unwrap_or(0);

@@ -89,7 +89,17 @@ pub fn load(src: &Source, sets: &[String]) -> Result<Loaded, SceneError> {
         scene = apply_sets(src, sets)?;
     }
     let (run, output) = validate::convert(&scene, src, !sets.is_empty())?;
-    let source_dir = src.dir.as_ref().map(|d| d.display().to_string());
+    // The resolved scene names a profile file by its absolute path, so that
+    // `ripples run OUT/scene.yaml` and `ripples resume` find it from
+    // anywhere (the file was just read, so it exists).
+    if let Some(path) = scene.initial.path.as_mut() {
+        let full = src.dir.as_ref().map_or_else(|| PathBuf::from(&*path), |d| d.join(&*path));
+        if let Ok(abs) = std::fs::canonicalize(&full) {
+            *path = abs.display().to_string();
+        }
+    }
+    let source_dir =
+        src.dir.as_ref().map(|d| std::fs::canonicalize(d).unwrap_or_else(|_| d.clone()).display().to_string());
     Ok(Loaded { scene, run, output, source_dir })
 }
 
@@ -108,13 +118,13 @@ fn parse(src: &Source) -> Result<Scene, SceneError> {
             "the scene file is empty; a scene needs at least name, seed, steps, lattice, model and initial",
         ));
     }
-    check_flow_depth(src)?;
+    check_flow_depth(&src.origin, &src.text)?;
     serde_yaml::from_str::<Scene>(&src.text).map_err(|e| from_yaml(src, &e))
 }
 
-fn check_flow_depth(src: &Source) -> Result<(), SceneError> {
+fn check_flow_depth(origin: &str, text: &str) -> Result<(), SceneError> {
     let (mut depth, mut quote) = (0usize, None);
-    for (ln, line) in src.text.lines().enumerate() {
+    for (ln, line) in text.lines().enumerate() {
         for (col, c) in line.chars().enumerate() {
             match (quote, c) {
                 (None, '"' | '\'') => quote = Some(c),
@@ -124,7 +134,7 @@ fn check_flow_depth(src: &Source) -> Result<(), SceneError> {
                     depth += 1;
                     if depth > MAX_FLOW_DEPTH {
                         return Err(SceneError::new(
-                            &src.origin,
+                            origin,
                             Some((ln + 1, col + 1)),
                             format!("collections nested more than {MAX_FLOW_DEPTH} deep; scenes need at most 4 levels"),
                         ));
@@ -183,7 +193,12 @@ fn apply_sets(src: &Source, sets: &[String]) -> Result<Scene, SceneError> {
     let mut value: serde_yaml::Value = serde_yaml::from_str(&src.text).map_err(|e| from_yaml(src, &e))?;
     let mut scene = None;
     for set in sets {
-        let origin = format!("--set {set}");
+        // A long argument is named by its beginning, not echoed whole.
+        let origin = if set.chars().count() > 80 {
+            format!("--set {}…", set.chars().take(60).collect::<String>())
+        } else {
+            format!("--set {set}")
+        };
         let (path, raw) = set
             .split_once('=')
             .ok_or_else(|| SceneError::new(&origin, None, "expected key.path=value, e.g. --set model.shift=4"))?;
@@ -199,6 +214,7 @@ fn apply_sets(src: &Source, sets: &[String]) -> Result<Scene, SceneError> {
         if keys.iter().any(|k| k.is_empty()) {
             return Err(SceneError::new(&origin, None, "the key path is empty or has an empty segment"));
         }
+        check_flow_depth(&origin, raw)?;
         let new: serde_yaml::Value =
             serde_yaml::from_str(raw).unwrap_or_else(|_| serde_yaml::Value::String(raw.to_owned()));
         set_path(&mut value, &keys, new).map_err(|m| SceneError::new(&origin, None, m))?;

@@ -48,6 +48,12 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
         (true, _) if !effects.transport => {
             return Err(cx.err("effects", "tracers move with the flowing grains: they need `transport` in effects"));
         }
+        (true, _) if s.transport.hop.0 % sites == 0 => {
+            return Err(cx.err(
+                "transport.hop",
+                format!("{} is a multiple of lattice.sites = {sites}: tracers would never move; allowed with tracers: hop mod sites ≠ 0", s.transport.hop.0),
+            ));
+        }
         (true, block) => {
             let b = block.unwrap_or_default();
             Some(TracerSpec { count: b.count.0 as usize, max_distance: b.max_distance.0 })
@@ -64,7 +70,7 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
         );
     }
     if let Some(every) = s.output.spacetime_every {
-        let rows = s.steps / every.0 + 2;
+        let rows = (s.steps / every.0).saturating_add(2);
         if rows > crate::report::spacetime::MAX_ROWS {
             return Err(cx.err(
                 "output.spacetime_every",

@@ -50,8 +50,27 @@ pub fn geometric_length(samples: &[u64], level: f64) -> Outcome<GeometricFit> {
         )));
     }
     let total: u128 = samples.iter().map(|&l| l as u128).sum();
-    let n = samples.len() as f64;
-    let failures = (total - samples.len() as u128) as f64;
+    geometric_from_totals(samples.len() as u64, total, level)
+}
+
+/// [`geometric_length`] from a histogram: `counts[l]` samples at distance
+/// `l` (so `counts[0]` must be 0). No per-sample memory.
+pub fn geometric_length_counts(counts: &[u64], level: f64) -> Outcome<GeometricFit> {
+    check_level(level)?;
+    if counts.first().is_some_and(|&c| c > 0) {
+        return Err(Undetermined::new("distance 0 occurs: a geometric distance has support l = 1, 2, ..."));
+    }
+    let n: u64 = counts.iter().sum();
+    if n == 0 {
+        return Err(Undetermined::new("no distances given"));
+    }
+    let total: u128 = counts.iter().enumerate().map(|(l, &c)| l as u128 * c as u128).sum();
+    geometric_from_totals(n, total, level)
+}
+
+fn geometric_from_totals(count: u64, total: u128, level: f64) -> Outcome<GeometricFit> {
+    let n = count as f64;
+    let failures = (total - count as u128) as f64;
     let tail = 0.5 * (1.0 - level);
     let p_hat = n / total as f64;
     let p_lo = beta_inc_inverse(n, failures + 1.0, tail);
@@ -63,7 +82,7 @@ pub fn geometric_length(samples: &[u64], level: f64) -> Outcome<GeometricFit> {
     }
     let p = Estimate { value: p_hat, lo: p_lo.min(p_hat), hi: p_hi.max(p_hat), level };
     let length = Estimate { value: total as f64 / n, lo: 1.0 / p.hi, hi: 1.0 / p.lo, level };
-    Ok(GeometricFit { length, p, n: samples.len(), total })
+    Ok(GeometricFit { length, p, n: count as usize, total })
 }
 
 /// Counts of distances per value.

@@ -41,7 +41,8 @@ mod saturation;
 
 pub use compare::{PairedComparison, WelchComparison, paired_difference, variance_reduction, welch};
 pub use counts::{
-    GeometricFit, GoodnessOfFit, Histogram, geometric_goodness_of_fit, geometric_length, histogram, wilson,
+    GeometricFit, GoodnessOfFit, Histogram, geometric_goodness_of_fit, geometric_length, geometric_length_counts,
+    histogram, wilson,
 };
 pub use interval::{MAX_FAILED_FRACTION, bootstrap_ci, mean_ci, min_resamples};
 pub use rank::{ranks, spearman, spearman_rho};

@@ -36,6 +36,12 @@ fn set_window(spec: &mut RunSpec, window: u64) {
     p.window = window;
 }
 
+/// `spec` as the ensemble runs it (with the planted defect).
+fn planted(cfg: &Config, mut spec: RunSpec) -> RunSpec {
+    cfg.planted.apply(&mut spec);
+    spec
+}
+
 fn ensemble(cfg: &Config, mut spec: RunSpec, base: u64, replicas: usize, every: u64) -> Vec<Replica> {
     cfg.planted.apply(&mut spec);
     ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(replicas), every, cfg.threads, profile)
@@ -344,21 +350,19 @@ pub fn hmax_saturation(cfg: &Config) -> Vec<Row> {
 
 // ---------------------------------------------------------------- 5
 
-/// The decay length `−1/ln(1 − p̂)` of a geometric fit to tracer distances
-/// (in hops), with its interval mapped from `p`'s.
-fn decay_length(reps: &[Replica]) -> Result<(Estimate, usize), String> {
-    let mut samples = Vec::new();
+/// The decay length (sites) of the tracer distances pooled over replicas.
+fn decay_length(reps: &[Replica], spec: &RunSpec) -> Result<(Estimate, usize), String> {
+    let mut pooled: Option<crate::tracers::Tracers> = None;
     for r in reps {
         let t = r.tracers.as_ref().ok_or("no tracers")?;
-        for (l, &c) in t.hist.iter().enumerate() {
-            samples.extend(std::iter::repeat_n(l as u64, c as usize));
+        match pooled.as_mut() {
+            None => pooled = Some(t.clone()),
+            Some(p) => p.hist.iter_mut().zip(&t.hist).for_each(|(a, b)| *a += b),
         }
     }
-    if samples.contains(&0) {
-        return Err("tracers deposited without moving".into());
-    }
-    let f = stats::geometric_length(&samples, LEVEL).map_err(|u| u.reason)?;
-    Ok((f.e_folding_length(), f.n))
+    let hop = crate::engine::tracer_hop(&spec.kernel) as u64;
+    let f = pooled.ok_or("no replicas")?.fit(hop, LEVEL).map_err(|u| u.reason)?;
+    Ok((f.decay_length(), f.fit.n))
 }
 
 pub fn deposition_length(cfg: &Config) -> Vec<Row> {
@@ -372,8 +376,8 @@ pub fn deposition_length(cfg: &Config) -> Vec<Row> {
         let regime = format!("flat frozen bed N=512, beta_e=1, beta_d={bd}, 1000 tracers x 2000 steps");
         let theory = -1.0 / (1.0 - (-bd as f64).exp()).ln();
         let expected = format!("lambda = -1/ln(1-exp(-beta_d)) = {theory:.4} within 2 %");
-        let reps = ensemble(cfg, spec, 5_000 + 100 * k as u64, 2, 2000);
-        rows.push(match decay_length(&reps) {
+        let reps = ensemble(cfg, spec.clone(), 5_000 + 100 * k as u64, 2, 2000);
+        rows.push(match decay_length(&reps, &planted(cfg, spec)) {
             Ok((e, n)) => row(
                 LAW,
                 regime,
@@ -388,8 +392,8 @@ pub fn deposition_length(cfg: &Config) -> Vec<Row> {
     for (k, bd) in [0.5, 1.0, 2.0].into_iter().enumerate() {
         let mut spec = bfs(1024, 20, 8, 1.0, bd, 3000);
         spec.tracers = Some(crate::tracers::TracerSpec { count: 1000, max_distance: 1 << 20 });
-        let reps = ensemble(cfg, spec, 5_500 + 100 * k as u64, 2, 3000);
-        if let Ok((e, _)) = decay_length(&reps) {
+        let reps = ensemble(cfg, spec.clone(), 5_500 + 100 * k as u64, 2, 3000);
+        if let Ok((e, _)) = decay_length(&reps, &planted(cfg, spec)) {
             lengths.push((bd, e));
         }
     }
