@@ -10,7 +10,7 @@ use ripples::binomial;
 use ripples::engine::{Simulation, pool};
 use ripples::lattice::State;
 use ripples::metropolis::Accept;
-use ripples::model::bfs::BfsParams;
+use ripples::model::bfs::{BfsParams, Deposit, Geometry, PerGrainDeposit, Rule};
 use ripples::model::{KernelSpec, ModelParams};
 use ripples::rng::{CHUNK, Lane, stream, unit};
 use ripples::update::{Effects, Order, Sampler};
@@ -31,10 +31,19 @@ fn window_sum(h: &[u64], i: usize, r: u64, s: i64) -> i64 {
 }
 
 /// ΔE_dep · R and ΔE_er · R as in the paper: 2(h − h_m + ½)·R, 2(h_m − h + ½)·R.
-fn deposits(p: &BfsParams, h: &[u64], n: u64, i: usize, draw: u64) -> u64 {
+/// The per-grain sampler is the kernel's own site function (its
+/// distribution is tested separately); what is checked here is the
+/// kernels' bookkeeping around it (window sums, own-window updates).
+fn deposits(p: &BfsParams, rule: Option<&Rule>, h: &[u64], n: u64, i: usize, draw: u64) -> u64 {
     let r = p.window as i64;
-    let k = 2 * r * h[i] as i64 - 2 * window_sum(h, i, p.window, p.shift) + r;
-    binomial::sample(n, Accept::of(k, p.beta_deposition / p.window as f64), draw)
+    let sum = window_sum(h, i, p.window, p.shift);
+    match rule {
+        None => {
+            let k = 2 * r * h[i] as i64 - 2 * sum + r;
+            binomial::sample(n, Accept::of(k, p.beta_deposition / p.window as f64), draw)
+        }
+        Some(rule) => PerGrainDeposit::deposits(rule, n, h[i], sum as u64, draw),
+    }
 }
 
 fn erodes(p: &BfsParams, h: &[u64], i: usize, draw: u64) -> bool {
@@ -48,9 +57,11 @@ fn reference_step(k: &KernelSpec, s: &mut State) {
     let (n, t, e) = (k.sites, s.step, k.effects);
     let dep = draws(k.seed, t, n, Lane::Deposition);
     let ero = draws(k.seed, t, n, Lane::Erosion);
+    let rule = (k.sampler == Sampler::PerGrain).then(|| Rule::new(&p, &Geometry::new(n, p.window, p.shift)));
+    let rule = rule.as_ref();
     if k.order == Order::Synchronous {
         if e.deposition {
-            let d: Vec<u64> = (0..n).map(|i| deposits(&p, &s.h, s.n[i], i, dep[i])).collect();
+            let d: Vec<u64> = (0..n).map(|i| deposits(&p, rule, &s.h, s.n[i], i, dep[i])).collect();
             for i in 0..n {
                 s.h[i] += d[i];
                 s.n[i] -= d[i];
@@ -77,7 +88,7 @@ fn reference_step(k: &KernelSpec, s: &mut State) {
         };
         for i in visit {
             if e.deposition {
-                let d = deposits(&p, &s.h, s.n[i], i, dep[i]);
+                let d = deposits(&p, rule, &s.h, s.n[i], i, dep[i]);
                 s.h[i] += d;
                 s.n[i] -= d;
             }
@@ -113,11 +124,12 @@ proptest! {
         effects in (any::<bool>(), any::<bool>(), any::<bool>()),
         seed in any::<u64>(),
         lo in 0u64..30,
+        per_grain in any::<bool>(),
     ) {
         let k = KernelSpec {
             seed, sites,
             model: ModelParams::Bfs(BfsParams { window, shift, beta_erosion: be, beta_deposition: bd, defect: Default::default() }),
-            order, sampler: Sampler::Binomial,
+            order, sampler: if per_grain { Sampler::PerGrain } else { Sampler::Binomial },
             effects: Effects { deposition: effects.0, erosion: effects.1, transport: effects.2 },
             hop,
         };
