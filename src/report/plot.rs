@@ -11,7 +11,7 @@
 //! legends are laid out here rather than by plotters' chart builder, which
 //! has no usable ticks for narrow log ranges and little control over spacing.
 
-use super::{Error, io};
+use super::Error;
 use ab_glyph::{Font, FontRef, PxScale, ScaleFont, point};
 use plotters::backend::BitMapBackend;
 use plotters::coord::Shift;
@@ -177,14 +177,23 @@ fn render(path: &Path, width: u32, height: u32, f: impl FnOnce(&Canvas) -> Drawn
             }
         }
     }
-    let file = std::fs::File::create(path).map_err(io(path))?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
+    write_png(path, width, height, &px)
+}
+
+/// Write 8-bit RGB pixels as a PNG: flushed and synced, so a full disk is
+/// an error here rather than a truncated image in a "complete" folder.
+pub(crate) fn write_png(path: &Path, width: u32, height: u32, rgb: &[u8]) -> Result<(), Error> {
+    let mut bytes = Vec::new();
     let to_io = |e: png::EncodingError| Error::Io { path: path.to_path_buf(), source: std::io::Error::other(e) };
-    let mut wr = enc.write_header().map_err(to_io)?;
-    wr.write_image_data(&px).map_err(to_io)?;
-    wr.finish().map_err(to_io)
+    {
+        let mut enc = png::Encoder::new(&mut bytes, width, height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut wr = enc.write_header().map_err(to_io)?;
+        wr.write_image_data(rgb).map_err(to_io)?;
+        wr.finish().map_err(to_io)?;
+    }
+    super::write_file(path, &bytes)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -3,7 +3,7 @@
 //! highest recorded height. Written with the `png` crate: no fonts, no
 //! system libraries.
 
-use super::{Error, io};
+use super::Error;
 use crate::engine::Probe;
 use crate::lattice::State;
 use std::path::Path;
@@ -60,14 +60,7 @@ impl Recorder {
         if self.rows.is_empty() {
             pixels.resize(w * h * 3, 0);
         }
-        let f = std::fs::File::create(path).map_err(io(path))?;
-        let mut enc = png::Encoder::new(std::io::BufWriter::new(f), w as u32, h as u32);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let to_io = |e: png::EncodingError| Error::Io { path: path.to_path_buf(), source: std::io::Error::other(e) };
-        let mut wr = enc.write_header().map_err(to_io)?;
-        wr.write_image_data(&pixels).map_err(to_io)?;
-        wr.finish().map_err(to_io)
+        super::plot::write_png(path, w as u32, h as u32, &pixels)
     }
 }
 
