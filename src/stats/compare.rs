@@ -45,14 +45,8 @@ pub fn paired_difference(a: &[f64], b: &[f64], level: f64) -> Outcome<PairedComp
     let m = mean_unchecked(&d);
     let se = (variance_unchecked(&d, m) / n).sqrt();
     let df = n - 1.0;
-    let t = m / se;
-    Ok(PairedComparison {
-        difference: Estimate::symmetric(m, dist::student_t_critical(level, df) * se, level)?,
-        t_statistic: t,
-        df,
-        p_value: dist::student_t_two_sided(t, df),
-        n: d.len(),
-    })
+    let (difference, t_statistic, p_value) = t_test(m, se, df, level)?;
+    Ok(PairedComparison { difference, t_statistic, df, p_value, n: d.len() })
 }
 
 /// How much variance pairing removes: `1 - Var(a - b) / (Var(a) + Var(b))`
@@ -114,16 +108,8 @@ pub fn welch(a: &[f64], b: &[f64], level: f64) -> Outcome<WelchComparison> {
     let se2 = va + vb;
     let se = se2.sqrt();
     let df = se2 * se2 / (va * va / (na - 1.0) + vb * vb / (nb - 1.0));
-    let diff = ma - mb;
-    let t = diff / se;
-    Ok(WelchComparison {
-        difference: Estimate::symmetric(diff, dist::student_t_critical(level, df) * se, level)?,
-        t_statistic: t,
-        df,
-        p_value: dist::student_t_two_sided(t, df),
-        n_a: a.len(),
-        n_b: b.len(),
-    })
+    let (difference, t_statistic, p_value) = t_test(ma - mb, se, df, level)?;
+    Ok(WelchComparison { difference, t_statistic, df, p_value, n_a: a.len(), n_b: b.len() })
 }
 
 #[cfg(test)]
@@ -222,4 +208,15 @@ mod tests {
         assert_undetermined(welch(&[1.7e308, -1.7e308], &a, 0.95), "overflow");
         assert_undetermined(paired_difference(&[1.7e308, -1.7e308], &[-1.7e308, 1.7e308], 0.95), "overflow");
     }
+}
+
+/// A difference with standard error `se` and `df` degrees of freedom: its t
+/// interval, t statistic and two-sided p-value.
+fn t_test(diff: f64, se: f64, df: f64, level: f64) -> Outcome<(Estimate, f64, f64)> {
+    let t = diff / se;
+    Ok((
+        Estimate::symmetric(diff, dist::student_t_critical(level, df) * se, level)?,
+        t,
+        dist::student_t_two_sided(t, df),
+    ))
 }
