@@ -496,6 +496,16 @@ fn the_resource_guard_refuses_before_allocating_with_the_estimate() {
 }
 
 #[test]
+fn verify_law_list_with_a_part_naming_no_law_is_refused() {
+    // A typo in one part of the list must not silently shrink the suite.
+    for list in ["hmax,sigmaa", "nosuch", "hmax,,sigma"] {
+        let o = ripples(&["verify", "--law", list]);
+        assert_eq!(o.code, Some(2), "{}", o.describe());
+        assert!(o.stderr.contains("names no law") && o.stderr.contains("hmax-saturation"), "{}", o.describe());
+    }
+}
+
+#[test]
 fn out_pointing_at_a_file_is_refused() {
     let root = tempfile::tempdir().unwrap();
     let out = root.path().join("out");

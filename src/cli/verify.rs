@@ -20,8 +20,9 @@ pub struct VerifyArgs {
     /// Worker threads (replicas run in parallel) [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
-    /// Run only the laws whose name contains this.
-    #[arg(long, value_name = "NAME")]
+    /// Run only the laws whose name contains one of these
+    /// (comma-separated, e.g. `sigma,hmax`).
+    #[arg(long, value_name = "NAMES")]
     law: Option<String>,
     /// Calibrate instead: failure rates of every law over independent seeds,
     /// for the correct model and each planted defect (slow).
@@ -33,19 +34,31 @@ pub struct VerifyArgs {
     /// Seeds per planted defect in --calibrate.
     #[arg(long, default_value_t = 20, requires = "calibrate")]
     defect_seeds: u64,
+    /// In --calibrate, also write every failed row (variant, seed offset,
+    /// law, regime, measured) as tab-separated lines, for diagnosis.
+    #[arg(long, value_name = "FILE", requires = "calibrate")]
+    failures: Option<PathBuf>,
 }
 
 pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     let threads = super::run::threads(a.threads)?;
     let mode = if a.full { Mode::Full } else { Mode::Quick };
     if let Some(f) = &a.law {
-        if !verify::LAWS.iter().any(|(n, _)| n.contains(f.as_str())) {
-            let names: Vec<&str> = verify::LAWS.iter().map(|l| l.0).collect();
-            return Err(InputError(format!("--law {f}: no such law; allowed: {}", names.join(", "))).into());
+        // Every listed part must name a law: a typo must not silently
+        // shrink the suite.
+        for part in f.split(',').map(str::trim) {
+            if part.is_empty() || law_names(Some(part)).is_empty() {
+                let names: Vec<&str> = verify::LAWS.iter().map(|l| l.0).collect();
+                return Err(InputError(format!(
+                    "--law {f}: {part:?} names no law; allowed: {} (or parts of them, comma-separated)",
+                    names.join(", ")
+                ))
+                .into());
+            }
         }
     }
     if a.calibrate {
-        return calibrate(mode, threads, a.seeds, a.defect_seeds, a.law.as_deref());
+        return calibrate(mode, threads, a.seeds, a.defect_seeds, a.law.as_deref(), a.failures.as_deref());
     }
     let bar = ProgressBar::new(verify::LAWS.len() as u64);
     let start = std::time::Instant::now();
@@ -77,8 +90,24 @@ pub fn print_table(rows: &[Row]) {
 #[error("the acceptance suite failed")]
 pub struct Failed;
 
-fn calibrate(mode: Mode, threads: usize, seeds: u64, defect_seeds: u64, law: Option<&str>) -> anyhow::Result<()> {
+fn calibrate(
+    mode: Mode,
+    threads: usize,
+    seeds: u64,
+    defect_seeds: u64,
+    law: Option<&str>,
+    failures: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
     use ripples::verify::Planted;
+    use std::io::Write;
+    let mut log = match failures {
+        Some(p) => {
+            let mut f = std::fs::File::create(p).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
+            writeln!(f, "variant\tseed_offset\tlaw\tregime\tmeasured")?;
+            Some(f)
+        }
+        None => None,
+    };
     let variants = std::iter::once((Planted::None, seeds)).chain(Planted::DEFECTS.iter().map(|&d| (d, defect_seeds)));
     println!("| variant | seeds | {} | suite fails |", law_names(law).join(" | "));
     println!("|---|---|{}---|", "---|".repeat(law_names(law).len()));
@@ -89,10 +118,16 @@ fn calibrate(mode: Mode, threads: usize, seeds: u64, defect_seeds: u64, law: Opt
         bar.finish_and_clear();
         let cells: Vec<String> = c.laws.iter().map(|(_, f, r)| format!("{f}/{r}")).collect();
         println!("| {} | {} | {} | {}/{} |", variant.name(), n, cells.join(" | "), c.suite_failures, c.runs);
+        if let Some(f) = log.as_mut() {
+            for (offset, r) in &c.failed_rows {
+                writeln!(f, "{}\t{offset}\t{}\t{}\t{}", variant.name(), r.law, r.regime, r.measured)?;
+            }
+            f.flush()?;
+        }
     }
     Ok(())
 }
 
 fn law_names(filter: Option<&str>) -> Vec<&'static str> {
-    verify::LAWS.iter().map(|l| l.0).filter(|n| filter.is_none_or(|f| n.contains(f))).collect()
+    verify::LAWS.iter().map(|l| l.0).filter(|n| verify::selects(filter, n)).collect()
 }

@@ -77,6 +77,9 @@ pub struct SaturationFit {
     pub offset: Estimate,
     /// Whether `c` was fixed at 0.
     pub offset_fixed: bool,
+    /// The plateau `c + A` (its interval from the same refits, so the
+    /// correlation of `c` and `A` is accounted for).
+    pub plateau: Estimate,
     /// `1 - SSE / Σ(y - ȳ)²` of the fitted series (the mean series for an
     /// ensemble).
     pub r_squared: f64,
@@ -94,11 +97,6 @@ impl SaturationFit {
     /// The fitted value at `t`.
     pub fn predict(&self, t: f64) -> f64 {
         self.offset.value + self.amplitude.value * -libm::expm1(-t / self.tau.value)
-    }
-
-    /// The plateau `c + A`.
-    pub fn plateau(&self) -> f64 {
-        self.offset.value + self.amplitude.value
     }
 }
 
@@ -418,6 +416,7 @@ impl<'a> Problem<'a> {
             rate: pick(1.0 / best.tau, |p| 1.0 / p.tau),
             offset: if offset_fixed { Estimate { value: 0.0, lo: 0.0, hi: 0.0, level } } else { pick(best.c, |p| p.c) },
             offset_fixed,
+            plateau: pick(best.c + best.a, |p| p.c + p.a),
             r_squared: 1.0 - best.sse / best.syy,
             n: self.t.len(),
             resamples_used: draws.len(),
@@ -450,7 +449,9 @@ mod tests {
         assert!(f.r_squared > 0.99 && !f.offset_fixed && f.ci == SaturationCi::ResidualBootstrap);
         assert_eq!((f.n, f.resamples_used + f.resamples_failed), (101, 200));
         assert!(
-            (f.plateau() - 5.0).abs() < 0.05 && (f.predict(20.0) - (1.0 + 4.0 * (1.0 - (-1f64).exp()))).abs() < 0.05
+            (f.plateau.value - 5.0).abs() < 0.05
+                && f.plateau.contains(5.0)
+                && (f.predict(20.0) - (1.0 + 4.0 * (1.0 - (-1f64).exp()))).abs() < 0.05
         );
         let again = saturation_fit(&t, &y, &o).unwrap();
         assert_eq!(f, again);

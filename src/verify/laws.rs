@@ -11,6 +11,13 @@ use crate::stats::{self, Estimate, Offset, SaturationOptions};
 
 const LEVEL: f64 = 0.95;
 
+/// The level of the "CI contains 0" checks (a late slope, an arrested
+/// count). Such a check fails at rate `1 − level` when the truth is exactly
+/// 0, so at 95 % three depths alone gave 1 − 0.95³ ≈ 14 % false alarms.
+/// The suite has four of them; at 99.9 % their share of false alarms is at
+/// most 0.4 % (Bonferroni).
+const EQUIVALENCE_LEVEL: f64 = 0.999;
+
 /// Columns of [`profile`].
 const HMAX: usize = 0;
 const ROUGH: usize = 1;
@@ -113,12 +120,13 @@ fn slope(t: &[f64], y: &[f64]) -> Option<f64> {
     (sxx > 0.0).then(|| sxy / sxx)
 }
 
-/// A mean with its CI, where identical values are an exact result.
-fn mean_or_exact(xs: &[f64]) -> Result<Estimate, String> {
+/// A mean with its CI at `level`, where identical values are an exact
+/// result.
+fn mean_or_exact(xs: &[f64], level: f64) -> Result<Estimate, String> {
     if !xs.is_empty() && xs.iter().all(|&x| x == xs[0]) {
-        return Ok(Estimate { value: xs[0], lo: xs[0], hi: xs[0], level: LEVEL });
+        return Ok(Estimate { value: xs[0], lo: xs[0], hi: xs[0], level });
     }
-    stats::mean_ci(xs, LEVEL).map_err(|u| u.reason)
+    stats::mean_ci(xs, level).map_err(|u| u.reason)
 }
 
 // ---------------------------------------------------------------- 1
@@ -156,7 +164,9 @@ pub fn instability(cfg: &Config) -> Vec<Row> {
 pub fn coarsening(cfg: &Config) -> Vec<Row> {
     const LAW: &str = "coarsening";
     let regime = "N=4096 S=8 beta=1, bed 45±2: change from t=1000 to t=5000, mean over replicas";
-    let reps = ensemble(cfg, bfs(4096, 45, 8, 1.0, 1.0, 5000), 2_000, 8, 500);
+    // 16 replicas: with 8 the count's fall was a few standard errors from 0
+    // and the trend row raised false alarms (docs/acceptance.md).
+    let reps = ensemble(cfg, bfs(4096, 45, 8, 1.0, 1.0, 5000), 2_000, 16, 500);
     let from = index_of(&reps, 1000);
     let mut rows = Vec::new();
     // The trend test on the ensemble: the mean count's change from t=1000
@@ -204,8 +214,8 @@ pub fn coarsening(cfg: &Config) -> Vec<Row> {
     });
     let regime = "N=2048 S=8, shallow bed 15±2, t=2000..6000: arrested";
     let reps = ensemble(cfg, bfs(2048, 15, 8, 1.0, 1.0, 6000), 2_100, 6, 500);
-    let expected = "count slope CI contains 0 (coarsening stops)";
-    rows.push(match mean_or_exact(&slopes(&reps, COUNT, index_of(&reps, 2000))) {
+    let expected = "count slope 99.9% CI contains 0 (coarsening stops)";
+    rows.push(match mean_or_exact(&slopes(&reps, COUNT, index_of(&reps, 2000)), EQUIVALENCE_LEVEL) {
         Ok(e) => row(
             LAW,
             regime,
@@ -230,7 +240,10 @@ pub fn sigma_saturation(cfg: &Config) -> Vec<Row> {
         let regime = format!(
             "N={sites} R=32 S={shift} beta=1, bed 20±2, sigma(t) every 100 to t=3000, from when the ripple count reaches 3/4 of its final value"
         );
-        let reps = ensemble(cfg, bfs(sites, 20, shift, 1.0, 1.0, 3000), 3_000 + 100 * k as u64, 6, 100);
+        // The ansatz rows fit the ensemble mean and need R² ≥ 0.9: with 6
+        // replicas the mean's noise alone held R² near 0.92, so 16.
+        let replicas = if shift <= 4 { 16 } else { 6 };
+        let reps = ensemble(cfg, bfs(sites, 20, shift, 1.0, 1.0, 3000), 3_000 + 100 * k as u64, replicas, 100);
         let count = mean_series(&reps, COUNT);
         let last = *count.last().unwrap_or(&0.0);
         let start = count.iter().position(|&c| c >= 0.75 * last).unwrap_or(count.len());
@@ -308,22 +321,38 @@ pub fn hmax_saturation(cfg: &Config) -> Vec<Row> {
     const LAW: &str = "hmax-saturation";
     let mut rows = Vec::new();
     let mut plateaus = Vec::new();
-    for (k, depth) in [10u64, 20, 30].into_iter().enumerate() {
-        let regime = format!("N=2048 S=8 beta=1, bed {depth}±2, h_max every 100 to t=4000");
-        let reps = ensemble(cfg, bfs(2048, depth, 8, 1.0, 1.0, 4000), 4_000 + 100 * k as u64, 6, 100);
-        let t = times(&reps);
-        let series: Vec<Vec<f64>> = reps.iter().map(|r| r.series.iter().map(|v| v[HMAX]).collect()).collect();
+    // Beds of depth ≤ 20 approach their plateau monotonically. At depth 30
+    // h_max overshoots (a transient peak near t = 1000, up to 1.5× the
+    // plateau in single replicas) and relaxes, which the monotone ansatz
+    // does not describe (docs/findings.md).
+    for (k, depth) in [10u64, 15, 20].into_iter().enumerate() {
+        let regime = format!(
+            "N=2048 S=8 beta=1, bed {depth}±2, h_max every 20 to t=4000, fitted from when the mean reaches half its late (t >= 2500) mean"
+        );
+        // 16 replicas: the fit's R² is of the ensemble mean.
+        let reps = ensemble(cfg, bfs(2048, depth, 8, 1.0, 1.0, 4000), 4_000 + 100 * k as u64, 16, 20);
+        let late = index_of(&reps, 2500);
+        let mean = mean_series(&reps, HMAX);
+        let late_mean = stats::mean(&mean[late..]).unwrap_or(f64::NAN);
+        // The ansatz describes the approach to the plateau, not the
+        // exponential instability before it (a sigmoid in h_max): the fit
+        // starts when the mean is halfway up, with t counted from there.
+        let start = mean.iter().position(|&m| m >= 0.5 * late_mean).unwrap_or(0);
+        let t0 = reps[0].steps[start] as f64;
+        let t: Vec<f64> = times(&reps)[start..].iter().map(|&t| t - t0).collect();
+        let series: Vec<Vec<f64>> = reps.iter().map(|r| r.series[start..].iter().map(|v| v[HMAX]).collect()).collect();
         let opts = SaturationOptions { offset: Offset::Free, seed: 40 + k as u64, ..Default::default() };
-        let expected = "fits h_sat(1-exp(-t/tau)) + offset, R2 >= 0.9; late slope (t >= 2500) CI contains 0";
-        let late = slopes(&reps, HMAX, index_of(&reps, 2500));
-        match (stats::saturation_fit_ensemble(&t, &series, &opts), mean_or_exact(&late)) {
+        let expected = "fits h_sat(1-exp(-t/tau)) + offset, R2 >= 0.9; late slope (t >= 2500) 99.9% CI contains 0";
+        let slope = slopes(&reps, HMAX, late);
+        match (stats::saturation_fit_ensemble(&t, &series, &opts), mean_or_exact(&slope, EQUIVALENCE_LEVEL)) {
             (Ok(f), Ok(s)) => {
-                plateaus.push((depth, f.amplitude));
+                plateaus.push((depth, f.plateau));
                 rows.push(row(
                     LAW,
                     regime,
                     format!(
-                        "h_sat {} tau {:.0} R2 {:.3}; late slope {:.2e} [{:.2e}, {:.2e}]",
+                        "from t={t0:.0}: plateau c+h_sat {} (h_sat {}) tau {:.0} R2 {:.3}; late slope {:.2e} [{:.2e}, {:.2e}]",
+                        est(&f.plateau),
                         est(&f.amplitude),
                         f.tau.value,
                         f.r_squared,
@@ -339,12 +368,16 @@ pub fn hmax_saturation(cfg: &Config) -> Vec<Row> {
             (_, Err(u)) => rows.push(undetermined(LAW, regime, u, expected)),
         }
     }
-    let expected = "h_sat increases with the bed depth (CIs of the shallowest and deepest apart)";
-    let ok = plateaus.len() == 3
-        && plateaus.windows(2).all(|w| w[0].1.value < w[1].1.value)
-        && plateaus[0].1.hi < plateaus[2].1.lo;
-    let list: Vec<String> = plateaus.iter().map(|(d, e)| format!("{d}:{:.1}", e.value)).collect();
-    rows.push(row(LAW, "h_sat over bed depth 10, 20, 30", format!("h_sat by depth {}", list.join(" ")), expected, ok));
+    let expected = "the plateau increases with the bed depth (CIs of successive depths apart)";
+    let ok = plateaus.len() == 3 && plateaus.windows(2).all(|w| w[0].1.hi < w[1].1.lo);
+    let list: Vec<String> = plateaus.iter().map(|(d, e)| format!("{d}:{}", est(e))).collect();
+    rows.push(row(
+        LAW,
+        "plateau over bed depth 10, 15, 20",
+        format!("plateau by depth {}", list.join(" ")),
+        expected,
+        ok,
+    ));
     rows
 }
 

@@ -93,12 +93,18 @@ pub const LAWS: [(&str, fn(&Config) -> Vec<Row>); 7] = [
     ("collisions", laws::collisions),
 ];
 
-/// Run every law (or those whose name contains `filter`), calling
-/// `progress` after each.
+/// Whether a law is selected by a filter: a comma-separated list of
+/// substrings of law names (no filter selects every law).
+pub fn selects(filter: Option<&str>, name: &str) -> bool {
+    filter.is_none_or(|f| f.split(',').map(str::trim).any(|part| !part.is_empty() && name.contains(part)))
+}
+
+/// Run every law (or those [`selects`] picks), calling `progress` after
+/// each.
 pub fn run(cfg: &Config, filter: Option<&str>, progress: &mut dyn FnMut(&str)) -> Vec<Row> {
     let mut rows = Vec::new();
     for (name, law) in LAWS {
-        if filter.is_some_and(|f| !name.contains(f)) {
+        if !selects(filter, name) {
             continue;
         }
         rows.extend(law(cfg));
@@ -122,6 +128,8 @@ pub struct Calibration {
     /// Runs in which at least one law failed.
     pub suite_failures: usize,
     pub runs: usize,
+    /// Every failed row with the seed offset of its run, for diagnosis.
+    pub failed_rows: Vec<(u64, Row)>,
 }
 
 pub fn calibrate(
@@ -134,14 +142,17 @@ pub fn calibrate(
 ) -> Calibration {
     let mut laws: Vec<(&'static str, usize, usize)> = Vec::new();
     let mut suite_failures = 0;
+    let mut failed_rows = Vec::new();
     for k in 1..=seeds {
         let cfg = Config { mode, threads, seed_offset: k * 1_000_000, planted: variant };
         let mut any = false;
         for (name, law) in LAWS {
-            if filter.is_some_and(|f| !name.contains(f)) {
+            if !selects(filter, name) {
                 continue;
             }
-            let failed = !passed(&law(&cfg));
+            let rows = law(&cfg);
+            let failed = !passed(&rows);
+            failed_rows.extend(rows.into_iter().filter(|r| r.verdict == Verdict::Fail).map(|r| (cfg.seed_offset, r)));
             any |= failed;
             match laws.iter_mut().find(|l| l.0 == name) {
                 Some(l) => {
@@ -154,7 +165,7 @@ pub fn calibrate(
         suite_failures += any as usize;
         progress(k);
     }
-    Calibration { variant, laws, suite_failures, runs: seeds as usize }
+    Calibration { variant, laws, suite_failures, runs: seeds as usize, failed_rows }
 }
 
 /// A BFS scene in core form: `N` sites, a flat bed of `height ± 2`, `R = 32`.
@@ -203,4 +214,17 @@ pub fn junit(rows: &[Row], seconds: f64) -> String {
     }
     x.push_str("</testsuite>\n</testsuites>\n");
     x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::selects;
+
+    #[test]
+    fn law_filter_is_a_comma_separated_list_of_name_parts() {
+        assert!(selects(None, "collisions"));
+        assert!(selects(Some("hmax,sigma"), "sigma-saturation") && selects(Some("hmax, sigma"), "hmax-saturation"));
+        assert!(!selects(Some("hmax,sigma"), "coarsening"));
+        assert!(!selects(Some(","), "coarsening") && !selects(Some(""), "coarsening"));
+    }
 }

@@ -16,7 +16,11 @@ use std::sync::Arc;
 
 pub struct Synchronous<D> {
     k: Kernel,
-    pool: Arc<rayon::ThreadPool>,
+    /// `None` for a one-thread pool: the passes then run inline, because
+    /// handing each pass to a single pool thread and waiting for it only
+    /// adds two context switches (measured: about 40 % of an ensemble's
+    /// time went to them). The chunks and their draws are the same.
+    pool: Option<Arc<rayon::ThreadPool>>,
     /// Per-site changes of the current pass (allocated once).
     scratch: Vec<u64>,
     _d: PhantomData<D>,
@@ -25,7 +29,27 @@ pub struct Synchronous<D> {
 impl<D: Deposit> Synchronous<D> {
     pub fn new(k: Kernel, pool: Arc<rayon::ThreadPool>) -> Self {
         let scratch = vec![0; k.geo.sites];
+        let pool = (pool.current_num_threads() > 1).then_some(pool);
         Synchronous { k, pool, scratch, _d: PhantomData }
+    }
+}
+
+/// `f(chunk index, a's chunk, b's chunk)` over the random-number chunks, in
+/// parallel or inline.
+fn zip_chunks<A: Send, B: Send>(par: bool, a: &mut [A], b: &mut [B], f: impl Fn(usize, &mut [A], &mut [B]) + Sync) {
+    if par {
+        a.par_chunks_mut(CHUNK).zip(b.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c, a, b));
+    } else {
+        a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c, a, b));
+    }
+}
+
+/// `f(chunk index, a's chunk)` over the random-number chunks.
+fn chunks<A: Send>(par: bool, a: &mut [A], f: impl Fn(usize, &mut [A]) + Sync) {
+    if par {
+        a.par_chunks_mut(CHUNK).enumerate().for_each(|(c, a)| f(c, a));
+    } else {
+        a.chunks_mut(CHUNK).enumerate().for_each(|(c, a)| f(c, a));
     }
 }
 
@@ -34,9 +58,9 @@ fn total_if_needed(k: &Kernel, h: &[u64]) -> u64 {
     if k.geo.cycles > 0 { h.iter().sum() } else { 0 }
 }
 
-fn deposition<D: Deposit>(k: &Kernel, step: u64, h: &[u64], n: &mut [u64], d: &mut [u64]) {
+fn deposition<D: Deposit>(par: bool, k: &Kernel, step: u64, h: &[u64], n: &mut [u64], d: &mut [u64]) {
     let total = total_if_needed(k, h);
-    n.par_chunks_mut(CHUNK).zip(d.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (n, d))| {
+    zip_chunks(par, n, d, |c, n, d| {
         let first = c * CHUNK;
         let mut g = stream(k.seed, step, c as u64, Lane::Deposition);
         let mut w = Slider::at(&k.geo, h, first, total);
@@ -50,9 +74,9 @@ fn deposition<D: Deposit>(k: &Kernel, step: u64, h: &[u64], n: &mut [u64], d: &m
     });
 }
 
-fn erosion(k: &Kernel, step: u64, h: &[u64], e: &mut [u64]) {
+fn erosion(par: bool, k: &Kernel, step: u64, h: &[u64], e: &mut [u64]) {
     let total = total_if_needed(k, h);
-    e.par_chunks_mut(CHUNK).enumerate().for_each(|(c, e)| {
+    chunks(par, e, |c, e| {
         let first = c * CHUNK;
         let mut g = stream(k.seed, step, c as u64, Lane::Erosion);
         let mut w = Slider::at(&k.geo, h, first, total);
@@ -69,19 +93,28 @@ impl<D: Deposit> Stepper for Synchronous<D> {
         let k = &self.k;
         let scratch = &mut self.scratch;
         let t = s.step;
-        self.pool.install(|| {
+        let par = self.pool.is_some();
+        let mut passes = || {
             if k.effects.deposition {
-                deposition::<D>(k, t, &s.h, &mut s.n, scratch);
-                s.h.par_iter_mut().zip(scratch.par_iter()).for_each(|(h, d)| *h += d);
+                deposition::<D>(par, k, t, &s.h, &mut s.n, scratch);
+                let d = &*scratch;
+                chunks(par, &mut s.h, |c, h| h.iter_mut().zip(&d[c * CHUNK..]).for_each(|(h, d)| *h += d));
             }
             if k.effects.erosion {
-                erosion(k, t, &s.h, scratch);
-                s.h.par_iter_mut().zip(s.n.par_iter_mut()).zip(scratch.par_iter()).for_each(|((h, n), e)| {
-                    *h -= e;
-                    *n += e;
+                erosion(par, k, t, &s.h, scratch);
+                let e = &*scratch;
+                zip_chunks(par, &mut s.h, &mut s.n, |c, h, n| {
+                    for ((h, n), e) in h.iter_mut().zip(n).zip(&e[c * CHUNK..]) {
+                        *h -= e;
+                        *n += e;
+                    }
                 });
             }
-        });
+        };
+        match &self.pool {
+            Some(p) => p.install(passes),
+            None => passes(),
+        }
         k.transport(&mut s.n);
         s.step += 1;
     }
