@@ -27,6 +27,7 @@ fn kernel(order: Order, sampler: Sampler) -> KernelSpec {
         sampler,
         effects: Effects::ALL,
         hop: 1,
+        avalanche: None,
     }
 }
 

@@ -28,6 +28,10 @@ pub enum Lane {
     Permutation = 3,
     /// Passive tracers: two draws per tracer per step.
     Tracer = 4,
+    /// Nishimori–Ouchi saltation: one draw per site (rounding of `q`).
+    Saltation = 5,
+    /// Nishimori–Ouchi creep: one draw per bond (rounding of the flux).
+    Creep = 6,
 }
 
 /// SplitMix64's finaliser: a bijection on u64 with full avalanche.

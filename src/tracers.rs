@@ -145,6 +145,7 @@ mod tests {
                     sampler: Sampler::Binomial,
                     effects: Effects { deposition: false, erosion: false, transport: true },
                     hop: 1,
+                    avalanche: None,
                 },
                 steps: 3000,
                 profile: Profile::Flat { height: 20, noise: 0 },

@@ -82,6 +82,7 @@ fn kernel(c: &Case, order: Order, sampler: Sampler) -> KernelSpec {
         sampler,
         effects: Effects::ALL,
         hop: c.hop,
+        avalanche: None,
     }
 }
 
@@ -95,7 +96,7 @@ fn run_case(c: &Case, order: Order, threads: usize) -> u64 {
     let init = State::new(h, n);
     let mass = init.mass();
     let k = kernel(c, order, Sampler::Binomial);
-    let ModelParams::Bfs(p) = k.model;
+    let ModelParams::Bfs(p) = k.model else { panic!("a BFS kernel") };
     let mut sim = Simulation::from_state(init, &k, pool(threads).unwrap());
     for t in 0..STEPS {
         sim.step();

@@ -55,6 +55,7 @@ fn scene(max_sites: usize) -> impl Strategy<Value = (KernelSpec, State)> {
                     sampler: if per_grain { Sampler::PerGrain } else { Sampler::Binomial },
                     effects,
                     hop,
+                    avalanche: None,
                 }),
                 top.prop_flat_map(move |top| proptest::collection::vec(0..=top, sites)),
                 proptest::collection::vec(0u64..4, sites),
@@ -104,7 +105,7 @@ proptest! {
     /// Only S mod N matters: S and S + N are the same run.
     #[test]
     fn shift_and_shift_plus_sites_are_the_same_run((k, s) in scene(40)) {
-        let ModelParams::Bfs(p) = k.model;
+        let ModelParams::Bfs(p) = k.model else { panic!("a BFS kernel") };
         let mut k2 = k;
         k2.model = ModelParams::Bfs(BfsParams { shift: p.shift + k.sites as i64, ..p });
         let a = simulate(&k, &s, 8, 1).pop().unwrap();

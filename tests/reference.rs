@@ -53,7 +53,7 @@ fn erodes(p: &BfsParams, h: &[u64], i: usize, draw: u64) -> bool {
 }
 
 fn reference_step(k: &KernelSpec, s: &mut State) {
-    let ModelParams::Bfs(p) = k.model;
+    let ModelParams::Bfs(p) = k.model else { panic!("a BFS kernel") };
     let (n, t, e) = (k.sites, s.step, k.effects);
     let dep = draws(k.seed, t, n, Lane::Deposition);
     let ero = draws(k.seed, t, n, Lane::Erosion);
@@ -132,6 +132,7 @@ proptest! {
             order, sampler: if per_grain { Sampler::PerGrain } else { Sampler::Binomial },
             effects: Effects { deposition: effects.0, erosion: effects.1, transport: effects.2 },
             hop,
+            avalanche: None,
         };
         let init = ripples::init::build(&ripples::init::Profile::Uniform { lo, hi: lo + 6 }, 1, sites, seed);
         let mut fast = Simulation::from_state(init.clone(), &k, pool(2).unwrap());

@@ -55,7 +55,7 @@ fn defaults_are_the_documented_conventions() {
 #[test]
 fn set_overrides_change_the_run_and_are_recorded() {
     let l = common::bundled("ripple-evolution", &["model.shift=4", "seed=7", "effects=[deposition, transport]"]);
-    let ripples::model::ModelParams::Bfs(p) = l.run.kernel.model;
+    let ripples::model::ModelParams::Bfs(p) = l.run.kernel.model else { panic!("a BFS scene") };
     assert_eq!((p.shift, l.run.kernel.seed), (4, 7));
     assert!(!l.run.kernel.effects.erosion);
     assert!(l.resolved_yaml().contains("shift: 4"));

@@ -3,9 +3,15 @@
 //! A model lives in its own module and exposes a constructor that returns a
 //! boxed [`Stepper`] specialised for the scene (order, sampler, effects), so
 //! the engine, the scenes, the digest and the outputs are shared and a new
-//! model is a new module plus one arm in [`stepper`].
+//! model is a new module plus one arm in [`stepper`]. Effects that apply to
+//! any model (avalanches) wrap the model's stepper.
 
+pub mod avalanche;
 pub mod bfs;
+pub mod nishimori_ouchi;
+
+pub use avalanche::Avalanche;
+pub use nishimori_ouchi::NoParams;
 
 use crate::lattice::State;
 use crate::update::{Effects, Order, Sampler};
@@ -25,6 +31,29 @@ pub trait Stepper: Send {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum ModelParams {
     Bfs(bfs::BfsParams),
+    NishimoriOuchi(NoParams),
+    /// The SCA-style model: Nishimori–Ouchi saltation and creep, with the
+    /// avalanche effect required (its threshold is in [`KernelSpec`]).
+    Sca(NoParams),
+}
+
+impl ModelParams {
+    /// The scene name of the model kind.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            ModelParams::Bfs(_) => "bfs",
+            ModelParams::NishimoriOuchi(_) => "nishimori_ouchi",
+            ModelParams::Sca(_) => "sca",
+        }
+    }
+
+    /// The BFS parameters, if this is the BFS model.
+    pub fn bfs_mut(&mut self) -> Option<&mut bfs::BfsParams> {
+        match self {
+            ModelParams::Bfs(p) => Some(p),
+            _ => None,
+        }
+    }
 }
 
 /// Everything that determines the step function, independent of I/O.
@@ -38,15 +67,24 @@ pub struct KernelSpec {
     pub effects: Effects,
     /// Transport distance in sites (taken modulo `N`).
     pub hop: u64,
+    /// Avalanches after every step (any model); `None` is off.
+    pub avalanche: Option<Avalanche>,
 }
 
 /// The stepper for `spec`. `pool` runs the parallel parts; its size never
 /// changes the result.
 pub fn stepper(spec: &KernelSpec, pool: Arc<rayon::ThreadPool>) -> Box<dyn Stepper> {
-    match spec.model {
+    let inner = match spec.model {
         ModelParams::Bfs(p) => {
             let k = bfs::Kernel::new(spec.seed, spec.sites, &p, spec.effects, spec.hop);
             bfs::stepper(k, spec.order, spec.sampler, pool)
         }
+        ModelParams::NishimoriOuchi(p) | ModelParams::Sca(p) => {
+            Box::new(nishimori_ouchi::NishimoriOuchi::new(p, spec.seed, spec.sites, spec.order))
+        }
+    };
+    match spec.avalanche {
+        Some(a) => Box::new(avalanche::WithAvalanche { inner, relaxer: avalanche::Relaxer::new(a, spec.sites) }),
+        None => inner,
     }
 }

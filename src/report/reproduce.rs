@@ -30,14 +30,14 @@ fn write(path: &Path, text: &str) -> Result<(), Error> {
 
 fn with_shift(spec: &RunSpec, shift: i64) -> RunSpec {
     let mut s = spec.clone();
-    let crate::model::ModelParams::Bfs(p) = &mut s.kernel.model;
+    let p = s.kernel.model.bfs_mut().expect("a BFS scene");
     p.shift = shift;
     s
 }
 
 fn with_beta_d(spec: &RunSpec, bd: f64) -> RunSpec {
     let mut s = spec.clone();
-    let crate::model::ModelParams::Bfs(p) = &mut s.kernel.model;
+    let p = s.kernel.model.bfs_mut().expect("a BFS scene");
     p.beta_deposition = bd;
     s
 }

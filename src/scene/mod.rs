@@ -88,7 +88,9 @@ pub fn load(src: &Source, sets: &[String]) -> Result<Loaded, SceneError> {
     if !sets.is_empty() {
         scene = apply_sets(src, sets)?;
     }
-    let (run, output) = validate::convert(&scene, src, !sets.is_empty())?;
+    let (run, output, on) = validate::convert(&scene, src, !sets.is_empty())?;
+    // The resolved scene lists the effects that are on, defaults included.
+    scene.effects = Some(on.list());
     // The resolved scene names a profile file by its absolute path, so that
     // `ripples run OUT/scene.yaml` and `ripples resume` find it from
     // anywhere (the file was just read, so it exists).

@@ -169,13 +169,18 @@ pub struct Scene {
     pub model: Model,
     #[serde(default)]
     pub update: Update,
-    #[serde(default = "default_effects")]
-    pub effects: Vec<Effect>,
+    /// The processes that run; default: the model kind's own
+    /// ([`ModelKind::effects`]). Resolved scenes list them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub effects: Option<Vec<Effect>>,
     #[serde(default)]
     pub transport: Transport,
     /// Settings of the `tracers` effect.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tracers: Option<TracersBlock>,
+    /// Settings of the `avalanche` effect (required with it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub avalanche: Option<AvalancheBlock>,
     pub initial: Initial,
     #[serde(default)]
     pub observe: Observe,
@@ -194,17 +199,154 @@ pub struct Lattice {
 pub enum ModelKind {
     #[default]
     Bfs,
+    NishimoriOuchi,
+    Sca,
 }
 
+impl ModelKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Bfs => "bfs",
+            ModelKind::NishimoriOuchi => "nishimori_ouchi",
+            ModelKind::Sca => "sca",
+        }
+    }
+
+    /// The parameter fields of each kind (all required).
+    pub fn fields(self) -> &'static [&'static str] {
+        match self {
+            ModelKind::Bfs => &["window", "shift", "beta_erosion", "beta_deposition"],
+            ModelKind::NishimoriOuchi | ModelKind::Sca => &["q", "l0", "b", "d"],
+        }
+    }
+
+    /// The effects a kind may switch on, and those on by default.
+    pub fn effects(self) -> (&'static [Effect], &'static [Effect]) {
+        use Effect::*;
+        match self {
+            ModelKind::Bfs => {
+                (&[Deposition, Erosion, Transport, Tracers, Avalanche], &[Deposition, Erosion, Transport])
+            }
+            ModelKind::NishimoriOuchi => (&[Saltation, Creep, Avalanche], &[Saltation, Creep]),
+            ModelKind::Sca => (&[Saltation, Creep, Avalanche], &[Saltation, Creep, Avalanche]),
+        }
+    }
+}
+
+/// The model: its kind and that kind's parameters, in one flat mapping (so
+/// every value is parsed in place with its own line and column); which
+/// fields a kind takes is checked in `validate`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Model {
     #[serde(default)]
     pub kind: ModelKind,
-    pub window: Window,
-    pub shift: i64,
-    pub beta_erosion: Beta,
-    pub beta_deposition: Beta,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window: Option<Window>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shift: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta_erosion: Option<Beta>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta_deposition: Option<Beta>,
+    /// Nishimori–Ouchi and SCA: grains sent per site per step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q: Option<Positive>,
+    /// Jump length on bedrock (sites).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub l0: Option<NonNegative>,
+    /// Jump length per grain of height (sites per grain).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub b: Option<NonNegative>,
+    /// Creep coefficient.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub d: Option<UnitInterval>,
+}
+
+impl Model {
+    /// The names of the parameter fields that are present.
+    pub fn present(&self) -> Vec<&'static str> {
+        let all = [
+            ("window", self.window.is_some()),
+            ("shift", self.shift.is_some()),
+            ("beta_erosion", self.beta_erosion.is_some()),
+            ("beta_deposition", self.beta_deposition.is_some()),
+            ("q", self.q.is_some()),
+            ("l0", self.l0.is_some()),
+            ("b", self.b.is_some()),
+            ("d", self.d.is_some()),
+        ];
+        all.into_iter().filter(|f| f.1).map(|f| f.0).collect()
+    }
+}
+
+/// A float newtype whose range is checked inside the deserializer, so a
+/// violation is reported at the value's own line and column.
+macro_rules! real {
+    ($(#[$m:meta])* $name:ident, $ok:expr, $allowed:expr) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+        #[serde(into = "f64")]
+        pub struct $name(pub f64);
+
+        impl<'de> Deserialize<'de> for $name {
+            fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+                d.deserialize_f64(RealVisitor { ok: $ok, allowed: $allowed }).map($name)
+            }
+        }
+
+        impl From<$name> for f64 {
+            fn from(v: $name) -> f64 {
+                v.0
+            }
+        }
+    };
+}
+
+struct RealVisitor {
+    ok: fn(f64) -> bool,
+    allowed: &'static str,
+}
+
+impl serde::de::Visitor<'_> for RealVisitor {
+    type Value = f64;
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(self.allowed)
+    }
+    fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<f64, E> {
+        if (self.ok)(v) { Ok(v) } else { Err(E::custom(format_args!("{v} is not allowed; allowed: {}", self.allowed))) }
+    }
+    fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<f64, E> {
+        self.visit_f64(v as f64)
+    }
+    fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<f64, E> {
+        self.visit_f64(v as f64)
+    }
+}
+
+real!(
+    /// Finite and `> 0`, at most 2^40 (grains per site per step).
+    Positive, |v| v.is_finite() && v > 0.0 && v <= (1u64 << 40) as f64, "finite numbers > 0 and ≤ 2^40"
+);
+real!(
+    /// Finite and `≥ 0`, at most 2^40.
+    NonNegative, |v| v.is_finite() && (0.0..=(1u64 << 40) as f64).contains(&v), "finite numbers ≥ 0 and ≤ 2^40"
+);
+real!(
+    /// In `[0, 1]`.
+    UnitInterval, |v| (0.0..=1.0).contains(&v), "numbers in [0, 1]"
+);
+
+bounded!(
+    /// The avalanche threshold `tan θ_r` in grains per site: at least 1 (at
+    /// 0 a grain could hop back and forth forever).
+    Slope, 1, 1 << 40
+);
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AvalancheBlock {
+    pub slope: Slope,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -242,10 +384,26 @@ pub enum Effect {
     Transport,
     /// Passive tracers measuring deposition distances (see `tracers`).
     Tracers,
+    /// Nishimori–Ouchi and SCA: jumps of `q` grains over `l0 + b·h` sites.
+    Saltation,
+    /// Nishimori–Ouchi and SCA: surface diffusion with coefficient `d`.
+    Creep,
+    /// Toppling wherever a slope exceeds `avalanche.slope` (any model).
+    Avalanche,
 }
 
-pub fn default_effects() -> Vec<Effect> {
-    vec![Effect::Deposition, Effect::Erosion, Effect::Transport]
+impl Effect {
+    pub fn name(self) -> &'static str {
+        match self {
+            Effect::Deposition => "deposition",
+            Effect::Erosion => "erosion",
+            Effect::Transport => "transport",
+            Effect::Tracers => "tracers",
+            Effect::Saltation => "saltation",
+            Effect::Creep => "creep",
+            Effect::Avalanche => "avalanche",
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]

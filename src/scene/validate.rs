@@ -5,7 +5,7 @@ use super::{SceneError, Source, locate};
 use crate::engine::RunSpec;
 use crate::init::{Bump, BumpShape, Profile};
 use crate::model::bfs::BfsParams;
-use crate::model::{KernelSpec, ModelParams};
+use crate::model::{Avalanche, KernelSpec, ModelParams, NoParams};
 use crate::observe::Quantity;
 use crate::report::OutputSpec;
 use crate::tracers::TracerSpec;
@@ -36,11 +36,30 @@ impl Ctx<'_> {
     }
 }
 
-pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, OutputSpec), SceneError> {
+pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, OutputSpec, On), SceneError> {
     let cx = Ctx { src, overridden };
     let sites = s.lattice.sites.0;
-    let m = &s.model;
-    let (effects, with_tracers) = effects(&cx, &s.effects)?;
+    let on = effects(&cx, s)?;
+    let model = model(&cx, &s.model, &on)?;
+    let effects = Effects {
+        deposition: on.has(Effect::Deposition),
+        erosion: on.has(Effect::Erosion),
+        transport: on.has(Effect::Transport),
+    };
+    let with_tracers = on.has(Effect::Tracers);
+    let avalanche = match (on.has(Effect::Avalanche), s.avalanche) {
+        (true, Some(b)) => Some(Avalanche { slope: b.slope.0 }),
+        (true, None) => {
+            return Err(cx.err(
+                "avalanche",
+                "the avalanche effect needs its threshold: add `avalanche: { slope: N }` (grains per site, N ≥ 1)",
+            ));
+        }
+        (false, Some(_)) => {
+            return Err(cx.err("avalanche", "is set but `avalanche` is not in effects; add it or remove this block"));
+        }
+        (false, None) => None,
+    };
     let tracers = match (with_tracers, s.tracers) {
         (false, Some(_)) => {
             return Err(cx.err("tracers", "is set but `tracers` is not in effects; add it or remove this block"));
@@ -63,7 +82,18 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
     let quantities = quantities(&cx, &s.observe.quantities)?;
     let profile = profile(&cx, &s.initial, sites)?;
     let flowing = s.initial.flowing;
-    check_mass(&cx, sites, m.window.0, profile.max_height(), flowing)?;
+    if flowing > 0 && !matches!(model, ModelParams::Bfs(_)) {
+        return Err(cx.err(
+            "initial.flowing",
+            format!("{flowing}: model kind {} has no flowing grains; allowed: 0", s.model.kind.name()),
+        ));
+    }
+    let window = match model {
+        ModelParams::Bfs(p) => p.window,
+        // No window sums: only the heights themselves must stay in range.
+        _ => 1,
+    };
+    check_mass(&cx, sites, window, profile.max_height(), flowing)?;
     if s.output.spacetime_every.is_some() && !s.output.spacetime {
         return Err(
             cx.err("output.spacetime_every", "is set but output.spacetime is false; set spacetime: true or remove it")
@@ -87,13 +117,7 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
     let kernel = KernelSpec {
         seed: s.seed,
         sites: sites as usize,
-        model: ModelParams::Bfs(BfsParams {
-            window: m.window.0,
-            shift: m.shift,
-            beta_erosion: m.beta_erosion.0,
-            beta_deposition: m.beta_deposition.0,
-            defect: Default::default(),
-        }),
+        model,
         order: match s.update.order {
             schema::Order::Synchronous => Order::Synchronous,
             schema::Order::Ascending => Order::Ascending,
@@ -106,6 +130,7 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
         },
         effects,
         hop: s.transport.hop.0,
+        avalanche,
     };
     let output = OutputSpec {
         observe_every: s.observe.every.0,
@@ -116,26 +141,87 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
             .spacetime
             .then(|| s.output.spacetime_every.map_or(s.steps.div_ceil(500).max(1), |e| e.0)),
     };
-    Ok((RunSpec { kernel, steps: s.steps, profile, flowing, tracers }, output))
+    Ok((RunSpec { kernel, steps: s.steps, profile, flowing, tracers }, output, on))
 }
 
-/// The kernel's processes, and whether tracers are on.
-fn effects(cx: &Ctx, list: &[Effect]) -> Result<(Effects, bool), SceneError> {
-    let mut e = Effects { deposition: false, erosion: false, transport: false };
-    let mut tracers = false;
-    for x in list {
-        let slot = match x {
-            Effect::Deposition => &mut e.deposition,
-            Effect::Erosion => &mut e.erosion,
-            Effect::Transport => &mut e.transport,
-            Effect::Tracers => &mut tracers,
-        };
-        if *slot {
-            return Err(cx.err("effects", format!("{x:?} is listed twice; each effect may appear once").to_lowercase()));
-        }
-        *slot = true;
+/// The effects that are on: the scene's list, or the model kind's default.
+pub struct On(Vec<Effect>);
+
+impl On {
+    pub fn has(&self, e: Effect) -> bool {
+        self.0.contains(&e)
     }
-    Ok((e, tracers))
+
+    pub fn list(&self) -> Vec<Effect> {
+        self.0.clone()
+    }
+}
+
+fn effects(cx: &Ctx, s: &Scene) -> Result<On, SceneError> {
+    let kind = s.model.kind;
+    let (allowed, default) = kind.effects();
+    let Some(list) = &s.effects else { return Ok(On(default.to_vec())) };
+    let mut seen = Vec::new();
+    for &x in list {
+        if !allowed.contains(&x) {
+            let names: Vec<&str> = allowed.iter().map(|e| e.name()).collect();
+            return Err(cx.err(
+                "effects",
+                format!("{} is not an effect of model kind {}; allowed: {}", x.name(), kind.name(), names.join(", ")),
+            ));
+        }
+        if seen.contains(&x) {
+            return Err(cx.err("effects", format!("{} is listed twice; each effect may appear once", x.name())));
+        }
+        seen.push(x);
+    }
+    if kind == schema::ModelKind::Sca && !seen.contains(&Effect::Avalanche) {
+        return Err(cx.err(
+            "effects",
+            "the sca model is saltation and creep with avalanches: it needs `avalanche` in effects (without it, use kind nishimori_ouchi)",
+        ));
+    }
+    Ok(On(seen))
+}
+
+/// The model's parameters: exactly the fields of its kind.
+fn model(cx: &Ctx, m: &schema::Model, on: &On) -> Result<ModelParams, SceneError> {
+    let fields = m.kind.fields();
+    let present = m.present();
+    for f in &present {
+        if !fields.contains(f) {
+            return Err(cx.err(
+                &format!("model.{f}"),
+                format!("is not a parameter of model kind {}; allowed: kind, {}", m.kind.name(), fields.join(", ")),
+            ));
+        }
+    }
+    for f in fields {
+        if !present.contains(f) {
+            return Err(
+                cx.err("model", format!("kind {} needs `{f}` (required: {})", m.kind.name(), fields.join(", ")))
+            );
+        }
+    }
+    let no = || NoParams {
+        q: m.q.map_or(0.0, |v| v.0),
+        l0: m.l0.map_or(0.0, |v| v.0),
+        b: m.b.map_or(0.0, |v| v.0),
+        d: m.d.map_or(0.0, |v| v.0),
+        saltation: on.has(Effect::Saltation),
+        creep: on.has(Effect::Creep),
+    };
+    Ok(match m.kind {
+        schema::ModelKind::Bfs => ModelParams::Bfs(BfsParams {
+            window: m.window.map_or(1, |v| v.0),
+            shift: m.shift.unwrap_or(0),
+            beta_erosion: m.beta_erosion.map_or(0.0, |v| v.0),
+            beta_deposition: m.beta_deposition.map_or(0.0, |v| v.0),
+            defect: Default::default(),
+        }),
+        schema::ModelKind::NishimoriOuchi => ModelParams::NishimoriOuchi(no()),
+        schema::ModelKind::Sca => ModelParams::Sca(no()),
+    })
 }
 
 fn quantities(cx: &Ctx, list: &[QuantityName]) -> Result<Vec<Quantity>, SceneError> {

@@ -39,7 +39,7 @@ fn profile(s: &State) -> Vec<f64> {
 }
 
 fn set_window(spec: &mut RunSpec, window: u64) {
-    let crate::model::ModelParams::Bfs(p) = &mut spec.kernel.model;
+    let p = spec.kernel.model.bfs_mut().expect("a BFS scene");
     p.window = window;
 }
 

@@ -185,6 +185,7 @@ pub(crate) fn bfs(sites: usize, height: u64, shift: i64, beta_e: f64, beta_d: f6
             sampler: Sampler::Binomial,
             effects: Effects::ALL,
             hop: 1,
+            avalanche: None,
         },
         steps,
         profile: Profile::Flat { height, noise: 2 },

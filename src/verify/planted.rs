@@ -2,7 +2,6 @@
 //! acceptance suite must detect (its calibration runs each of them).
 
 use crate::engine::RunSpec;
-use crate::model::ModelParams;
 use crate::model::bfs::Defect;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -37,7 +36,7 @@ impl Planted {
 
     /// Apply the defect to a run description.
     pub fn apply(self, spec: &mut RunSpec) {
-        let ModelParams::Bfs(p) = &mut spec.kernel.model;
+        let Some(p) = spec.kernel.model.bfs_mut() else { return };
         match self {
             Planted::None => {}
             Planted::FlipShift => p.shift = -p.shift,
