@@ -27,6 +27,9 @@ scenes![
     "sigma-evolution",
     "deposition-length",
     "hmax-growth",
+    "nishimori-ouchi",
+    "sca",
+    "bfs-avalanche",
 ];
 
 pub fn find(name: &str) -> Option<Bundled> {

@@ -71,4 +71,11 @@ goldens! {
     shallow_per_grain_synchronous: "shallow-bed", ["steps=400", "update.deposition=per_grain"];
     shallow_per_grain_random: "shallow-bed", ["steps=400", "update.deposition=per_grain", "update.order=random"];
     deep_multichunk_synchronous: "deep-bed", ["steps=200", "lattice.sites=3000"];
+    nishimori_ouchi_synchronous: "nishimori-ouchi", ["steps=2000", "lattice.sites=1500"];
+    nishimori_ouchi_ascending: "nishimori-ouchi", ["steps=2000", "update.order=ascending"];
+    nishimori_ouchi_random: "nishimori-ouchi", ["steps=1000", "update.order=random", "model.q=1.5"];
+    sca_synchronous: "sca", ["steps=2000", "lattice.sites=1500"];
+    sca_descending: "sca", ["steps=2000", "update.order=descending"];
+    sca_lee_faces_ascending: "sca", ["steps=1000", "update.order=ascending", "avalanche.faces=lee"];
+    bfs_avalanche_synchronous: "bfs-avalanche", ["steps=400"];
 }

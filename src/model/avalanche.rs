@@ -9,22 +9,29 @@
 //! grains from the higher site to the lower one (leaving `Δ' ∈ {T−1, T}`)
 //! and queues its two neighbouring bonds. Every move lowers `Σh²`, so the
 //! relaxation ends, and it ends with every slope at most `T` (`T ≥ 1`; at
-//! `T = 0` a single grain could hop back and forth forever). Flowing grains
-//! do not topple.
+//! `T = 0` a single grain could hop back and forth forever). With
+//! `faces: lee` only faces that descend downwind topple (grains move with
+//! the wind); stoss faces keep whatever slope transport gives them. Flowing
+//! grains do not topple.
 
 use crate::lattice::State;
 use crate::model::Stepper;
 use std::collections::VecDeque;
 
-/// The avalanche threshold `T ≥ 1` (grains per site).
+/// The avalanche threshold `T ≥ 1` (grains per site) and which faces it
+/// applies to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Avalanche {
     pub slope: u64,
+    /// Only faces that descend downwind (`h_i > h_{i+1}`, lee faces) topple;
+    /// stoss faces may be steeper.
+    pub lee_only: bool,
 }
 
 /// The queue and its membership flags, allocated once.
 pub struct Relaxer {
     slope: u64,
+    lee_only: bool,
     queue: VecDeque<u32>,
     queued: Vec<bool>,
 }
@@ -32,7 +39,12 @@ pub struct Relaxer {
 impl Relaxer {
     pub fn new(a: Avalanche, sites: usize) -> Relaxer {
         assert!(a.slope >= 1, "the scene layer refuses slope 0");
-        Relaxer { slope: a.slope, queue: VecDeque::with_capacity(sites), queued: vec![false; sites] }
+        Relaxer {
+            slope: a.slope,
+            lee_only: a.lee_only,
+            queue: VecDeque::with_capacity(sites),
+            queued: vec![false; sites],
+        }
     }
 
     /// Relax `h` until no neighbour difference exceeds the threshold;
@@ -53,7 +65,7 @@ impl Relaxer {
             self.queued[k] = false;
             let (a, b) = (k, if k + 1 == n { 0 } else { k + 1 });
             let (hi, lo, diff) = if h[a] >= h[b] { (a, b, h[a] - h[b]) } else { (b, a, h[b] - h[a]) };
-            if diff <= t {
+            if diff <= t || (self.lee_only && hi != a) {
                 continue;
             }
             let m = (diff - t).div_ceil(2);
@@ -94,6 +106,12 @@ pub fn steepest(h: &[u64]) -> u64 {
     (0..n).map(|i| h[i].abs_diff(h[(i + 1) % n])).max().unwrap_or(0)
 }
 
+/// The largest lee-face drop `h_i − h_{i+1}` (periodic; 0 if none).
+pub fn steepest_lee(h: &[u64]) -> u64 {
+    let n = h.len();
+    (0..n).map(|i| h[i].saturating_sub(h[(i + 1) % n])).max().unwrap_or(0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -105,11 +123,17 @@ mod tests {
                 let mut h: Vec<u64> = (0..n as u64).map(|i| (i * 7919 + 13) % 97).collect();
                 h[0] = 1000;
                 let mass: u64 = h.iter().sum();
-                let mut r = Relaxer::new(Avalanche { slope }, n);
-                let moved = r.relax(&mut h);
-                assert!(moved > 0);
-                assert_eq!(h.iter().sum::<u64>(), mass);
-                assert!(steepest(&h) <= slope, "slope {} > {slope} on {n} sites: {h:?}", steepest(&h));
+                for lee_only in [false, true] {
+                    let mut h = h.clone();
+                    let mut r = Relaxer::new(Avalanche { slope, lee_only }, n);
+                    let moved = r.relax(&mut h);
+                    assert!(moved > 0);
+                    assert_eq!(h.iter().sum::<u64>(), mass);
+                    let bound = if lee_only { steepest_lee(&h) } else { steepest(&h) };
+                    assert!(bound <= slope, "slope {bound} > {slope} on {n} sites (lee only {lee_only}): {h:?}");
+                }
+                let mut r = Relaxer::new(Avalanche { slope, lee_only: false }, n);
+                r.relax(&mut h);
                 // Relaxed is a fixed point.
                 let before = h.clone();
                 assert_eq!(r.relax(&mut h), 0);
@@ -121,7 +145,7 @@ mod tests {
     #[test]
     fn a_step_of_two_relaxes_to_the_threshold() {
         let mut h = vec![0, 0, 10, 0, 0];
-        Relaxer::new(Avalanche { slope: 2 }, 5).relax(&mut h);
+        Relaxer::new(Avalanche { slope: 2, lee_only: false }, 5).relax(&mut h);
         assert!(steepest(&h) <= 2 && h.iter().sum::<u64>() == 10, "{h:?}");
     }
 }

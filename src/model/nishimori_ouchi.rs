@@ -1,10 +1,17 @@
 //! The Nishimori–Ouchi model (PRL 71, 197, 1993) in integer grains.
 //!
 //! Each step: (1) saltation — every site `i` lifts `s_i = min(h_i, Q_i)`
-//! grains and drops them `L_i = max(0, ⌊l0 + b·h_i + ½⌋)` sites downwind
-//! (periodic), where `Q_i` is `q` rounded stochastically (`⌊q⌋`, plus one
-//! with probability `q − ⌊q⌋`); (2) creep — the flux `D/2·(h_i − h_{i+1})`
-//! across every bond `(i, i+1)`, rounded stochastically to whole grains.
+//! grains and drops them `L_i = max(0, ⌊l0 + b·(h_i − h̄) + ½⌋)` sites
+//! downwind (periodic), where `Q_i` is `q` rounded stochastically (`⌊q⌋`,
+//! plus one with probability `q − ⌊q⌋`); (2) creep — the flux
+//! `D/2·(h_i − h_{i+1})` across every bond `(i, i+1)`, rounded
+//! stochastically to whole grains.
+//!
+//! `h̄ = Σh / N` is the mean bed level (conserved by both processes). The
+//! original model writes `L0 + b·h` for a surface whose mean level is
+//! arbitrary; here heights count grains above bedrock, so measuring from
+//! the mean keeps the jump length independent of the bed's depth (without
+//! it a 1000-grain bed would make every jump `b·1000` sites long).
 //!
 //! Why integers: every transfer moves whole grains between two sites, so
 //! mass is conserved exactly and no sum depends on the order in which it is
@@ -45,10 +52,11 @@ pub struct NoParams {
 }
 
 impl NoParams {
-    /// The saltation jump of a site of height `h`, reduced modulo `n`.
+    /// The saltation jump of a site of height `h` on a bed of mean level
+    /// `mean`, reduced modulo `n`.
     #[inline]
-    pub fn jump(&self, h: u64, n: usize) -> usize {
-        let l = libm::floor(self.l0 + self.b * h as f64 + 0.5);
+    pub fn jump(&self, h: u64, mean: f64, n: usize) -> usize {
+        let l = libm::floor(self.l0 + self.b * (h as f64 - mean) + 0.5);
         // `as` saturates: a negative length is 0, a huge one u64::MAX.
         (l.max(0.0) as u64 % n as u64) as usize
     }
@@ -97,9 +105,10 @@ impl NishimoriOuchi {
         let t = s.step;
         self.fill_draws(t, Lane::Saltation);
         let p = self.p;
+        let mean = s.resting() as f64 / n as f64;
         let send = |h: &mut [u64], i: usize, draw: u64| {
             let k = round(p.q, draw).min(h[i]);
-            let j = (i + p.jump(h[i], n)) % n;
+            let j = (i + p.jump(h[i], mean, n)) % n;
             h[i] -= k;
             h[j] += k;
         };
@@ -109,7 +118,7 @@ impl NishimoriOuchi {
                 // transfers (integer sums: their order cannot matter).
                 for i in 0..n {
                     self.sends[i] = round(p.q, self.draws[i]).min(s.h[i]);
-                    self.targets[i] = (i + p.jump(s.h[i], n)) % n;
+                    self.targets[i] = (i + p.jump(s.h[i], mean, n)) % n;
                 }
                 for i in 0..n {
                     s.h[i] -= self.sends[i];
@@ -187,11 +196,13 @@ mod tests {
     #[test]
     fn jump_rounds_half_up_and_wraps() {
         let p = NoParams { l0: 1.0, b: 0.5, ..params() };
-        assert_eq!(p.jump(0, 100), 1);
-        assert_eq!(p.jump(1, 100), 2); // 1.5 rounds up
-        assert_eq!(p.jump(2, 100), 2);
-        assert_eq!(p.jump(400, 100), 1); // 201 mod 100
-        assert_eq!(p.jump(u64::MAX, 7), (u64::MAX % 7) as usize);
+        assert_eq!(p.jump(0, 0.0, 100), 1);
+        assert_eq!(p.jump(1, 0.0, 100), 2); // 1.5 rounds up
+        assert_eq!(p.jump(2, 0.0, 100), 2);
+        assert_eq!(p.jump(400, 0.0, 100), 1); // 201 mod 100
+        assert_eq!(p.jump(10, 10.0, 100), 1); // measured from the mean level
+        assert_eq!(p.jump(0, 10.0, 100), 0); // 1 − 5 clips at 0
+        assert_eq!(p.jump(u64::MAX, 0.0, 7), (u64::MAX % 7) as usize);
     }
 
     #[test]

@@ -91,6 +91,10 @@ pub fn load(src: &Source, sets: &[String]) -> Result<Loaded, SceneError> {
     let (run, output, on) = validate::convert(&scene, src, !sets.is_empty())?;
     // The resolved scene lists the effects that are on, defaults included.
     scene.effects = Some(on.list());
+    if scene.model.kind == schema::ModelKind::Bfs {
+        scene.transport.get_or_insert_default();
+        scene.update.deposition.get_or_insert_default();
+    }
     // The resolved scene names a profile file by its absolute path, so that
     // `ripples run OUT/scene.yaml` and `ripples resume` find it from
     // anywhere (the file was just read, so it exists).

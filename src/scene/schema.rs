@@ -173,8 +173,9 @@ pub struct Scene {
     /// ([`ModelKind::effects`]). Resolved scenes list them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub effects: Option<Vec<Effect>>,
-    #[serde(default)]
-    pub transport: Transport,
+    /// BFS only; resolved BFS scenes always list it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub transport: Option<Transport>,
     /// Settings of the `tracers` effect.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tracers: Option<TracersBlock>,
@@ -347,6 +348,18 @@ bounded!(
 #[serde(deny_unknown_fields)]
 pub struct AvalancheBlock {
     pub slope: Slope,
+    /// Which faces topple: `both` (default) or `lee` (faces descending
+    /// downwind only).
+    #[serde(default)]
+    pub faces: Faces,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Faces {
+    #[default]
+    Both,
+    Lee,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -372,8 +385,9 @@ pub enum Sampler {
 pub struct Update {
     #[serde(default)]
     pub order: Order,
-    #[serde(default)]
-    pub deposition: Sampler,
+    /// BFS only; resolved BFS scenes always list it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deposition: Option<Sampler>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

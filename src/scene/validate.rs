@@ -39,6 +39,19 @@ impl Ctx<'_> {
 pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, OutputSpec, On), SceneError> {
     let cx = Ctx { src, overridden };
     let sites = s.lattice.sites.0;
+    let bfs = s.model.kind == schema::ModelKind::Bfs;
+    for (set, path) in [(s.transport.is_some(), "transport"), (s.update.deposition.is_some(), "update.deposition")] {
+        if set && !bfs {
+            return Err(cx.err(
+                path,
+                format!(
+                    "is a BFS setting; model kind {} has no flowing grains to transport or deposit",
+                    s.model.kind.name()
+                ),
+            ));
+        }
+    }
+    let hop = s.transport.unwrap_or_default().hop.0;
     let on = effects(&cx, s)?;
     let model = model(&cx, &s.model, &on)?;
     let effects = Effects {
@@ -48,7 +61,7 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
     };
     let with_tracers = on.has(Effect::Tracers);
     let avalanche = match (on.has(Effect::Avalanche), s.avalanche) {
-        (true, Some(b)) => Some(Avalanche { slope: b.slope.0 }),
+        (true, Some(b)) => Some(Avalanche { slope: b.slope.0, lee_only: b.faces == schema::Faces::Lee }),
         (true, None) => {
             return Err(cx.err(
                 "avalanche",
@@ -67,10 +80,10 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
         (true, _) if !effects.transport => {
             return Err(cx.err("effects", "tracers move with the flowing grains: they need `transport` in effects"));
         }
-        (true, _) if s.transport.hop.0 % sites == 0 => {
+        (true, _) if hop % sites == 0 => {
             return Err(cx.err(
                 "transport.hop",
-                format!("{} is a multiple of lattice.sites = {sites}: tracers would never move; allowed with tracers: hop mod sites ≠ 0", s.transport.hop.0),
+                format!("{} is a multiple of lattice.sites = {sites}: tracers would never move; allowed with tracers: hop mod sites ≠ 0", hop),
             ));
         }
         (true, block) => {
@@ -124,12 +137,12 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
             schema::Order::Descending => Order::Descending,
             schema::Order::Random => Order::Random,
         },
-        sampler: match s.update.deposition {
+        sampler: match s.update.deposition.unwrap_or_default() {
             schema::Sampler::Binomial => Sampler::Binomial,
             schema::Sampler::PerGrain => Sampler::PerGrain,
         },
         effects,
-        hop: s.transport.hop.0,
+        hop,
         avalanche,
     };
     let output = OutputSpec {
