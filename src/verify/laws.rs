@@ -9,14 +9,14 @@ use crate::observe::ripples::{Segmentation, stats};
 use crate::observe::{Quantity, measure_one};
 use crate::stats::{self, Estimate, Offset, SaturationOptions};
 
-const LEVEL: f64 = 0.95;
+pub(super) const LEVEL: f64 = 0.95;
 
 /// The level of the "CI contains 0" checks (a late slope, an arrested
 /// count). Such a check fails at rate `1 − level` when the truth is exactly
 /// 0, so at 95 % three depths alone gave 1 − 0.95³ ≈ 14 % false alarms.
 /// The suite has four of them; at 99.9 % their share of false alarms is at
 /// most 0.4 % (Bonferroni).
-const EQUIVALENCE_LEVEL: f64 = 0.999;
+pub(super) const EQUIVALENCE_LEVEL: f64 = 0.999;
 
 /// Columns of [`profile`].
 const HMAX: usize = 0;
@@ -49,31 +49,37 @@ fn planted(cfg: &Config, mut spec: RunSpec) -> RunSpec {
     spec
 }
 
-fn ensemble(cfg: &Config, mut spec: RunSpec, base: u64, replicas: usize, every: u64) -> Vec<Replica> {
+pub(super) fn ensemble(cfg: &Config, mut spec: RunSpec, base: u64, replicas: usize, every: u64) -> Vec<Replica> {
     cfg.planted.apply(&mut spec);
     ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(replicas), every, cfg.threads, profile)
 }
 
 /// Column `col` at observation `k` of every replica, undetermined dropped.
-fn column(reps: &[Replica], k: usize, col: usize) -> Vec<f64> {
+pub(super) fn column(reps: &[Replica], k: usize, col: usize) -> Vec<f64> {
     reps.iter().map(|r| r.series[k][col]).filter(|x| x.is_finite()).collect()
 }
 
 /// The ensemble mean of column `col` at every observation (NaN where no
 /// replica has a value).
-fn mean_series(reps: &[Replica], col: usize) -> Vec<f64> {
+pub(super) fn mean_series(reps: &[Replica], col: usize) -> Vec<f64> {
     (0..reps[0].steps.len()).map(|k| stats::mean(&column(reps, k, col)).unwrap_or(f64::NAN)).collect()
 }
 
-fn times(reps: &[Replica]) -> Vec<f64> {
+pub(super) fn times(reps: &[Replica]) -> Vec<f64> {
     reps[0].steps.iter().map(|&t| t as f64).collect()
 }
 
-fn index_of(reps: &[Replica], t: u64) -> usize {
+pub(super) fn index_of(reps: &[Replica], t: u64) -> usize {
     reps[0].steps.iter().position(|&s| s == t).expect("an observation at t")
 }
 
-fn row(law: &'static str, regime: impl Into<String>, measured: String, expected: impl Into<String>, ok: bool) -> Row {
+pub(super) fn row(
+    law: &'static str,
+    regime: impl Into<String>,
+    measured: String,
+    expected: impl Into<String>,
+    ok: bool,
+) -> Row {
     Row {
         law,
         regime: regime.into(),
@@ -83,7 +89,7 @@ fn row(law: &'static str, regime: impl Into<String>, measured: String, expected:
     }
 }
 
-fn undetermined(
+pub(super) fn undetermined(
     law: &'static str,
     regime: impl Into<String>,
     why: impl std::fmt::Display,
@@ -92,12 +98,12 @@ fn undetermined(
     row(law, regime, format!("undetermined: {why}"), expected, false)
 }
 
-fn est(e: &Estimate) -> String {
+pub(super) fn est(e: &Estimate) -> String {
     format!("{:.3} [{:.3}, {:.3}]", e.value, e.lo, e.hi)
 }
 
 /// Per-replica OLS slopes of column `col` over observations `from..`.
-fn slopes(reps: &[Replica], col: usize, from: usize) -> Vec<f64> {
+pub(super) fn slopes(reps: &[Replica], col: usize, from: usize) -> Vec<f64> {
     reps.iter()
         .filter_map(|r| {
             let t: Vec<f64> = r.steps[from..].iter().map(|&t| t as f64).collect();
@@ -122,7 +128,7 @@ fn slope(t: &[f64], y: &[f64]) -> Option<f64> {
 
 /// A mean with its CI at `level`, where identical values are an exact
 /// result.
-fn mean_or_exact(xs: &[f64], level: f64) -> Result<Estimate, String> {
+pub(super) fn mean_or_exact(xs: &[f64], level: f64) -> Result<Estimate, String> {
     if !xs.is_empty() && xs.iter().all(|&x| x == xs[0]) {
         return Ok(Estimate { value: xs[0], lo: xs[0], hi: xs[0], level });
     }

@@ -8,6 +8,7 @@
 //! evidence, not bent into a pass (see docs/findings.md).
 
 mod laws;
+mod models;
 pub mod planted;
 
 pub use planted::Planted;
@@ -83,7 +84,7 @@ impl Config {
 }
 
 /// The laws, in the order of the issue: name and function.
-pub const LAWS: [(&str, fn(&Config) -> Vec<Row>); 7] = [
+pub const LAWS: [(&str, fn(&Config) -> Vec<Row>); 8] = [
     ("instability", laws::instability),
     ("coarsening", laws::coarsening),
     ("sigma-saturation", laws::sigma_saturation),
@@ -91,6 +92,7 @@ pub const LAWS: [(&str, fn(&Config) -> Vec<Row>); 7] = [
     ("deposition-length", laws::deposition_length),
     ("size-speed", laws::size_speed),
     ("collisions", laws::collisions),
+    ("models", models::models),
 ];
 
 /// Whether a law is selected by a filter: a comma-separated list of
@@ -166,6 +168,21 @@ pub fn calibrate(
         progress(k);
     }
     Calibration { variant, laws, suite_failures, runs: seeds as usize, failed_rows }
+}
+
+/// A Nishimori–Ouchi (or, with `avalanche`, SCA) scene in core form: `N`
+/// sites, a flat bed of `height ± 2`, `q = 1, l0 = 20, b = 1, D = 0.1` (the
+/// bundled scenes' parameters).
+pub(crate) fn nishimori_ouchi(sites: usize, height: u64, steps: u64, avalanche: Option<u64>) -> RunSpec {
+    let p = crate::model::NoParams { q: 1.0, l0: 20.0, b: 1.0, d: 0.1, saltation: true, creep: true };
+    let mut spec = bfs(sites, height, 0, 1.0, 1.0, steps);
+    spec.kernel.model = match avalanche {
+        Some(_) => ModelParams::Sca(p),
+        None => ModelParams::NishimoriOuchi(p),
+    };
+    spec.kernel.effects = Effects { deposition: false, erosion: false, transport: false };
+    spec.kernel.avalanche = avalanche.map(|slope| crate::model::Avalanche { slope, lee_only: false });
+    spec
 }
 
 /// A BFS scene in core form: `N` sites, a flat bed of `height ± 2`, `R = 32`.

@@ -17,11 +17,19 @@ pub enum Planted {
     NoTransport,
     /// `P_dep` frozen at its flat-bed value `exp(−β_d)`.
     FrozenDeposition,
+    /// Avalanches relax only to one grain per site above the threshold.
+    LooseAvalanche,
 }
 
 impl Planted {
-    pub const DEFECTS: [Planted; 5] =
-        [Planted::FlipShift, Planted::SwapBetas, Planted::DropHalf, Planted::NoTransport, Planted::FrozenDeposition];
+    pub const DEFECTS: [Planted; 6] = [
+        Planted::FlipShift,
+        Planted::SwapBetas,
+        Planted::DropHalf,
+        Planted::NoTransport,
+        Planted::FrozenDeposition,
+        Planted::LooseAvalanche,
+    ];
 
     pub fn name(self) -> &'static str {
         match self {
@@ -31,11 +39,18 @@ impl Planted {
             Planted::DropHalf => "+1/2 dropped from dE",
             Planted::NoTransport => "transport switched off",
             Planted::FrozenDeposition => "P_dep frozen at its flat-bed value",
+            Planted::LooseAvalanche => "avalanches stop one grain above tan theta_r",
         }
     }
 
     /// Apply the defect to a run description.
     pub fn apply(self, spec: &mut RunSpec) {
+        if self == Planted::LooseAvalanche {
+            if let Some(a) = spec.kernel.avalanche.as_mut() {
+                a.slope += 1;
+            }
+            return;
+        }
         let Some(p) = spec.kernel.model.bfs_mut() else { return };
         match self {
             Planted::None => {}
@@ -44,6 +59,7 @@ impl Planted {
             Planted::DropHalf => p.defect = Defect::DropHalf,
             Planted::NoTransport => spec.kernel.effects.transport = false,
             Planted::FrozenDeposition => p.defect = Defect::FrozenDeposition,
+            Planted::LooseAvalanche => unreachable!("handled above"),
         }
     }
 }

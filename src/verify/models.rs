@@ -1,0 +1,175 @@
+//! The comparison models: what the paper says of Nishimori–Ouchi (nearly
+//! symmetric ripples, heights that grow without bound) and of SCA-style
+//! models (asymmetry and saturation only through a repose angle), checked
+//! under our rules (docs/models.md), and the avalanche bound as an
+//! invariant. A literature claim that our rules do not reproduce is a
+//! finding; a slope above the threshold is a failure of the implementation.
+
+use super::laws::{EQUIVALENCE_LEVEL, LEVEL, est, mean_or_exact, row, slopes, undetermined};
+use super::{Config, Row, Verdict, bfs, nishimori_ouchi};
+use crate::engine::RunSpec;
+use crate::ensemble::{self, Replica};
+use crate::lattice::State;
+use crate::model::avalanche::{steepest, steepest_lee};
+use crate::observe::ripples::{Segmentation, stats};
+use crate::stats;
+
+const HMAX: usize = 0;
+const SIGMA: usize = 1;
+const STEEPEST: usize = 2;
+
+/// h_max, median σ (NaN when undetermined), steepest slope (both faces)
+/// and steepest lee face.
+fn measure(s: &State) -> Vec<f64> {
+    let st = stats(&s.h, &Segmentation::default());
+    let hmax = s.h.iter().max().unwrap_or(&0) - s.h.iter().min().unwrap_or(&0);
+    vec![hmax as f64, st.sigma_median.unwrap_or(f64::NAN), steepest(&s.h) as f64, steepest_lee(&s.h) as f64]
+}
+
+fn run(cfg: &Config, mut spec: RunSpec, base: u64, replicas: usize, every: u64) -> Vec<Replica> {
+    cfg.planted.apply(&mut spec);
+    ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(replicas), every, cfg.threads, measure)
+}
+
+/// Each replica's mean of column `col` over observations `from..` (NaN
+/// values skipped; replicas without any value dropped).
+fn late_means(reps: &[Replica], col: usize, from: usize) -> Vec<f64> {
+    reps.iter()
+        .filter_map(|r| stats::mean(&stats::finite(&r.series[from..].iter().map(|v| v[col]).collect::<Vec<_>>())).ok())
+        .collect()
+}
+
+fn verdict(claim_holds: bool) -> Verdict {
+    if claim_holds { Verdict::Pass } else { Verdict::Finding }
+}
+
+const STEPS: u64 = 20_000;
+const EVERY: u64 = 500;
+const LATE: usize = (10_000 / EVERY) as usize;
+const SLOPE: u64 = 3;
+
+pub fn models(cfg: &Config) -> Vec<Row> {
+    const LAW: &str = "models";
+    let mut rows = Vec::new();
+    let params = "N=1024, bed 100±2, q=1 l0=20 b=1 D=0.1, to t=20000";
+
+    // Nishimori–Ouchi.
+    let reps = run(cfg, nishimori_ouchi(1024, 100, STEPS, None), 8_000, 8, EVERY);
+    let regime = format!("nishimori_ouchi {params}: each replica's median sigma averaged over t >= 10000");
+    let expected = "nearly symmetric (paper): sigma CI inside [0.8, 1.25]";
+    rows.push(match stats::mean_ci(&late_means(&reps, SIGMA, LATE), LEVEL) {
+        Ok(e) => Row {
+            law: LAW,
+            regime,
+            measured: format!("sigma {}", est(&e)),
+            expected: expected.into(),
+            verdict: verdict(e.lo >= 0.8 && e.hi <= 1.25),
+        },
+        Err(u) => undetermined(LAW, regime, u, expected),
+    });
+    let regime = format!("nishimori_ouchi {params}: per-replica slope of h_max over t >= 10000");
+    let expected = "no plateau (paper: heights grow without bound): slope CI above 0";
+    rows.push(match mean_or_exact(&slopes(&reps, HMAX, LATE), LEVEL) {
+        Ok(e) => Row {
+            law: LAW,
+            regime,
+            measured: format!(
+                "h_max slope {:.2e} [{:.2e}, {:.2e}] per step; late h_max {}",
+                e.value,
+                e.lo,
+                e.hi,
+                mean_or_exact(&late_means(&reps, HMAX, LATE), LEVEL).map_or("undetermined".into(), |m| est(&m))
+            ),
+            expected: expected.into(),
+            verdict: verdict(e.lo > 0.0),
+        },
+        Err(u) => undetermined(LAW, regime, u, expected),
+    });
+
+    // SCA-style: the same plus avalanches beyond tan θ_r = 3.
+    let reps = run(cfg, nishimori_ouchi(1024, 100, STEPS, Some(SLOPE)), 8_100, 8, EVERY);
+    let regime = format!("sca {params}, tan theta_r={SLOPE}: sigma(t), plateau over t >= 10000");
+    let expected =
+        "sigma grows then relaxes to a plateau (paper): late slope 99.9% CI contains 0, early peak above the plateau";
+    let plateau = mean_or_exact(&late_means(&reps, SIGMA, LATE), LEVEL);
+    let drift = mean_or_exact(&slopes(&reps, SIGMA, LATE), EQUIVALENCE_LEVEL);
+    // The early peak: the largest ensemble-mean σ before the late window.
+    let peak = (1..LATE)
+        .filter_map(|k| stats::mean(&stats::finite(&reps.iter().map(|r| r.series[k][SIGMA]).collect::<Vec<_>>())).ok())
+        .fold(f64::NAN, f64::max);
+    rows.push(match (plateau, drift) {
+        (Ok(p), Ok(d)) => {
+            let flat = d.lo <= 0.0 && d.hi >= 0.0;
+            Row {
+                law: LAW,
+                regime,
+                measured: format!(
+                    "plateau {}; late slope {:.2e} [{:.2e}, {:.2e}]; early peak of the mean {peak:.3}",
+                    est(&p),
+                    d.value,
+                    d.lo,
+                    d.hi
+                ),
+                expected: expected.into(),
+                verdict: verdict(flat && peak > p.hi),
+            }
+        }
+        (Err(u), _) | (_, Err(u)) => undetermined(LAW, regime, u, expected),
+    });
+    let regime = format!("sca {params}, tan theta_r={SLOPE}: per-replica slope of h_max over t >= 10000");
+    let expected = "h_max saturates: slope 99.9% CI contains 0";
+    rows.push(match mean_or_exact(&slopes(&reps, HMAX, LATE), EQUIVALENCE_LEVEL) {
+        Ok(e) => Row {
+            law: LAW,
+            regime,
+            measured: format!(
+                "h_max slope {:.2e} [{:.2e}, {:.2e}]; late h_max {}",
+                e.value,
+                e.lo,
+                e.hi,
+                mean_or_exact(&late_means(&reps, HMAX, LATE), LEVEL).map_or("undetermined".into(), |m| est(&m))
+            ),
+            expected: expected.into(),
+            verdict: verdict(e.lo <= 0.0 && e.hi >= 0.0),
+        },
+        Err(u) => undetermined(LAW, regime, u, expected),
+    });
+    rows.push(slope_bound(LAW, format!("sca {params}: steepest slope at every observation"), &reps, STEEPEST));
+
+    // BFS with the avalanche effect (the bundled bfs-avalanche regime),
+    // lee faces only: the bound holds for the faces that topple.
+    let mut spec = bfs(2048, 20, 8, 1.0, 1.0, 4000);
+    spec.kernel.avalanche = Some(crate::model::Avalanche { slope: 2, lee_only: true });
+    let mut spec_planted = spec.clone();
+    // Only the avalanche defect is meant for this row: a BFS defect does
+    // not change what the avalanche bound guarantees.
+    if cfg.planted == super::Planted::LooseAvalanche {
+        cfg.planted.apply(&mut spec_planted);
+    }
+    let reps = ensemble::run(&spec_planted, 8_200 + cfg.seed_offset, cfg.mode.replicas(4), 200, cfg.threads, measure);
+    rows.push(slope_bound_at(
+        LAW,
+        "bfs N=2048 R=32 S=8, bed 20±2, avalanche lee faces tan theta_r=2, to t=4000: steepest lee face".into(),
+        &reps,
+        3,
+        2,
+    ));
+    rows
+}
+
+fn slope_bound(law: &'static str, regime: String, reps: &[Replica], col: usize) -> Row {
+    slope_bound_at(law, regime, reps, col, SLOPE)
+}
+
+/// The invariant: the steepest slope (column `col`) never exceeds `t`.
+fn slope_bound_at(law: &'static str, regime: String, reps: &[Replica], col: usize, t: u64) -> Row {
+    let worst = reps.iter().flat_map(|r| r.series.iter().skip(1).map(|v| v[col])).fold(0.0, f64::max);
+    let seen = reps.iter().map(|r| r.series.len() - 1).sum::<usize>();
+    row(
+        law,
+        regime,
+        format!("steepest {worst:.0} grains/site over {seen} observations"),
+        format!("never above tan theta_r = {t}"),
+        worst <= t as f64,
+    )
+}
