@@ -13,6 +13,14 @@ pub struct CompareArgs {
     /// Orders to compare; the first is the reference.
     #[arg(long, value_delimiter = ',', default_value = "synchronous,ascending,descending,random")]
     orders: Vec<String>,
+    /// Compare model kinds instead (bfs, nishimori_ouchi, sca): sigma(t)
+    /// and h_max(t) side by side, under the scene's order. A kind other
+    /// than the scene's uses its bundled scene's parameters.
+    #[arg(long, value_delimiter = ',', value_name = "KINDS", conflicts_with = "orders")]
+    models: Vec<String>,
+    /// With --models: observe every this many steps [default: steps / 10].
+    #[arg(long, requires = "models", value_parser = clap::value_parser!(u64).range(1..))]
+    every: Option<u64>,
     /// Replicas per order (the same seeds in every order).
     #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u64).range(2..))]
     replicas: u64,
@@ -33,6 +41,9 @@ fn order(name: &str) -> anyhow::Result<Order> {
 
 pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     let loaded = scene::load(&source(&a.scene)?, &a.set)?;
+    if !a.models.is_empty() {
+        return models(&a, &loaded);
+    }
     let orders = a.orders.iter().map(|o| order(o)).collect::<anyhow::Result<Vec<_>>>()?;
     let threads = super::run::threads(a.threads)?;
     let c = compare::compare(&loaded.run, &loaded.output.quantities, &orders, a.replicas as usize, threads);
@@ -67,6 +78,54 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     println!("\ncost per site-update (this machine, {threads} threads):");
     for (o, ns) in c.orders.iter().zip(&c.ns_per_site_update) {
         println!("  {:<12} {ns:.1} ns", o.name());
+    }
+    Ok(())
+}
+
+fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
+    use ripples::compare::models::{self, HMAX, KINDS, SIGMA};
+    let mut kinds = Vec::new();
+    for m in &a.models {
+        let Some(&k) = KINDS.iter().find(|k| **k == m.as_str()) else {
+            return Err(InputError(format!("--models: unknown model {m:?}; allowed: {}", KINDS.join(", "))).into());
+        };
+        if kinds.contains(&k) {
+            return Err(InputError(format!("--models: {m} is listed twice")).into());
+        }
+        kinds.push(k);
+    }
+    let threads = super::run::threads(a.threads)?;
+    let steps = loaded.run.steps.max(1);
+    let every = a.every.unwrap_or_else(|| steps.div_ceil(10));
+    let runs = models::compare(&loaded.run, &kinds, a.replicas as usize, every, threads);
+    println!(
+        "{} ({} sites, {steps} steps, order {}), {} replicas per model with the same seeds; mean [95% CI]",
+        loaded.scene.name.0,
+        loaded.run.kernel.sites,
+        loaded.run.kernel.order.name(),
+        a.replicas
+    );
+    for r in &runs {
+        println!("  {:<16} {}", r.kind, r.params);
+    }
+    for (col, name) in [(SIGMA, "sigma (median x_s/x_l over ripples)"), (HMAX, "h_max (grains)")] {
+        println!("\n{name}");
+        print!("  {:>8}", "step");
+        for r in &runs {
+            print!("  {:<30}", r.kind);
+        }
+        println!();
+        for (k, t) in runs[0].steps().iter().enumerate() {
+            print!("  {t:>8}");
+            for r in &runs {
+                let cell = match r.at(k, col) {
+                    Ok(e) => format!("{:.3} [{:.3}, {:.3}]", e.value, e.lo, e.hi),
+                    Err(why) => format!("n/a ({why})"),
+                };
+                print!("  {cell:<30}");
+            }
+            println!();
+        }
     }
     Ok(())
 }

@@ -259,6 +259,58 @@ fn deposition(dir: &Path, threads: usize) -> Result<Figure, Error> {
     })
 }
 
+/// The comparison models (the paper's discussion of fig. 8): σ(t) and
+/// h_max(t) of BFS, Nishimori–Ouchi and SCA on the `nishimori-ouchi`
+/// scene's bed, each model with its bundled parameters.
+fn models(dir: &Path, threads: usize, replicas: usize) -> Result<Vec<Figure>, Error> {
+    use crate::compare::models::{self, HMAX, KINDS, SIGMA};
+    let base = bundled("nishimori-ouchi");
+    let runs = models::compare(&base.run, &KINDS, replicas, 250, threads);
+    let mut csv = String::from("model,step,replica,sigma,h_max\n");
+    for r in &runs {
+        for (i, rep) in r.replicas.iter().enumerate() {
+            for (k, v) in rep.series.iter().enumerate() {
+                let _ = writeln!(csv, "{},{},{i},{},{}", r.kind, rep.steps[k], v[SIGMA], v[HMAX]);
+            }
+        }
+    }
+    let bed = format!("{} sites, bed 100±2, {replicas} replicas, 95% CI bands", base.run.kernel.sites);
+    let chart = |col: usize, title: String, y: &str| Chart {
+        title,
+        x_label: "time t (steps)".into(),
+        y_label: y.into(),
+        series: runs.iter().map(|r| mean_band(r.kind.to_string(), &r.replicas, col)).collect(),
+        ..Chart::default()
+    };
+    let names = ["models_sigma.png", "models_hmax.png", "models.csv"];
+    let p: Vec<PathBuf> = names.iter().map(|n| dir.join(n)).collect();
+    plot::line_chart(
+        &p[0],
+        &chart(SIGMA, format!("sigma(t) by model, {bed}"), "sigma = x_s / x_l (median)"),
+        1000,
+        650,
+    )?;
+    plot::line_chart(
+        &p[1],
+        &chart(HMAX, format!("h_max(t) by model, {bed}"), "h_max = max h - min h (grains)"),
+        1000,
+        650,
+    )?;
+    write(&p[2], &csv)?;
+    Ok(vec![
+        Figure {
+            name: "models_sigma",
+            caption: "sigma(t) for BFS, Nishimori-Ouchi and SCA (paper, discussion of fig. 8)".into(),
+            files: vec![p[0].clone(), p[2].clone()],
+        },
+        Figure {
+            name: "models_hmax",
+            caption: "h_max(t) for BFS, Nishimori-Ouchi and SCA".into(),
+            files: vec![p[1].clone(), p[2].clone()],
+        },
+    ])
+}
+
 /// Write every figure into `out` (atomically, like a run folder).
 pub fn reproduce(
     out: &Path,
@@ -286,6 +338,8 @@ pub fn reproduce(
     figs.extend(shift_sweep(&d, threads, replicas)?);
     progress("fig9");
     figs.push(deposition(&d, threads)?);
+    progress("models");
+    figs.extend(models(&d, threads, replicas)?);
     let out = dir.commit()?;
     for f in &mut figs {
         for p in &mut f.files {

@@ -1,7 +1,10 @@
 //! Comparing update-order variants of one scene with common random numbers:
 //! replica `r` of every variant uses the same seed, and within a step every
 //! site uses the same two draws in every order (see `rng`), so differences
-//! between orders are measured on paired samples.
+//! between orders are measured on paired samples. [`models`] compares
+//! model kinds on one scene.
+
+pub mod models;
 
 use crate::engine::RunSpec;
 use crate::ensemble;
@@ -100,7 +103,7 @@ pub fn compare(
 
 /// A value shared by every replica is exact: a zero-width interval, not an
 /// undetermined one.
-fn exact_or(xs: &[f64], f: impl Fn(&[f64]) -> Result<Estimate, String>) -> Result<Estimate, String> {
+pub(crate) fn exact_or(xs: &[f64], f: impl Fn(&[f64]) -> Result<Estimate, String>) -> Result<Estimate, String> {
     match xs.first() {
         Some(&v) if xs.iter().all(|&x| x == v) => Ok(Estimate { value: v, lo: v, hi: v, level: 0.95 }),
         _ => f(xs),

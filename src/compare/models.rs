@@ -1,0 +1,96 @@
+//! Model kinds side by side on one scene: the scene's lattice, initial
+//! bed, steps, seed and update order, run under each model — with the
+//! scene's own parameters for the scene's kind and the bundled scene's
+//! parameters for the others (`ripple-evolution` for BFS, `nishimori-ouchi`
+//! and `sca`). Replica `r` has the same seed under every model, so the
+//! initial beds are identical.
+
+use crate::engine::RunSpec;
+use crate::ensemble::{self, Replica};
+use crate::lattice::State;
+use crate::observe::ripples::{Segmentation, stats as ripple_stats};
+use crate::stats::{self, Estimate};
+
+/// The model kinds, by scene name.
+pub const KINDS: [&str; 3] = ["bfs", "nishimori_ouchi", "sca"];
+
+/// The bundled scene whose parameters a kind borrows.
+fn defaults_scene(kind: &str) -> Option<&'static str> {
+    match kind {
+        "bfs" => Some(crate::bundled::DEFAULT),
+        "nishimori_ouchi" => Some("nishimori-ouchi"),
+        "sca" => Some("sca"),
+        _ => None,
+    }
+}
+
+/// `base` run under model `kind`; `None` for an unknown kind.
+pub fn variant(base: &RunSpec, kind: &str) -> Option<RunSpec> {
+    let mut s = base.clone();
+    if base.kernel.model.kind() != kind {
+        let b = crate::bundled::find(defaults_scene(kind)?).expect("model scenes are bundled");
+        let k = crate::scene::load(&b.source(), &[]).expect("bundled scenes are valid").run.kernel;
+        s.kernel.model = k.model;
+        s.kernel.effects = k.effects;
+        s.kernel.avalanche = k.avalanche;
+        s.kernel.sampler = k.sampler;
+        s.kernel.hop = k.hop;
+        // Flowing grains and tracers belong to BFS.
+        if kind != "bfs" {
+            s.flowing = 0;
+            s.tracers = None;
+        }
+    }
+    Some(s)
+}
+
+/// Median σ (NaN when undetermined) and h_max.
+fn measure(s: &State) -> Vec<f64> {
+    let st = ripple_stats(&s.h, &Segmentation::default());
+    let hmax = s.h.iter().max().unwrap_or(&0) - s.h.iter().min().unwrap_or(&0);
+    vec![st.sigma_median.unwrap_or(f64::NAN), hmax as f64]
+}
+
+pub const SIGMA: usize = 0;
+pub const HMAX: usize = 1;
+
+/// One model's ensemble, observed every `every` steps.
+pub struct ModelRun {
+    pub kind: &'static str,
+    /// The parameters used, as the kernel records them.
+    pub params: String,
+    pub replicas: Vec<Replica>,
+}
+
+impl ModelRun {
+    /// Mean and 95 % CI over replicas of column `col` at observation `k`
+    /// (Err when fewer than two replicas have a value, e.g. no ripples).
+    pub fn at(&self, k: usize, col: usize) -> Result<Estimate, String> {
+        let xs = stats::finite(&self.replicas.iter().map(|r| r.series[k][col]).collect::<Vec<_>>());
+        if xs.len() < self.replicas.len() {
+            return Err(format!("{}/{} undetermined", self.replicas.len() - xs.len(), self.replicas.len()));
+        }
+        super::exact_or(&xs, |x| stats::mean_ci(x, 0.95).map_err(|u| u.reason))
+    }
+
+    pub fn steps(&self) -> &[u64] {
+        &self.replicas[0].steps
+    }
+}
+
+/// Run `base` under each of `kinds` (names from [`KINDS`]).
+pub fn compare(base: &RunSpec, kinds: &[&'static str], replicas: usize, every: u64, threads: usize) -> Vec<ModelRun> {
+    kinds
+        .iter()
+        .map(|&kind| {
+            let spec = variant(base, kind).expect("kinds are checked by the caller");
+            let reps = ensemble::run(&spec, base.kernel.seed, replicas, every, threads, measure);
+            let params = format!(
+                "{:?}{}",
+                spec.kernel.model,
+                spec.kernel.avalanche.map_or(String::new(), |a| format!(", {a:?}"))
+            );
+            ModelRun { kind, params, replicas: reps }
+        })
+        .collect()
+}
