@@ -297,7 +297,7 @@ bad_input! {
     missing_required_key_names_the_key:
         corpus("missing_initial.yaml", At::File, &["initial", "missing"]);
     missing_nested_key_names_the_key:
-        corpus("missing_nested_key.yaml", At::File, &["model", "shift", "missing"]);
+        corpus("missing_nested_key.yaml", At::File, &["model", "missing `shift`"]);
     duplicate_top_level_key_names_the_second_occurrence:
         corpus("duplicate_top_level_key.yaml", At::LineCol(5, 1), &["seed", "duplicate"]);
     duplicate_nested_key_names_the_second_occurrence:
@@ -306,6 +306,24 @@ bad_input! {
         corpus("duplicate_key_in_flow_mapping.yaml", At::LineCol(6, 21), &["model.window", "duplicate"]);
     duplicate_key_in_a_sequence_item_names_the_line:
         corpus("duplicate_key_in_sequence_item.yaml", At::Line(11), &["position", "duplicate"]);
+
+    // --- model kinds and effects -------------------------------------------
+    a_parameter_of_another_model_kind_names_it_and_the_allowed_fields:
+        corpus("model_parameter_of_another_kind.yaml", At::LineCol(12, 3), &["model.q", "kind bfs", "window, shift"]);
+    sca_without_the_avalanche_effect_is_refused:
+        corpus("sca_without_avalanche.yaml", At::LineCol(8, 1), &["effects", "avalanche", "nishimori_ouchi"]);
+    avalanche_slope_zero_names_the_allowed_range:
+        corpus("avalanche_slope_zero.yaml", At::LineCol(9, 21), &["avalanche.slope", "1..="]);
+    creep_above_one_names_the_allowed_interval:
+        corpus("creep_above_one.yaml", At::LineCol(11, 6), &["model.d", "1.5", "[0, 1]"]);
+    an_effect_of_another_model_kind_names_the_allowed_effects:
+        corpus("effect_of_another_kind.yaml", At::LineCol(8, 1), &["deposition", "nishimori_ouchi", "saltation, creep, avalanche"]);
+    transport_for_a_model_without_flowing_grains_is_refused:
+        corpus("transport_for_nishimori_ouchi.yaml", At::LineCol(8, 1), &["transport", "BFS setting"]);
+    an_avalanche_block_without_the_effect_is_refused:
+        corpus("avalanche_block_without_effect.yaml", At::LineCol(8, 1), &["avalanche", "not in effects"]);
+    an_unknown_model_kind_lists_the_kinds:
+        corpus("unknown_model_kind.yaml", At::LineCol(7, 16), &["model.kind", "nishimori", "bfs", "sca"]);
 
     // --- types and ranges ---------------------------------------------------
     string_for_an_integer_names_the_field_and_value:
@@ -692,5 +710,75 @@ fn thread_count_does_not_change_the_results() {
         for ((name, a), (_, b)) in f1.iter().zip(&f2) {
             assert!(a == b, "{scene} {extra:?}: {name} differs between --threads 1 and --threads 2");
         }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// compare and reproduce
+// ---------------------------------------------------------------------------
+
+#[test]
+fn compare_models_prints_sigma_and_hmax_for_every_model() {
+    let small = ["--set", "steps=300", "--set", "lattice.sites=256", "--replicas", "2", "--every", "100"];
+    let mut args = vec!["compare", "nishimori-ouchi", "--models", "bfs,nishimori_ouchi,sca"];
+    args.extend(small);
+    let o = ripples(&args);
+    assert_eq!(o.code, Some(0), "{}", o.describe());
+    for want in ["sigma", "h_max", "bfs", "nishimori_ouchi", "sca", "Avalanche { slope: 3"] {
+        assert!(o.stdout.contains(want), "missing {want:?}: {}", o.describe());
+    }
+    // One row per observation (0, 100, 200, 300) in each of the two tables.
+    assert_eq!(o.stdout.lines().filter(|l| l.trim_start().starts_with("300 ")).count(), 2, "{}", o.describe());
+}
+
+#[test]
+fn compare_models_refuses_an_unknown_or_repeated_kind() {
+    for list in ["bfs,nishimori", "sca,sca"] {
+        let o = ripples(&["compare", "nishimori-ouchi", "--models", list]);
+        assert_eq!(o.code, Some(2), "{}", o.describe());
+        assert!(o.stderr.contains("--models"), "{}", o.describe());
+    }
+}
+
+#[test]
+fn compare_orders_reports_paired_differences_and_cost() {
+    let o = ripples(
+        &["compare", "ripple-evolution", "--replicas", "3", "--orders", "synchronous,random"]
+            .into_iter()
+            .chain(QUICK.iter().copied())
+            .collect::<Vec<_>>(),
+    );
+    assert_eq!(o.code, Some(0), "{}", o.describe());
+    for want in ["reference", "pairing removed", "cost per site-update", "random"] {
+        assert!(o.stdout.contains(want), "missing {want:?}: {}", o.describe());
+    }
+}
+
+#[test]
+fn reproduce_writes_every_figure_with_its_data() {
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("figs");
+    let o = ripples_in(root.path(), &["reproduce", "--out", s(&out), "--replicas", "2"], Duration::from_secs(120));
+    assert_eq!(o.code, Some(0), "{}", o.describe());
+    for f in [
+        "fig4.png",
+        "fig5.png",
+        "fig6.png",
+        "fig8_sigma.png",
+        "fig8_insets.csv",
+        "fig9_deposition.png",
+        "fig10_hmax.png",
+        "models_sigma.png",
+        "models_hmax.png",
+        "models.csv",
+    ] {
+        let len = std::fs::metadata(out.join(f)).map(|m| m.len()).unwrap_or(0);
+        // A 1000-pixel-wide chart is tens of kilobytes; a CSV has rows.
+        let least = if f.ends_with(".png") { 10_000 } else { 200 };
+        assert!(len > least, "{f}: {len} bytes\n{}", o.describe());
+    }
+    let models = std::fs::read_to_string(out.join("models.csv")).unwrap();
+    for kind in ["bfs,", "nishimori_ouchi,", "sca,"] {
+        assert!(models.lines().any(|l| l.starts_with(kind)), "models.csv has no {kind} rows");
     }
 }

@@ -212,7 +212,7 @@ fn model(cx: &Ctx, m: &schema::Model, on: &On) -> Result<ModelParams, SceneError
     for f in fields {
         if !present.contains(f) {
             return Err(
-                cx.err("model", format!("kind {} needs `{f}` (required: {})", m.kind.name(), fields.join(", ")))
+                cx.err("model", format!("missing `{f}`: model kind {} needs {}", m.kind.name(), fields.join(", ")))
             );
         }
     }
@@ -280,7 +280,7 @@ fn profile(cx: &Ctx, i: &schema::Initial, sites: u64) -> Result<Profile, SceneEr
     for f in required {
         if !i.present().contains(f) {
             return Err(
-                cx.err("initial", format!("kind {} needs `{f}` (required: {})", i.kind.name(), required.join(", ")))
+                cx.err("initial", format!("missing `{f}`: kind {} needs {}", i.kind.name(), required.join(", ")))
             );
         }
     }
