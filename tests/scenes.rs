@@ -35,6 +35,22 @@ fn a_resolved_scene_reloads_to_the_same_run() {
     }
 }
 
+/// Every bundled scene, under every update order, gives the same final
+/// state with 1 and 2 threads (runs cut to 300 steps to stay quick; the full
+/// scenes are checked by hand, see the README).
+#[test]
+fn every_bundled_scene_is_thread_independent_under_every_order() {
+    for b in ripples::bundled::ALL {
+        for order in ["synchronous", "ascending", "descending", "random"] {
+            let l = common::bundled(b.name, &["steps=300", &format!("update.order={order}")]);
+            let one = common::run(&l.run, 1);
+            let two = common::run(&l.run, 2);
+            assert_eq!(one.digest(), two.digest(), "{} {order}", b.name);
+            assert_eq!(one.mass(), common::run(&common::bundled(b.name, &["steps=0"]).run, 1).mass(), "{} mass", b.name);
+        }
+    }
+}
+
 #[test]
 fn defaults_are_the_documented_conventions() {
     let l = common::from_text(
