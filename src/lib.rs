@@ -20,6 +20,7 @@ pub mod report;
 pub mod rng;
 pub mod scene;
 pub mod stats;
+pub mod sweep;
 pub mod tracers;
 pub mod update;
 pub mod verify;

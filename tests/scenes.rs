@@ -46,7 +46,12 @@ fn every_bundled_scene_is_thread_independent_under_every_order() {
             let one = common::run(&l.run, 1);
             let two = common::run(&l.run, 2);
             assert_eq!(one.digest(), two.digest(), "{} {order}", b.name);
-            assert_eq!(one.mass(), common::run(&common::bundled(b.name, &["steps=0"]).run, 1).mass(), "{} mass", b.name);
+            assert_eq!(
+                one.mass(),
+                common::run(&common::bundled(b.name, &["steps=0"]).run, 1).mass(),
+                "{} mass",
+                b.name
+            );
         }
     }
 }

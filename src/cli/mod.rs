@@ -4,6 +4,7 @@
 mod compare;
 mod reproduce;
 mod run;
+mod sweep;
 mod verify;
 
 use clap::{Parser, Subcommand};
@@ -40,6 +41,8 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Run the statistical acceptance suite (the paper's laws).
     Verify(verify::VerifyArgs),
+    /// Parameter sweeps as independent tasks: plan, run here, merge.
+    Sweep(sweep::SweepArgs),
 }
 
 /// An error the user can fix by changing what they asked for (exit 2).
@@ -57,6 +60,7 @@ pub fn main() -> ExitCode {
         Some(Command::Verify(args)) => verify::verify(args),
         Some(Command::Compare(args)) => compare::compare(args),
         Some(Command::Reproduce(args)) => reproduce::reproduce(args),
+        Some(Command::Sweep(args)) => sweep::sweep(args),
         Some(Command::Scenes) => {
             list_scenes();
             Ok(())

@@ -256,6 +256,10 @@ impl Recording {
             s.write_png(&dir.join("spacetime.png"))?;
         }
         write_file(&dir.join("final.csv"), final_csv(&self.sim.state).as_bytes())?;
+        // The digest beside the state it hashes, so a copied or merged
+        // result can be checked against its own data.
+        let hex = crate::lattice::digest_hex(self.sim.state.digest());
+        write_file(&dir.join(DIGEST_FILE), format!("{hex}\n").as_bytes())?;
         if let Some(t) = &self.sim.tracers {
             write_file(&dir.join("tracers.csv"), tracers_csv(t).as_bytes())?;
             let hop = crate::engine::tracer_hop(&self.kernel) as u64;
@@ -271,6 +275,30 @@ impl Recording {
         let digest = self.sim.state.digest();
         Ok(Outcome::Finished(Summary { state: self.sim.state, digest, out }))
     }
+}
+
+/// The run folder's digest file: the final state's digest in hex.
+pub const DIGEST_FILE: &str = "digest.txt";
+
+/// The final state from `final.csv` (`site,height,flowing`), at `step`.
+pub fn read_final(path: &Path, step: u64) -> Result<State, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let (mut h, mut n) = (Vec::new(), Vec::new());
+    for (k, line) in text.lines().enumerate().skip(1) {
+        let mut f = line.split(',');
+        let (Some(i), Some(a), Some(b), None) = (f.next(), f.next(), f.next(), f.next()) else {
+            return Err(format!("{}:{}: expected site,height,flowing", path.display(), k + 1));
+        };
+        let bad = || format!("{}:{}: not a row of integers", path.display(), k + 1);
+        if i.parse::<usize>().map_err(|_| bad())? != h.len() {
+            return Err(format!("{}:{}: sites out of order", path.display(), k + 1));
+        }
+        h.push(a.parse::<u64>().map_err(|_| bad())?);
+        n.push(b.parse::<u64>().map_err(|_| bad())?);
+    }
+    let mut s = State::new(h, n);
+    s.step = step;
+    Ok(s)
 }
 
 fn final_csv(s: &State) -> String {
@@ -309,6 +337,14 @@ fn tracer_fit(t: &crate::tracers::Tracers, hop: u64) -> String {
         }
         Err(u) => format!("deposits: {}\ndecay length: undetermined: {}\n", t.deposited(), u.reason),
     }
+}
+
+/// Write a file whole or not at all: into a temporary file beside it,
+/// synced, then renamed over `path`.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
+    write_file(&tmp, bytes)?;
+    std::fs::rename(&tmp, path).map_err(io(path))
 }
 
 pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {

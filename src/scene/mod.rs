@@ -128,7 +128,7 @@ fn parse(src: &Source) -> Result<Scene, SceneError> {
     serde_yaml::from_str::<Scene>(&src.text).map_err(|e| from_yaml(src, &e))
 }
 
-fn check_flow_depth(origin: &str, text: &str) -> Result<(), SceneError> {
+pub(crate) fn check_flow_depth(origin: &str, text: &str) -> Result<(), SceneError> {
     let (mut depth, mut quote) = (0usize, None);
     for (ln, line) in text.lines().enumerate() {
         for (col, c) in line.chars().enumerate() {
@@ -156,7 +156,7 @@ fn check_flow_depth(origin: &str, text: &str) -> Result<(), SceneError> {
 
 /// A YAML error with its position moved into the prefix, and duplicate keys
 /// (which serde reports without a position) located in the text.
-fn from_yaml(src: &Source, e: &serde_yaml::Error) -> SceneError {
+pub(crate) fn from_yaml(src: &Source, e: &serde_yaml::Error) -> SceneError {
     let mut msg = e.to_string();
     let mut at = e.location().map(|l| (l.line(), l.column()));
     if let Some((l, c)) = at {

@@ -20,7 +20,7 @@ macro_rules! bounded {
 
         impl<'de> Deserialize<'de> for $name {
             fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-                d.deserialize_u64(RangeVisitor { min: Self::MIN, max: Self::MAX }).map($name)
+                d.deserialize_u64($crate::scene::schema::RangeVisitor { min: Self::MIN, max: Self::MAX }).map($name)
             }
         }
 
@@ -32,9 +32,11 @@ macro_rules! bounded {
     };
 }
 
-struct RangeVisitor {
-    min: u64,
-    max: u64,
+pub(crate) use bounded as bounded_u64;
+
+pub(crate) struct RangeVisitor {
+    pub(crate) min: u64,
+    pub(crate) max: u64,
 }
 
 impl RangeVisitor {

@@ -1,0 +1,154 @@
+//! Gathering task results into one table, in task order: the bytes depend
+//! only on the results, not on the runner or the order tasks finished.
+
+use super::{Plan, Task, result_dir};
+use crate::report::{DIGEST_FILE, read_final};
+use crate::scene::{self, Source};
+use crate::stats;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Why a task's result cannot be used.
+#[derive(Debug, PartialEq)]
+pub enum Problem {
+    /// No complete run folder.
+    Missing,
+    /// A folder that is not this task's result, or whose data does not
+    /// match its digest.
+    Bad(String),
+}
+
+/// A verified result: the digest and the kept values (None: undetermined).
+#[derive(Debug, PartialEq)]
+pub struct TaskResult {
+    pub digest: String,
+    pub values: Vec<Option<f64>>,
+}
+
+/// Verify the result of `t` and read its kept values.
+pub fn check(plan: &Plan, dir: &Path, t: &Task) -> Result<TaskResult, Problem> {
+    let out = result_dir(dir, t);
+    let scene_file = out.join("scene.yaml");
+    if !scene_file.is_file() {
+        return Err(Problem::Missing);
+    }
+    let bad = |m: String| Problem::Bad(m);
+    let recorded = Source::read(&scene_file).and_then(|s| scene::load(&s, &[])).map_err(|e| bad(e.to_string()))?;
+    let expected = plan.load_task(t).map_err(|e| bad(format!("the task's scene no longer loads: {e}")))?;
+    if recorded.run != expected.run || recorded.output != expected.output {
+        return Err(bad("scene.yaml is not the task's scene (another seed, override or scene file)".into()));
+    }
+    let digest = std::fs::read_to_string(out.join(DIGEST_FILE)).map_err(|e| bad(format!("{DIGEST_FILE}: {e}")))?;
+    let digest = digest.trim().to_owned();
+    let state = read_final(&out.join("final.csv"), expected.run.steps).map_err(bad)?;
+    let actual = crate::lattice::digest_hex(state.digest());
+    if digest != actual {
+        return Err(bad(format!("{DIGEST_FILE} says {digest} but final.csv hashes to {actual}")));
+    }
+    let values = kept(plan, &out.join("observables.csv")).map_err(bad)?;
+    Ok(TaskResult { digest, values })
+}
+
+/// Each kept quantity averaged over the observations at `from_step` or
+/// later (the last observation only without `from_step`).
+fn kept(plan: &Plan, path: &Path) -> Result<Vec<Option<f64>>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let last = rows.last().ok_or("observables.csv has no rows")?;
+    let step_of = |r: &[&str]| r.first().and_then(|s| s.parse::<u64>().ok());
+    let chosen: Vec<&Vec<&str>> = match plan.from_step {
+        Some(from) => rows.iter().filter(|r| step_of(r).is_some_and(|s| s >= from)).collect(),
+        None => vec![last],
+    };
+    plan.quantities
+        .iter()
+        .map(|q| {
+            let c = header.iter().position(|h| h == q).ok_or_else(|| format!("observables.csv has no column {q}"))?;
+            let xs: Vec<f64> = chosen.iter().filter_map(|r| r.get(c).and_then(|v| v.parse::<f64>().ok())).collect();
+            Ok(stats::mean(&xs).ok())
+        })
+        .collect()
+}
+
+/// The merged tables and what kept the merge from being complete.
+#[derive(Debug, Default)]
+pub struct Merged {
+    /// One row per task: `task,cell,<axes>,seed,digest,<quantities>`.
+    pub tasks_csv: String,
+    /// One row per cell: `cell,<axes>,tasks,<q>_n,<q>_mean,<q>_lo,<q>_hi…`
+    /// (95 % t intervals over the cell's tasks).
+    pub summary_csv: String,
+    pub missing: Vec<String>,
+    pub bad: Vec<(String, String)>,
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_owned() }
+}
+
+fn num(x: Option<f64>) -> String {
+    x.map_or(String::new(), |v| format!("{v}"))
+}
+
+pub fn merge(plan: &Plan, dir: &Path) -> Merged {
+    use rayon::prelude::*;
+    // Verification is independent per task; the tables are built in task order.
+    let results: Vec<Result<TaskResult, Problem>> = plan.tasks.par_iter().map(|t| check(plan, dir, t)).collect();
+    let mut m = Merged::default();
+    let axes: Vec<String> = plan.axes.iter().map(|a| csv_field(a)).collect();
+    let qs = &plan.quantities;
+    m.tasks_csv =
+        format!("task,cell,{}seed,digest,{}\n", axes.iter().map(|a| format!("{a},")).collect::<String>(), qs.join(","));
+    let cells = plan.tasks.last().map_or(0, |t| t.cell + 1);
+    let mut per_cell: Vec<Vec<Vec<f64>>> = vec![vec![Vec::new(); qs.len()]; cells];
+    let mut count = vec![0usize; cells];
+    for (t, r) in plan.tasks.iter().zip(results) {
+        match r {
+            Ok(r) => {
+                let vals: Vec<String> = t.values.iter().map(|v| csv_field(v)).collect();
+                let _ = writeln!(
+                    m.tasks_csv,
+                    "{},{},{}{},{},{}",
+                    t.id,
+                    t.cell,
+                    vals.iter().map(|v| format!("{v},")).collect::<String>(),
+                    t.seed,
+                    r.digest,
+                    r.values.iter().map(|v| num(*v)).collect::<Vec<_>>().join(",")
+                );
+                count[t.cell] += 1;
+                for (q, v) in r.values.iter().enumerate() {
+                    if let Some(v) = v {
+                        per_cell[t.cell][q].push(*v);
+                    }
+                }
+            }
+            Err(Problem::Missing) => m.missing.push(t.id.clone()),
+            Err(Problem::Bad(why)) => m.bad.push((t.id.clone(), why)),
+        }
+    }
+    let q_cols: String = qs.iter().map(|q| format!(",{q}_n,{q}_mean,{q}_lo,{q}_hi")).collect();
+    m.summary_csv = format!("cell,{}tasks{q_cols}\n", axes.iter().map(|a| format!("{a},")).collect::<String>());
+    let mut seen = vec![false; cells];
+    for t in &plan.tasks {
+        if std::mem::replace(&mut seen[t.cell], true) {
+            continue;
+        }
+        let vals: String = t.values.iter().map(|v| format!("{},", csv_field(v))).collect();
+        let mut row = format!("{},{vals}{}", t.cell, count[t.cell]);
+        for xs in &per_cell[t.cell] {
+            let e = if !xs.is_empty() && xs.iter().all(|&x| x == xs[0]) {
+                Some((xs[0], xs[0], xs[0]))
+            } else {
+                stats::mean_ci(xs, 0.95).ok().map(|e| (e.value, e.lo, e.hi))
+            };
+            let (a, b, c) = e.map_or((None, None, None), |(a, b, c)| (Some(a), Some(b), Some(c)));
+            let _ = write!(row, ",{},{},{},{}", xs.len(), num(a), num(b), num(c));
+        }
+        m.summary_csv.push_str(&row);
+        m.summary_csv.push('\n');
+    }
+    m
+}

@@ -1,0 +1,422 @@
+//! Sweeps: a base scene, axes of overrides and a range of seeds, expanded
+//! into independent tasks that any runner can execute — this machine
+//! (`ripples sweep run`), GNU parallel (`commands.txt`) or a Slurm job array
+//! (`slurm.sh`) — and merged back into one table that does not depend on
+//! which runner ran which task, or in which order they finished.
+//!
+//! A task is one `ripples run` of the base scene with its `--set`
+//! overrides; its id (`t000042`) and seed depend only on the sweep file.
+//! Its result is its run folder, `runs/<id>/`: the resolved scene, the
+//! observables, the final state and its digest. A result is accepted only
+//! when its resolved scene is the task's and its digest is that of its
+//! final state.
+
+pub mod file;
+mod merge;
+
+pub use merge::{Merged, merge};
+
+use crate::report::{self, RunOptions};
+use crate::scene::{self, Loaded, SceneError, Source};
+use file::SweepFile;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Sweep files are small; larger ones are refused before parsing.
+const MAX_FILE_BYTES: u64 = 1 << 20;
+/// Tasks per sweep.
+pub const MAX_TASKS: u64 = 10_000_000;
+
+/// An expanded sweep, as `plan.yaml` stores it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub name: String,
+    /// A bundled scene's name, or the base scene file's absolute path.
+    pub scene: String,
+    /// Axis key paths, in the file's order.
+    pub axes: Vec<String>,
+    pub quantities: Vec<String>,
+    pub from_step: Option<u64>,
+    pub tasks: Vec<Task>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Task {
+    pub id: String,
+    /// Index of the task's cell (its combination of axis values).
+    pub cell: usize,
+    /// The cell's axis values, as YAML.
+    pub values: Vec<String>,
+    pub seed: u64,
+    /// `--set` overrides, in order: fixed, axes, observation, seed.
+    pub sets: Vec<String>,
+}
+
+/// Errors of the sweep layer.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// A bad sweep file (exit code 2).
+    #[error("{0}")]
+    Input(#[from] SceneError),
+    #[error("{path}: {message}")]
+    Folder { path: PathBuf, message: String },
+    #[error(transparent)]
+    Report(#[from] report::Error),
+}
+
+impl Error {
+    pub fn is_input(&self) -> bool {
+        match self {
+            Error::Input(_) | Error::Folder { .. } => true,
+            Error::Report(e) => e.is_input(),
+        }
+    }
+}
+
+fn folder(path: &Path, message: impl Into<String>) -> Error {
+    Error::Folder { path: path.to_path_buf(), message: message.into() }
+}
+
+/// A YAML value inline (flow style), as a `--set` value.
+fn flow(v: &serde_yaml::Value) -> String {
+    use serde_yaml::Value;
+    match v {
+        Value::Sequence(s) => format!("[{}]", s.iter().map(flow).collect::<Vec<_>>().join(", ")),
+        Value::Mapping(m) => {
+            format!("{{{}}}", m.iter().map(|(k, v)| format!("{}: {}", flow(k), flow(v))).collect::<Vec<_>>().join(", "))
+        }
+        Value::Tagged(t) => flow(&t.value),
+        other => serde_yaml::to_string(other).map(|s| s.trim_end().to_owned()).unwrap_or_default(),
+    }
+}
+
+/// Read, check and expand a sweep file.
+pub fn load(path: &Path) -> Result<Plan, Error> {
+    let origin = path.display().to_string();
+    let meta = std::fs::metadata(path).map_err(|e| SceneError::new(&origin, None, format!("cannot read: {e}")))?;
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(
+            SceneError::new(&origin, None, format!("{} bytes; a sweep file is at most 1 MiB", meta.len())).into()
+        );
+    }
+    let src = Source::read(path)?;
+    scene::check_flow_depth(&src.origin, &src.text)?;
+    let f: SweepFile = serde_yaml::from_str(&src.text).map_err(|e| scene::from_yaml(&src, &e))?;
+    expand(&f, &src)
+}
+
+fn key_of<'a>(src: &Source, section: &str, k: &'a serde_yaml::Value) -> Result<&'a str, SceneError> {
+    k.as_str().filter(|s| !s.is_empty()).ok_or_else(|| {
+        SceneError::new(
+            &src.origin,
+            at(src, section),
+            format!("{section}: keys must be scene key paths such as model.shift"),
+        )
+    })
+}
+
+fn at(src: &Source, path: &str) -> Option<(usize, usize)> {
+    scene::locate::find(&src.text, path)
+        .or_else(|| scene::locate::find(&src.text, path.split('.').next().unwrap_or("")))
+}
+
+fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
+    let err = |path: &str, msg: String| -> Error { SceneError::new(&src.origin, at(src, path), msg).into() };
+    // The base scene: a file next to the sweep file, or a bundled scene.
+    let dir = src.dir.clone().unwrap_or_default();
+    let file = dir.join(&f.scene);
+    let (scene_ref, base) = if file.is_file() {
+        let abs = std::fs::canonicalize(&file).unwrap_or(file);
+        let base = Source::read(&abs).map_err(|e| err("scene", format!("scene: {e}")))?;
+        (abs.display().to_string(), base)
+    } else if let Some(b) = crate::bundled::find(&f.scene) {
+        (b.name.to_owned(), b.source())
+    } else {
+        let names: Vec<&str> = crate::bundled::ALL.iter().map(|b| b.name).collect();
+        return Err(err(
+            "scene",
+            format!(
+                "scene: {:?} is neither a file (relative to the sweep file) nor a bundled scene; bundled: {}",
+                f.scene,
+                names.join(", ")
+            ),
+        ));
+    };
+    let mut fixed = Vec::new();
+    for (k, v) in &f.set {
+        let k = key_of(src, "set", k)?;
+        fixed.push((k.to_owned(), format!("{k}={}", flow(v))));
+    }
+    let mut axes: Vec<(String, Vec<String>)> = Vec::new();
+    for (k, v) in &f.axes {
+        let k = key_of(src, "axes", k)?;
+        let values = match v.as_sequence() {
+            Some(s) if !s.is_empty() => s.iter().map(flow).collect(),
+            _ => return Err(err(&format!("axes.{k}"), format!("axes.{k}: must be a non-empty list of values"))),
+        };
+        if k == "seed" {
+            return Err(err("axes.seed", "axes.seed: seeds are the `seeds` block, not an axis".into()));
+        }
+        axes.push((k.to_owned(), values));
+    }
+    let cells: u64 = axes.iter().map(|a| a.1.len() as u64).product();
+    let total = cells.saturating_mul(f.seeds.count.0);
+    if total > MAX_TASKS {
+        return Err(err(
+            "seeds",
+            format!("{cells} cells × {} seeds = {total} tasks; allowed: at most {MAX_TASKS}", f.seeds.count.0),
+        ));
+    }
+    if f.seeds.from.checked_add(f.seeds.count.0 - 1).is_none() {
+        return Err(err("seeds.from", format!("seeds.from: {} + count overflows u64", f.seeds.from)));
+    }
+    let quantities: Vec<String> =
+        f.keep.quantities.iter().map(|q| flow(&serde_yaml::to_value(q).expect("a name"))).collect();
+    if quantities.is_empty() {
+        return Err(err("keep.quantities", "keep.quantities: name at least one observable".into()));
+    }
+    let mut observe = vec![format!("observe.quantities=[{}]", quantities.join(", "))];
+    if let Some(e) = f.keep.every {
+        observe.push(format!("observe.every={}", e.0));
+    }
+    let mut tasks = Vec::with_capacity(total as usize);
+    for cell in 0..cells as usize {
+        // Row-major: the first axis varies slowest.
+        let mut rest = cell;
+        let mut picks = vec![0; axes.len()];
+        for (i, a) in axes.iter().enumerate().rev() {
+            picks[i] = rest % a.1.len();
+            rest /= a.1.len();
+        }
+        let values: Vec<String> = axes.iter().zip(&picks).map(|(a, &p)| a.1[p].clone()).collect();
+        let mut sets: Vec<String> = fixed.iter().map(|f| f.1.clone()).collect();
+        sets.extend(axes.iter().zip(&values).map(|(a, v)| format!("{}={v}", a.0)));
+        sets.extend(observe.iter().cloned());
+        // Every cell is checked once, with its first seed; a seed cannot
+        // make a scene invalid.
+        let mut first = sets.clone();
+        first.push(format!("seed={}", f.seeds.from));
+        check_cell(src, &base, &first, &fixed, &axes, &values)?;
+        for s in 0..f.seeds.count.0 {
+            let seed = f.seeds.from + s;
+            let mut sets = sets.clone();
+            sets.push(format!("seed={seed}"));
+            tasks.push(Task { id: format!("t{:06}", tasks.len()), cell, values: values.clone(), seed, sets });
+        }
+    }
+    Ok(Plan {
+        name: f.name.0.clone(),
+        scene: scene_ref,
+        axes: axes.into_iter().map(|a| a.0).collect(),
+        quantities,
+        from_step: f.keep.from_step,
+        tasks,
+    })
+}
+
+/// Load one cell; an error caused by an override is reported at that
+/// override's key in the sweep file.
+fn check_cell(
+    src: &Source,
+    base: &Source,
+    sets: &[String],
+    fixed: &[(String, String)],
+    axes: &[(String, Vec<String>)],
+    values: &[String],
+) -> Result<(), Error> {
+    let Err(e) = scene::load(base, sets) else { return Ok(()) };
+    let culprit = |origin: &str| -> Option<String> {
+        let set = origin.strip_prefix("--set ")?;
+        let key = set.split_once('=')?.0;
+        if fixed.iter().any(|f| f.0 == key) {
+            return Some(format!("set.{key}"));
+        }
+        axes.iter().any(|a| a.0 == key).then(|| format!("axes.{key}"))
+    };
+    let path = culprit(&e.origin).unwrap_or_else(|| "scene".into());
+    let cell: Vec<String> = axes.iter().zip(values).map(|(a, v)| format!("{}={v}", a.0)).collect();
+    let what = if cell.is_empty() { String::new() } else { format!(" (cell {})", cell.join(", ")) };
+    Err(SceneError::new(&src.origin, at(src, &path), format!("{path}{what}: {e}")).into())
+}
+
+impl Plan {
+    /// The base scene with a task's overrides.
+    pub fn load_task(&self, t: &Task) -> Result<Loaded, SceneError> {
+        let src = match crate::bundled::find(&self.scene) {
+            Some(b) if !Path::new(&self.scene).is_absolute() => b.source(),
+            _ => Source::read(Path::new(&self.scene))?,
+        };
+        scene::load(&src, &t.sets)
+    }
+
+    /// The exact `ripples run` invocation of a task, quoted for a POSIX
+    /// shell.
+    pub fn command(&self, bin: &str, dir: &Path, t: &Task) -> String {
+        let mut args = vec![bin.to_owned(), "run".into(), self.scene.clone()];
+        for s in &t.sets {
+            args.push("--set".into());
+            args.push(s.clone());
+        }
+        args.push("--out".into());
+        args.push(result_dir(dir, t).display().to_string());
+        args.push("--force".into());
+        args.iter().map(|a| shell_quote(a)).collect::<Vec<_>>().join(" ")
+    }
+}
+
+pub fn result_dir(dir: &Path, t: &Task) -> PathBuf {
+    dir.join("runs").join(&t.id)
+}
+
+fn shell_quote(s: &str) -> String {
+    if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,".contains(c)) {
+        s.to_owned()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+/// How the Slurm job array groups tasks.
+#[derive(Clone, Copy, Debug)]
+pub struct Slurm {
+    /// Tasks per array element.
+    pub per_element: usize,
+    /// Array elements running at once (`%M`).
+    pub max_running: usize,
+}
+
+pub const PLAN_FILE: &str = "plan.yaml";
+
+/// Write the plan into `dir`: `plan.yaml`, `manifest.tsv` (id, cell, seed,
+/// command), `commands.txt` (one command per line, for GNU parallel),
+/// `slurm.sh` (a job array). An existing folder is reused only for the
+/// same plan (so re-planning is harmless), unless `force`.
+pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> Result<PathBuf, Error> {
+    std::fs::create_dir_all(dir).map_err(|e| folder(dir, e.to_string()))?;
+    let dir = std::fs::canonicalize(dir).map_err(|e| folder(dir, e.to_string()))?;
+    let text = serde_yaml::to_string(plan).expect("plans serialize");
+    let plan_path = dir.join(PLAN_FILE);
+    match std::fs::read_to_string(&plan_path) {
+        Ok(old) if old != text && !force => {
+            return Err(folder(
+                &plan_path,
+                "holds a different plan; use another --out or --force (results in runs/ are kept only where they still verify)",
+            ));
+        }
+        _ => {}
+    }
+    if !plan_path.exists()
+        && std::fs::read_dir(&dir).map_err(|e| folder(&dir, e.to_string()))?.next().is_some()
+        && !force
+    {
+        return Err(folder(&dir, "is not empty and holds no plan; use another --out or --force"));
+    }
+    std::fs::create_dir_all(dir.join("runs")).map_err(|e| folder(&dir, e.to_string()))?;
+    std::fs::create_dir_all(dir.join("logs")).map_err(|e| folder(&dir, e.to_string()))?;
+    let mut manifest = String::from("task\tcell\tseed\tcommand\n");
+    let mut commands = String::new();
+    for t in &plan.tasks {
+        let c = plan.command(bin, &dir, t);
+        manifest.push_str(&format!("{}\t{}\t{}\t{c}\n", t.id, t.cell, t.seed));
+        commands.push_str(&c);
+        commands.push('\n');
+    }
+    let n = plan.tasks.len();
+    let per = slurm.per_element.max(1);
+    let elements = n.div_ceil(per).max(1);
+    let slurm_sh = format!(
+        "#!/bin/bash\n\
+         # Generated by `ripples sweep plan`: {n} tasks of sweep {name}, {per} per array element.\n\
+         # Submit from any folder: sbatch {dir}/slurm.sh   (the sweep folder must be on shared storage)\n\
+         # Then: ripples sweep merge {dir}\n\
+         #SBATCH --job-name={name}\n\
+         #SBATCH --array=0-{last}%{max}\n\
+         #SBATCH --cpus-per-task=1\n\
+         #SBATCH --output={dir}/logs/slurm-%A_%a.out\n\
+         set -euo pipefail\n\
+         PER={per}\n\
+         TOTAL={n}\n\
+         first=$(( SLURM_ARRAY_TASK_ID * PER + 1 ))\n\
+         last=$(( first + PER - 1 ))\n\
+         if (( last > TOTAL )); then last=$TOTAL; fi\n\
+         sed -n \"${{first}},${{last}}p\" {commands} | while IFS= read -r cmd; do bash -c \"$cmd\"; done\n",
+        name = plan.name,
+        dir = shell_quote(&dir.display().to_string()),
+        last = elements - 1,
+        max = slurm.max_running.max(1),
+        commands = shell_quote(&dir.join("commands.txt").display().to_string()),
+    );
+    for (name, body) in
+        [(PLAN_FILE, &text), ("manifest.tsv", &manifest), ("commands.txt", &commands), ("slurm.sh", &slurm_sh)]
+    {
+        report::write_atomic(&dir.join(name), body.as_bytes())?;
+    }
+    Ok(dir)
+}
+
+/// Read a planned sweep folder.
+pub fn open(dir: &Path) -> Result<Plan, Error> {
+    let p = dir.join(PLAN_FILE);
+    let text = std::fs::read_to_string(&p)
+        .map_err(|e| folder(&p, format!("{e}; plan the sweep first (ripples sweep plan SWEEP --out DIR)")))?;
+    serde_yaml::from_str(&text).map_err(|e| folder(&p, format!("not a sweep plan: {e}")))
+}
+
+/// Which tasks a runner takes: shard `k` of `m` takes the tasks whose index
+/// is `k − 1` modulo `m`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub k: usize,
+    pub m: usize,
+}
+
+/// What `run_local` did.
+#[derive(Debug, Default)]
+pub struct LocalRun {
+    pub ran: usize,
+    pub skipped: usize,
+    pub failed: Vec<(String, String)>,
+}
+
+/// Run the sweep's tasks on this machine, `jobs` at a time (one thread
+/// each), skipping tasks whose result already verifies.
+pub fn run_local(plan: &Plan, dir: &Path, jobs: usize, shard: Shard, progress: &(dyn Fn() + Sync)) -> LocalRun {
+    use rayon::prelude::*;
+    let mine: Vec<&Task> =
+        plan.tasks.iter().enumerate().filter(|(i, _)| i % shard.m == shard.k - 1).map(|(_, t)| t).collect();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build().expect("thread pool");
+    let outcomes: Vec<(String, Result<bool, String>)> = pool.install(|| {
+        mine.par_iter()
+            .map(|t| {
+                let r = run_task(plan, dir, t);
+                progress();
+                (t.id.clone(), r)
+            })
+            .collect()
+    });
+    let mut out = LocalRun::default();
+    for (id, r) in outcomes {
+        match r {
+            Ok(true) => out.ran += 1,
+            Ok(false) => out.skipped += 1,
+            Err(e) => out.failed.push((id, e)),
+        }
+    }
+    out
+}
+
+/// Run one task unless its result verifies; `Ok(true)` if it ran.
+fn run_task(plan: &Plan, dir: &Path, t: &Task) -> Result<bool, String> {
+    if merge::check(plan, dir, t).is_ok() {
+        return Ok(false);
+    }
+    let loaded = plan.load_task(t).map_err(|e| e.to_string())?;
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let out = result_dir(dir, t);
+    report::execute(
+        &loaded,
+        RunOptions { out: &out, threads: 1, force: true, checkpoint_every: None, progress: &mut |_| {}, stop: &stop },
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(true)
+}

@@ -1,0 +1,239 @@
+//! Sweeps through the binary: the merged table is byte-identical whichever
+//! runner ran the tasks (here, GNU parallel, a Slurm array script run by
+//! hand, two halves run separately), an interrupted sweep finishes only
+//! what is missing, and bad sweep files and bad results are refused.
+//!
+//! GNU parallel must be installed for the runner comparison; `.ci/run`
+//! installs it. Without it the comparison fails under `CI=true` and is
+//! skipped (with a message) otherwise.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_ripples");
+
+fn ripples(args: &[&str]) -> Output {
+    Command::new(BIN).args(args).output().expect("run ripples")
+}
+
+fn ok(o: &Output) -> String {
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        o.status.success(),
+        "exit {:?}\nstdout: {out}\nstderr: {}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}
+
+fn err(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// 2 shifts × 2 orders × 3 seeds = 12 small tasks.
+const SMALL: &str = "name: small
+scene: sigma-evolution
+set: { steps: 300, lattice.sites: 256 }
+axes:
+  model.shift: [2, 8]
+  update.order: [synchronous, ascending]
+seeds: { from: 5, count: 3 }
+keep: { quantities: [sigma, h_max], every: 50, from_step: 200 }
+";
+
+fn sweep_file(root: &Path, text: &str) -> PathBuf {
+    let p = root.join("sweep.yaml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+fn plan(root: &Path, sweep: &Path, name: &str, extra: &[&str]) -> PathBuf {
+    let dir = root.join(name);
+    let mut args = vec!["sweep", "plan", sweep.to_str().unwrap(), "--out", dir.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    ok(&ripples(&args));
+    dir
+}
+
+fn merge(dir: &Path) -> (Vec<u8>, Vec<u8>) {
+    ok(&ripples(&["sweep", "merge", dir.to_str().unwrap()]));
+    (std::fs::read(dir.join("merged.csv")).unwrap(), std::fs::read(dir.join("summary.csv")).unwrap())
+}
+
+fn have_parallel() -> bool {
+    Command::new("parallel").arg("--version").output().is_ok_and(|o| o.status.success())
+}
+
+#[test]
+fn every_runner_gives_the_same_merged_bytes() {
+    let root = tempfile::tempdir().unwrap();
+    let sweep = sweep_file(root.path(), SMALL);
+
+    let local = plan(root.path(), &sweep, "local", &[]);
+    let out = ok(&ripples(&["sweep", "run", local.to_str().unwrap(), "--jobs", "2"]));
+    assert!(out.contains("ran 12, skipped 0"), "{out}");
+    let reference = merge(&local);
+    let rows = String::from_utf8_lossy(&reference.0).lines().count();
+    assert_eq!(rows, 13, "a header and 12 tasks");
+
+    // Two halves, run separately (two processes) into one folder.
+    let halves = plan(root.path(), &sweep, "halves", &[]);
+    for shard in ["1/2", "2/2"] {
+        let out = ok(&ripples(&["sweep", "run", halves.to_str().unwrap(), "--shard", shard]));
+        assert!(out.contains("ran 6, skipped 0"), "{shard}: {out}");
+    }
+    assert_eq!(merge(&halves), reference, "two halves");
+
+    // The Slurm array script, each element run by hand (no Slurm needed):
+    // 5 tasks per element is 3 elements for 12 tasks.
+    let slurm = plan(root.path(), &sweep, "slurm", &["--per-element", "5", "--max-running", "2"]);
+    let script = std::fs::read_to_string(slurm.join("slurm.sh")).unwrap();
+    assert!(script.contains("#SBATCH --array=0-2%2"), "{script}");
+    for element in 0..3 {
+        let o = Command::new("bash")
+            .arg(slurm.join("slurm.sh"))
+            .env("SLURM_ARRAY_TASK_ID", element.to_string())
+            .output()
+            .unwrap();
+        ok(&o);
+    }
+    assert_eq!(merge(&slurm), reference, "the Slurm script");
+
+    // GNU parallel on the generated command file.
+    if !have_parallel() {
+        assert!(std::env::var("CI").is_err(), "GNU parallel is required in CI (.ci/run installs it)");
+        eprintln!("SKIPPED the GNU parallel runner: `parallel` is not installed");
+        return;
+    }
+    let par = plan(root.path(), &sweep, "parallel", &[]);
+    let commands = std::fs::File::open(par.join("commands.txt")).unwrap();
+    let o = Command::new("parallel").args(["-j", "2", "--halt", "now,fail=1"]).stdin(commands).output().unwrap();
+    ok(&o);
+    assert_eq!(merge(&par), reference, "GNU parallel");
+}
+
+#[test]
+fn the_slurm_array_covers_every_task_exactly_once() {
+    let root = tempfile::tempdir().unwrap();
+    let sweep = sweep_file(root.path(), SMALL);
+    for (per, elements) in [(1usize, 12usize), (5, 3), (12, 1), (100, 1)] {
+        let dir = plan(root.path(), &sweep, &format!("s{per}"), &["--per-element", &per.to_string()]);
+        let script = std::fs::read_to_string(dir.join("slurm.sh")).unwrap();
+        assert!(script.contains(&format!("#SBATCH --array=0-{}%64", elements - 1)), "{per}: {script}");
+        assert!(script.contains(&format!("PER={per}\n")) && script.contains("TOTAL=12\n"), "{script}");
+        // The element → line mapping of the script, evaluated here.
+        let mut covered = Vec::new();
+        for e in 0..elements {
+            let first = e * per + 1;
+            covered.extend(first..=(first + per - 1).min(12));
+        }
+        assert_eq!(covered, (1..=12).collect::<Vec<_>>(), "per {per}");
+        let commands = std::fs::read_to_string(dir.join("commands.txt")).unwrap();
+        assert_eq!(commands.lines().count(), 12);
+        assert!(commands.lines().all(|l| l.contains(" run sigma-evolution ") && l.contains("--force")));
+    }
+}
+
+#[test]
+fn a_killed_sweep_finishes_only_the_missing_tasks() {
+    let root = tempfile::tempdir().unwrap();
+    // 16 tasks of about 40 ms each, one at a time.
+    let text = SMALL
+        .replace("steps: 300, lattice.sites: 256", "steps: 2000, lattice.sites: 1024")
+        .replace("count: 3", "count: 8");
+    let text = text.replace("  update.order: [synchronous, ascending]\n", "");
+    let sweep = sweep_file(root.path(), &text);
+    let dir = plan(root.path(), &sweep, "killed", &[]);
+    let runs = dir.join("runs");
+    let done =
+        || std::fs::read_dir(&runs).unwrap().filter(|e| e.as_ref().unwrap().path().join("digest.txt").exists()).count();
+    let mut child = Command::new(BIN).args(["sweep", "run", dir.to_str().unwrap(), "--jobs", "1"]).spawn().unwrap();
+    let start = Instant::now();
+    while done() < 4 && start.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let before = done();
+    assert!((4..16).contains(&before), "killed after {before} of 16 tasks");
+    let out = ok(&ripples(&["sweep", "run", dir.to_str().unwrap()]));
+    assert!(out.contains(&format!("ran {}, skipped {before}", 16 - before)), "{out}");
+    let resumed = merge(&dir);
+    let whole = plan(root.path(), &sweep, "whole", &[]);
+    ok(&ripples(&["sweep", "run", whole.to_str().unwrap()]));
+    assert_eq!(merge(&whole), resumed);
+}
+
+#[test]
+fn merge_refuses_results_that_are_not_their_tasks_and_names_missing_ones() {
+    let root = tempfile::tempdir().unwrap();
+    let sweep = sweep_file(root.path(), SMALL);
+    let dir = plan(root.path(), &sweep, "m", &[]);
+    ok(&ripples(&["sweep", "run", dir.to_str().unwrap()]));
+    let d = dir.to_str().unwrap();
+    let runs = dir.join("runs");
+
+    // Missing: named by id; --partial merges the rest.
+    std::fs::remove_dir_all(runs.join("t000003")).unwrap();
+    let o = ripples(&["sweep", "merge", d]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("missing: t000003") && err(&o).contains("--partial"), "{}", err(&o));
+    assert!(!dir.join("merged.csv").exists(), "nothing is written for an incomplete merge");
+    ok(&ripples(&["sweep", "merge", d, "--partial"]));
+    ok(&ripples(&["sweep", "run", d]));
+
+    // Another task's result in this task's place: the scene differs (seed).
+    std::fs::remove_dir_all(runs.join("t000000")).unwrap();
+    copy_dir(&runs.join("t000001"), &runs.join("t000000"));
+    let o = ripples(&["sweep", "merge", d]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("t000000: scene.yaml is not the task's scene"), "{}", err(&o));
+    // `sweep run` replaces it, as it does not verify.
+    assert!(ok(&ripples(&["sweep", "run", d])).contains("ran 1, skipped 11"));
+
+    // Data that does not match its digest.
+    let f = runs.join("t000005/final.csv");
+    let text = std::fs::read_to_string(&f).unwrap().replacen("\n0,", "\n0,1", 1);
+    std::fs::write(&f, text).unwrap();
+    let o = ripples(&["sweep", "merge", d]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("t000005: digest.txt says"), "{}", err(&o));
+}
+
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+    }
+}
+
+#[test]
+fn bad_sweep_files_are_refused_with_file_line_and_field() {
+    let root = tempfile::tempdir().unwrap();
+    let base = SMALL;
+    let edits: Vec<(String, &str, Vec<&str>)> = vec![
+        (format!("{base}colour: red\n"), ":9:1:", vec!["colour"]),
+        (base.replace("[2, 8]", "2"), ":5:", vec!["axes.model.shift", "non-empty list"]),
+        (base.replace("[2, 8]", "[2, x]"), ":5:", vec!["axes.model.shift", "model.shift", "x"]),
+        (base.replace("sigma-evolution", "no-such-scene"), ":2:", vec!["scene", "no-such-scene", "bundled"]),
+        (base.replace("count: 3", "count: 0"), ":7:", vec!["seeds.count", "1..="]),
+        (base.replace("[sigma, h_max]", "[sigma, hmax]"), ":8:", vec!["keep.quantities", "hmax"]),
+        (base.replace("steps: 300", "stepz: 300"), ":3:", vec!["set", "stepz"]),
+    ];
+    for (text, at, names) in edits {
+        let f = sweep_file(root.path(), &text);
+        let out = root.path().join("never");
+        let o = ripples(&["sweep", "plan", f.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+        let e = err(&o);
+        assert_eq!(o.status.code(), Some(2), "{text}\n{e}");
+        assert!(e.contains(&format!("sweep.yaml{at}")), "position {at}: {e}");
+        for n in names {
+            assert!(e.contains(n), "{n:?} not in: {e}");
+        }
+        assert_eq!(e.lines().count(), 1, "one line: {e}");
+        assert!(!out.exists(), "nothing is created for a bad sweep");
+    }
+}
