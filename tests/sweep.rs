@@ -237,3 +237,41 @@ fn bad_sweep_files_are_refused_with_file_line_and_field() {
         assert!(!out.exists(), "nothing is created for a bad sweep");
     }
 }
+
+#[test]
+fn verify_plan_only_runs_as_a_sweep_and_merges_to_the_direct_table() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("v");
+    let d = dir.to_str().unwrap();
+    ok(&ripples(&["verify", "--quick", "--law", "instability,collisions", "--plan-only", d]));
+    let commands = std::fs::read_to_string(dir.join("commands.txt")).unwrap();
+    assert_eq!(commands.lines().count(), 2, "one task per law: {commands}");
+    assert!(ok(&ripples(&["sweep", "run", d])).contains("ran 2, skipped 0"));
+    let merged = ok(&ripples(&["sweep", "merge", d]));
+    let direct = ok(&ripples(&["verify", "--quick", "--law", "instability,collisions"]));
+    // Everything but the last line (which times the direct run).
+    let table = |s: &str| s.lines().filter(|l| !l.contains(" rows")).map(String::from).collect::<Vec<_>>();
+    assert_eq!(table(&merged), table(&direct));
+    assert!(std::fs::read_to_string(dir.join("junit.xml")).unwrap().contains("ripples.collisions"));
+    // A result written by another task is refused.
+    let runs = dir.join("runs");
+    std::fs::copy(runs.join("t000001.yaml"), runs.join("t000000.yaml")).unwrap();
+    let o = ripples(&["sweep", "merge", d]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(err(&o).contains("not by this task"), "{}", err(&o));
+}
+
+#[test]
+fn reproduce_plan_only_gathers_the_same_figures() {
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("r");
+    let d = dir.to_str().unwrap();
+    ok(&ripples(&["reproduce", "--only", "fig4,fig5", "--plan-only", d]));
+    assert!(ok(&ripples(&["sweep", "run", d])).contains("ran 2, skipped 0"));
+    ok(&ripples(&["sweep", "merge", d]));
+    let direct = root.path().join("direct");
+    ok(&ripples(&["reproduce", "--only", "fig4,fig5", "--out", direct.to_str().unwrap()]));
+    for f in ["fig4.png", "fig4.csv", "fig5.png", "fig5.csv"] {
+        assert_eq!(std::fs::read(dir.join("figures").join(f)).unwrap(), std::fs::read(direct.join(f)).unwrap(), "{f}");
+    }
+}

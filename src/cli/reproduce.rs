@@ -18,17 +18,70 @@ pub struct ReproduceArgs {
     /// Worker threads [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
+    /// Only these figure groups (fig4, fig5, fig6, fig8-10, fig9, models).
+    #[arg(long, value_delimiter = ',', value_name = "GROUPS")]
+    only: Vec<String>,
+    /// Write the work as a sweep into DIR (one task per figure group) to
+    /// run elsewhere: ripples sweep run|merge DIR, GNU parallel or Slurm.
+    #[arg(long, value_name = "DIR")]
+    plan_only: Option<PathBuf>,
 }
 
 pub fn reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
+    use ripples::report::reproduce::GROUPS;
+    for g in &a.only {
+        if !GROUPS.contains(&g.as_str()) {
+            return Err(super::InputError(format!(
+                "--only: unknown figure group {g:?}; allowed: {}",
+                GROUPS.join(", ")
+            ))
+            .into());
+        }
+    }
+    let only: Vec<&str> = a.only.iter().map(String::as_str).collect();
+    if let Some(dir) = &a.plan_only {
+        let groups: Vec<&str> = if only.is_empty() { GROUPS.to_vec() } else { only.clone() };
+        let tasks = groups
+            .iter()
+            .map(|g| {
+                let args = [
+                    "reproduce",
+                    "--only",
+                    g,
+                    "--replicas",
+                    &a.replicas.to_string(),
+                    "--threads",
+                    "1",
+                    "--force",
+                    "--out",
+                ];
+                (g.to_string(), args.iter().map(|s| s.to_string()).collect())
+            })
+            .collect();
+        return super::sweep::plan_suite("reproduce", ripples::sweep::Suite::Reproduce, tasks, dir, a.force);
+    }
     let threads = super::run::threads(a.threads)?;
     ripples::report::OutDir::check_target(&a.out, a.force)?;
     let bar = ProgressBar::new_spinner();
-    let (out, figs) = ripples::report::reproduce::reproduce(&a.out, a.force, threads, a.replicas as usize, &mut |m| {
-        bar.set_message(format!("computing {m}"));
-        bar.tick()
-    })?;
+    let (out, figs) = ripples::report::reproduce::reproduce(
+        &a.out,
+        a.force,
+        threads,
+        a.replicas as usize,
+        (!only.is_empty()).then_some(&only[..]),
+        &mut |m| {
+            bar.set_message(format!("computing {m}"));
+            bar.tick()
+        },
+    )?;
     bar.finish_and_clear();
+    // What wrote the folder, so a sweep can match it to its task.
+    let record = ripples::sweep::SuiteRecord {
+        version: ripples::VERSION.to_owned(),
+        args: super::sweep::args_without_value_of("--out"),
+        rows: Vec::new(),
+    };
+    ripples::report::write_atomic(&out.join(ripples::sweep::SUITE_RECORD), serde_yaml::to_string(&record)?.as_bytes())?;
     println!("wrote {}", out.display());
     for f in figs {
         let files: Vec<String> =

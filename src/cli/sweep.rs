@@ -82,6 +82,9 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
                 Some(s) => parse_shard(&s)?,
             };
             let bar = ProgressBar::new(plan.tasks.len().div_ceil(shard.m) as u64);
+            if plan.suite.is_some() {
+                return run_suite(&plan, &dir, jobs, shard, &bar);
+            }
             let r = sweep::run_local(&plan, &dir, jobs, shard, &|| bar.inc(1));
             bar.finish_and_clear();
             println!(
@@ -97,6 +100,9 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         }
         SweepCommand::Merge { dir, partial } => {
             let plan = sweep::open(&dir).map_err(wrap)?;
+            if plan.suite.is_some() {
+                return merge_suite(&plan, &dir);
+            }
             let m = sweep::merge(&plan, &dir);
             for (id, why) in &m.bad {
                 eprintln!("  {id}: {why}");
@@ -130,6 +136,171 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
                 plan.tasks.len(),
                 dir.display()
             );
+            Ok(())
+        }
+    }
+}
+
+/// Write a suite's work (`verify --plan-only`, `reproduce --plan-only`)
+/// as a sweep: one process per task, one Slurm array element per task.
+pub fn plan_suite(
+    name: &str,
+    suite: sweep::Suite,
+    tasks: Vec<(String, Vec<String>)>,
+    dir: &std::path::Path,
+    force: bool,
+) -> anyhow::Result<()> {
+    let plan = sweep::suite_plan(name, suite, tasks);
+    let bin = std::env::current_exe()?.display().to_string();
+    let dir = sweep::write(&plan, dir, &bin, Slurm { per_element: 1, max_running: 64 }, force).map_err(wrap)?;
+    println!("planned {} tasks of {name} in {}", plan.tasks.len(), dir.display());
+    println!("  here:          ripples sweep run {}", dir.display());
+    println!("  GNU parallel:  parallel -j 2 < {}/commands.txt", dir.display());
+    println!("  Slurm:         sbatch {}/slurm.sh", dir.display());
+    println!("  then:          ripples sweep merge {}", dir.display());
+    Ok(())
+}
+
+/// The arguments of this process, without the value of `flag` (the output
+/// path), as a suite task's record names them.
+pub fn args_without_value_of(flag: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut skip = false;
+    for a in std::env::args().skip(1) {
+        if std::mem::take(&mut skip) {
+            continue;
+        }
+        if a == flag {
+            skip = true;
+        } else if a.starts_with(&format!("{flag}=")) {
+            out.push(flag.to_owned());
+            continue;
+        }
+        out.push(a);
+    }
+    out
+}
+
+/// Run a suite plan's tasks as processes of this executable, `jobs` at a
+/// time, skipping tasks whose result is there and is theirs.
+fn run_suite(
+    plan: &sweep::Plan,
+    dir: &std::path::Path,
+    jobs: usize,
+    shard: Shard,
+    bar: &ProgressBar,
+) -> anyhow::Result<()> {
+    use rayon::prelude::*;
+    let bin = std::env::current_exe()?;
+    let mine: Vec<&sweep::Task> =
+        plan.tasks.iter().enumerate().filter(|(i, _)| i % shard.m == shard.k - 1).map(|(_, t)| t).collect();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
+    let results: Vec<(String, Result<bool, String>)> = pool.install(|| {
+        mine.par_iter()
+            .map(|t| {
+                let r = if plan.done(dir, t) {
+                    Ok(false)
+                } else {
+                    let out = std::process::Command::new(&bin)
+                        .args(&t.args)
+                        .arg(plan.result_path(dir, t))
+                        .stdout(std::process::Stdio::null())
+                        .output();
+                    match out {
+                        Ok(o) if plan.done(dir, t) => Ok(o.status.code().is_some()),
+                        Ok(o) => {
+                            Err(format!("exit {:?}: {}", o.status.code(), String::from_utf8_lossy(&o.stderr).trim()))
+                        }
+                        Err(e) => Err(e.to_string()),
+                    }
+                };
+                bar.inc(1);
+                (t.id.clone(), r)
+            })
+            .collect()
+    });
+    let ran = results.iter().filter(|r| r.1 == Ok(true)).count();
+    let skipped = results.iter().filter(|r| r.1 == Ok(false)).count();
+    let failed: Vec<_> = results.iter().filter_map(|(id, r)| r.as_ref().err().map(|e| (id, e))).collect();
+    bar.finish_and_clear();
+    println!("ran {ran}, skipped {skipped} (already done), failed {}, {jobs} at a time", failed.len());
+    for (id, why) in &failed {
+        eprintln!("  {id}: {why}");
+    }
+    if failed.is_empty() { Ok(()) } else { anyhow::bail!("{} tasks failed", failed.len()) }
+}
+
+/// Merge a suite plan: verify prints and writes the whole table (and
+/// JUnit), reproduce gathers every figure into `figures/`.
+fn merge_suite(plan: &sweep::Plan, dir: &std::path::Path) -> anyhow::Result<()> {
+    let mut records = Vec::new();
+    let (mut missing, mut bad) = (Vec::new(), Vec::new());
+    for t in &plan.tasks {
+        match sweep::suite_record(plan, dir, t) {
+            Ok(r) => records.push((t, r)),
+            Err(sweep::Problem::Missing) => missing.push(t.id.clone()),
+            Err(sweep::Problem::Bad(why)) => bad.push((t.id.clone(), why)),
+        }
+    }
+    for (id, why) in &bad {
+        eprintln!("  {id}: {why}");
+    }
+    if !bad.is_empty() {
+        anyhow::bail!("{} results do not match their tasks (listed above)", bad.len());
+    }
+    if !missing.is_empty() {
+        anyhow::bail!("missing: {}; run them first (ripples sweep run)", missing.join(" "));
+    }
+    let dir = std::fs::canonicalize(dir)?;
+    match plan.suite {
+        Some(sweep::Suite::Verify) => {
+            let rows: Vec<ripples::verify::Row> = records
+                .iter()
+                .flat_map(|(_, r)| r.rows.iter())
+                .map(super::verify::row_from_record)
+                .collect::<anyhow::Result<_>>()?;
+            super::verify::print_table(&rows);
+            let mut text = String::new();
+            for r in &rows {
+                text.push_str(&format!(
+                    "{}\t{}\t{}\t{}\t{}\n",
+                    r.verdict.name(),
+                    r.law,
+                    r.regime,
+                    r.measured,
+                    r.expected
+                ));
+            }
+            ripples::report::write_atomic(&dir.join("verify.tsv"), text.as_bytes())?;
+            ripples::report::write_atomic(&dir.join("junit.xml"), ripples::verify::junit(&rows, 0.0).as_bytes())?;
+            let failed = rows.iter().filter(|r| r.verdict == ripples::verify::Verdict::Fail).count();
+            println!(
+                "{} rows from {} tasks, {failed} failed; wrote {}/verify.tsv and junit.xml",
+                rows.len(),
+                records.len(),
+                dir.display()
+            );
+            if failed == 0 { Ok(()) } else { Err(super::verify::Failed.into()) }
+        }
+        _ => {
+            let figures = dir.join("figures");
+            let partial = dir.join("figures.partial");
+            let _ = std::fs::remove_dir_all(&partial);
+            std::fs::create_dir_all(&partial)?;
+            let mut n = 0;
+            for (t, _) in &records {
+                for e in std::fs::read_dir(plan.result_path(&dir, t))? {
+                    let e = e?;
+                    let name = e.file_name();
+                    if name != sweep::SUITE_RECORD {
+                        std::fs::copy(e.path(), partial.join(&name))?;
+                        n += 1;
+                    }
+                }
+            }
+            let _ = std::fs::remove_dir_all(&figures);
+            std::fs::rename(&partial, &figures)?;
+            println!("gathered {n} files of {} figure groups into {}", records.len(), figures.display());
             Ok(())
         }
     }

@@ -38,6 +38,17 @@ pub struct VerifyArgs {
     /// law, regime, measured) as tab-separated lines, for diagnosis.
     #[arg(long, value_name = "FILE", requires = "calibrate")]
     failures: Option<PathBuf>,
+    /// Write the work as a sweep into DIR (one task per law) to run
+    /// elsewhere: ripples sweep run|merge DIR, GNU parallel or Slurm.
+    #[arg(long, value_name = "DIR", conflicts_with = "calibrate")]
+    plan_only: Option<PathBuf>,
+    /// With --plan-only: replace a different plan in DIR.
+    #[arg(long, requires = "plan_only")]
+    force: bool,
+    /// Also write the rows (and this invocation) as YAML to FILE, as a
+    /// sweep task does.
+    #[arg(long, value_name = "FILE")]
+    rows: Option<PathBuf>,
 }
 
 pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
@@ -60,6 +71,18 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     if a.calibrate {
         return calibrate(mode, threads, a.seeds, a.defect_seeds, a.law.as_deref(), a.failures.as_deref());
     }
+    if let Some(dir) = &a.plan_only {
+        let mode_flag = if a.full { "--full" } else { "--quick" };
+        let tasks = law_names(a.law.as_deref())
+            .into_iter()
+            .map(|law| {
+                let args = ["verify", mode_flag, "--law", law, "--threads", "1", "--rows"];
+                (law.to_string(), args.iter().map(|s| s.to_string()).collect())
+            })
+            .collect();
+        let name = if a.full { "verify-full" } else { "verify-quick" };
+        return super::sweep::plan_suite(name, ripples::sweep::Suite::Verify, tasks, dir, a.force);
+    }
     let bar = ProgressBar::new(verify::LAWS.len() as u64);
     let start = std::time::Instant::now();
     let rows = verify::run(&Config::new(mode, threads), a.law.as_deref(), &mut |name| {
@@ -69,6 +92,15 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     print_table(&rows);
     let secs = start.elapsed().as_secs_f64();
+    if let Some(path) = &a.rows {
+        let record = ripples::sweep::SuiteRecord {
+            version: ripples::VERSION.to_owned(),
+            args: super::sweep::args_without_value_of("--rows"),
+            rows: rows.iter().map(Into::into).collect(),
+        };
+        let text = serde_yaml::to_string(&record)?;
+        ripples::report::write_atomic(path, text.as_bytes()).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    }
     if let Some(path) = &a.junit {
         std::fs::write(path, verify::junit(&rows, secs)).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     }
@@ -83,6 +115,20 @@ pub fn print_table(rows: &[Row]) {
         println!("{:<8} {:<18}   measured: {}", "", "", r.measured);
         println!("{:<8} {:<18}   expected: {}", "", "", r.expected);
     }
+}
+
+/// A row read back from a sweep task's record.
+pub fn row_from_record(r: &ripples::sweep::RowRecord) -> anyhow::Result<Row> {
+    let law = verify::LAWS
+        .iter()
+        .map(|l| l.0)
+        .find(|n| *n == r.law)
+        .ok_or_else(|| anyhow::anyhow!("unknown law {:?}", r.law))?;
+    let verdict = [verify::Verdict::Pass, verify::Verdict::Fail, verify::Verdict::Finding]
+        .into_iter()
+        .find(|v| v.name() == r.verdict)
+        .ok_or_else(|| anyhow::anyhow!("unknown verdict {:?}", r.verdict))?;
+    Ok(Row { law, regime: r.regime.clone(), measured: r.measured.clone(), expected: r.expected.clone(), verdict })
 }
 
 /// The suite ran and a law failed (exit code 1).

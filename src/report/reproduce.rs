@@ -311,35 +311,49 @@ fn models(dir: &Path, threads: usize, replicas: usize) -> Result<Vec<Figure>, Er
     ])
 }
 
-/// Write every figure into `out` (atomically, like a run folder).
+/// The figure groups, in the order they are computed; a group is the unit
+/// `--only` selects and a sweep task runs (figs. 8 and 10 share their runs).
+pub const GROUPS: [&str; 6] = ["fig4", "fig5", "fig6", "fig8-10", "fig9", "models"];
+
+/// Write the figures of `only` (every group when `None`) into `out`
+/// (atomically, like a run folder).
 pub fn reproduce(
     out: &Path,
     force: bool,
     threads: usize,
     replicas: usize,
+    only: Option<&[&str]>,
     progress: &mut dyn FnMut(&str),
 ) -> Result<(PathBuf, Vec<Figure>), Error> {
     let dir = OutDir::create(out, force)?;
     let d = dir.path().to_path_buf();
     let mut figs = Vec::new();
-    progress("fig4");
-    figs.push(snapshots(&d, "fig4", "ripple-evolution", "Fig. 4: ripples form and coarsen", 6)?);
-    progress("fig5");
-    figs.push(snapshots(&d, "fig5", "collision-exchange", "Fig. 5: two ripples of similar size meet and exchange", 5)?);
-    progress("fig6");
-    figs.push(snapshots(
-        &d,
-        "fig6",
-        "collision-merge",
-        "Fig. 6: a small ripple runs into a large one and they merge",
-        5,
-    )?);
-    progress("fig8, fig10");
-    figs.extend(shift_sweep(&d, threads, replicas)?);
-    progress("fig9");
-    figs.push(deposition(&d, threads)?);
-    progress("models");
-    figs.extend(models(&d, threads, replicas)?);
+    for group in GROUPS {
+        if only.is_some_and(|o| !o.contains(&group)) {
+            continue;
+        }
+        progress(group);
+        match group {
+            "fig4" => figs.push(snapshots(&d, "fig4", "ripple-evolution", "Fig. 4: ripples form and coarsen", 6)?),
+            "fig5" => figs.push(snapshots(
+                &d,
+                "fig5",
+                "collision-exchange",
+                "Fig. 5: two ripples of similar size meet and exchange",
+                5,
+            )?),
+            "fig6" => figs.push(snapshots(
+                &d,
+                "fig6",
+                "collision-merge",
+                "Fig. 6: a small ripple runs into a large one and they merge",
+                5,
+            )?),
+            "fig8-10" => figs.extend(shift_sweep(&d, threads, replicas)?),
+            "fig9" => figs.push(deposition(&d, threads)?),
+            _ => figs.extend(models(&d, threads, replicas)?),
+        }
+    }
     let out = dir.commit()?;
     for f in &mut figs {
         for p in &mut f.files {

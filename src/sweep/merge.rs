@@ -152,3 +152,28 @@ pub fn merge(plan: &Plan, dir: &Path) -> Merged {
     }
     m
 }
+
+/// The record of a suite task's result, checked against the task.
+pub fn suite_record(plan: &Plan, dir: &Path, t: &Task) -> Result<super::SuiteRecord, Problem> {
+    let path = match plan.suite {
+        Some(super::Suite::Verify) => plan.result_path(dir, t),
+        _ => plan.result_path(dir, t).join(super::SUITE_RECORD),
+    };
+    let text = match std::fs::read_to_string(&path) {
+        Ok(t) => t,
+        Err(_) => return Err(Problem::Missing),
+    };
+    let r: super::SuiteRecord =
+        serde_yaml::from_str(&text).map_err(|e| Problem::Bad(format!("{}: {e}", path.display())))?;
+    if r.args != t.args {
+        return Err(Problem::Bad(format!(
+            "{} was written by `ripples {}`, not by this task",
+            path.display(),
+            r.args.join(" ")
+        )));
+    }
+    if r.version != crate::VERSION {
+        return Err(Problem::Bad(format!("written by ripples {}, this is {}", r.version, crate::VERSION)));
+    }
+    Ok(r)
+}

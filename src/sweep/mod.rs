@@ -14,7 +14,7 @@
 pub mod file;
 mod merge;
 
-pub use merge::{Merged, merge};
+pub use merge::{Merged, Problem, merge, suite_record};
 
 use crate::report::{self, RunOptions};
 use crate::scene::{self, Loaded, SceneError, Source};
@@ -38,6 +38,81 @@ pub struct Plan {
     pub quantities: Vec<String>,
     pub from_step: Option<u64>,
     pub tasks: Vec<Task>,
+    /// A suite's work (`verify --plan-only`, `reproduce --plan-only`)
+    /// instead of scene runs.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub suite: Option<Suite>,
+}
+
+/// Suites that can emit their work as a sweep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Suite {
+    /// One task per law; each writes its rows to `runs/<id>.yaml`.
+    Verify,
+    /// One task per figure group; each writes a figure folder `runs/<id>/`.
+    Reproduce,
+}
+
+/// What a suite task records beside its output, to be matched to its task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SuiteRecord {
+    pub version: String,
+    /// The task's arguments (without the output path).
+    pub args: Vec<String>,
+    /// The verification rows (verify tasks).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub rows: Vec<RowRecord>,
+}
+
+/// A verification row in a file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RowRecord {
+    pub law: String,
+    pub regime: String,
+    pub measured: String,
+    pub expected: String,
+    pub verdict: String,
+}
+
+impl From<&crate::verify::Row> for RowRecord {
+    fn from(r: &crate::verify::Row) -> Self {
+        RowRecord {
+            law: r.law.into(),
+            regime: r.regime.clone(),
+            measured: r.measured.clone(),
+            expected: r.expected.clone(),
+            verdict: r.verdict.name().into(),
+        }
+    }
+}
+
+/// The record file of a reproduce task's folder.
+pub const SUITE_RECORD: &str = "task.yaml";
+
+/// A suite's work as a plan: one task per `(label, args)`; each task's
+/// command is `ripples <args> <result path>`.
+pub fn suite_plan(name: &str, suite: Suite, tasks: Vec<(String, Vec<String>)>) -> Plan {
+    Plan {
+        name: name.into(),
+        scene: String::new(),
+        axes: vec!["task".into()],
+        quantities: Vec::new(),
+        from_step: None,
+        tasks: tasks
+            .into_iter()
+            .enumerate()
+            .map(|(i, (label, args))| Task {
+                id: format!("t{i:06}"),
+                cell: i,
+                values: vec![label],
+                seed: 0,
+                sets: Vec::new(),
+                args,
+            })
+            .collect(),
+        suite: Some(suite),
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -50,6 +125,9 @@ pub struct Task {
     pub seed: u64,
     /// `--set` overrides, in order: fixed, axes, observation, seed.
     pub sets: Vec<String>,
+    /// A suite task's arguments (the command is `ripples <args> <result>`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub args: Vec<String>,
 }
 
 /// Errors of the sweep layer.
@@ -201,7 +279,14 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
             let seed = f.seeds.from + s;
             let mut sets = sets.clone();
             sets.push(format!("seed={seed}"));
-            tasks.push(Task { id: format!("t{:06}", tasks.len()), cell, values: values.clone(), seed, sets });
+            tasks.push(Task {
+                id: format!("t{:06}", tasks.len()),
+                cell,
+                values: values.clone(),
+                seed,
+                sets,
+                args: Vec::new(),
+            });
         }
     }
     Ok(Plan {
@@ -211,6 +296,7 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
         quantities,
         from_step: f.keep.from_step,
         tasks,
+        suite: None,
     })
 }
 
@@ -252,6 +338,12 @@ impl Plan {
     /// The exact `ripples run` invocation of a task, quoted for a POSIX
     /// shell.
     pub fn command(&self, bin: &str, dir: &Path, t: &Task) -> String {
+        if self.suite.is_some() {
+            let mut args = vec![bin.to_owned()];
+            args.extend(t.args.iter().cloned());
+            args.push(self.result_path(dir, t).display().to_string());
+            return args.iter().map(|a| shell_quote(a)).collect::<Vec<_>>().join(" ");
+        }
         let mut args = vec![bin.to_owned(), "run".into(), self.scene.clone()];
         for s in &t.sets {
             args.push("--set".into());
@@ -266,6 +358,25 @@ impl Plan {
 
 pub fn result_dir(dir: &Path, t: &Task) -> PathBuf {
     dir.join("runs").join(&t.id)
+}
+
+impl Plan {
+    /// Where a task's result goes: its run folder, or for a verify task
+    /// its rows file.
+    pub fn result_path(&self, dir: &Path, t: &Task) -> PathBuf {
+        match self.suite {
+            Some(Suite::Verify) => dir.join("runs").join(format!("{}.yaml", t.id)),
+            _ => result_dir(dir, t),
+        }
+    }
+
+    /// Whether a task's result is there and is this task's.
+    pub fn done(&self, dir: &Path, t: &Task) -> bool {
+        match self.suite {
+            None => merge::check(self, dir, t).is_ok(),
+            Some(_) => merge::suite_record(self, dir, t).is_ok(),
+        }
+    }
 }
 
 fn shell_quote(s: &str) -> String {
@@ -407,8 +518,11 @@ pub fn run_local(plan: &Plan, dir: &Path, jobs: usize, shard: Shard, progress: &
 
 /// Run one task unless its result verifies; `Ok(true)` if it ran.
 fn run_task(plan: &Plan, dir: &Path, t: &Task) -> Result<bool, String> {
-    if merge::check(plan, dir, t).is_ok() {
+    if plan.done(dir, t) {
         return Ok(false);
+    }
+    if plan.suite.is_some() {
+        return Err("a suite task runs the ripples binary: use `ripples sweep run`".into());
     }
     let loaded = plan.load_task(t).map_err(|e| e.to_string())?;
     let stop = std::sync::atomic::AtomicBool::new(false);
