@@ -5,8 +5,10 @@
 //!
 //! Run more cases with e.g. `PROPTEST_CASES=5000 cargo test --release --test models`.
 
+mod common;
+
+use common::simulate;
 use proptest::prelude::*;
-use ripples::engine::{Simulation, pool};
 use ripples::lattice::State;
 use ripples::model::avalanche::{steepest, steepest_lee};
 use ripples::model::bfs::BfsParams;
@@ -83,16 +85,6 @@ fn scene(max_sites: usize, top: u64) -> impl Strategy<Value = (KernelSpec, State
             (Just(k), proptest::collection::vec(0..=top, sites), proptest::collection::vec(flowing, sites))
         })
         .prop_map(|(k, h, n)| (k, State::new(h, n)))
-}
-
-fn simulate(k: &KernelSpec, s: &State, steps: u64, threads: usize) -> Vec<State> {
-    let mut sim = Simulation::from_state(s.clone(), k, pool(threads).unwrap());
-    let mut out = vec![sim.state.clone()];
-    for _ in 0..steps {
-        sim.step();
-        out.push(sim.state.clone());
-    }
-    out
 }
 
 proptest! {

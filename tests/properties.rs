@@ -4,8 +4,10 @@
 //! The default case count keeps `cargo test` quick; run more with e.g.
 //! `PROPTEST_CASES=5000 cargo test --release --test properties`.
 
+mod common;
+
+use common::simulate;
 use proptest::prelude::*;
-use ripples::engine::{Simulation, pool};
 use ripples::lattice::State;
 use ripples::metropolis::Accept;
 use ripples::model::bfs::BfsParams;
@@ -66,16 +68,6 @@ fn scene(max_sites: usize) -> impl Strategy<Value = (KernelSpec, State)> {
             n[big_at] = big;
             (k, State::new(h, n))
         })
-}
-
-fn simulate(k: &KernelSpec, s: &State, steps: u64, threads: usize) -> Vec<State> {
-    let mut sim = Simulation::from_state(s.clone(), k, pool(threads).unwrap());
-    let mut out = vec![sim.state.clone()];
-    for _ in 0..steps {
-        sim.step();
-        out.push(sim.state.clone());
-    }
-    out
 }
 
 proptest! {

@@ -69,22 +69,7 @@ pub fn models(cfg: &Config) -> Vec<Row> {
     });
     let regime = format!("nishimori_ouchi {params}: per-replica slope of h_max over t >= 10000");
     let expected = "no plateau (paper: heights grow without bound): slope CI above 0";
-    rows.push(match mean_or_exact(&slopes(&reps, HMAX, LATE), LEVEL) {
-        Ok(e) => Row {
-            law: LAW,
-            regime,
-            measured: format!(
-                "h_max slope {:.2e} [{:.2e}, {:.2e}] per step; late h_max {}",
-                e.value,
-                e.lo,
-                e.hi,
-                mean_or_exact(&late_means(&reps, HMAX, LATE), LEVEL).map_or("undetermined".into(), |m| est(&m))
-            ),
-            expected: expected.into(),
-            verdict: verdict(e.lo > 0.0),
-        },
-        Err(u) => undetermined(LAW, regime, u, expected),
-    });
+    rows.push(hmax_slope(LAW, regime, expected, &reps, LEVEL, |e| e.lo > 0.0));
 
     // SCA-style: the same plus avalanches beyond tan θ_r = 3.
     let reps = run(cfg, nishimori_ouchi(1024, 100, STEPS, Some(SLOPE)), 8_100, 8, EVERY);
@@ -118,22 +103,7 @@ pub fn models(cfg: &Config) -> Vec<Row> {
     });
     let regime = format!("sca {params}, tan theta_r={SLOPE}: per-replica slope of h_max over t >= 10000");
     let expected = "h_max saturates: slope 99.9% CI contains 0";
-    rows.push(match mean_or_exact(&slopes(&reps, HMAX, LATE), EQUIVALENCE_LEVEL) {
-        Ok(e) => Row {
-            law: LAW,
-            regime,
-            measured: format!(
-                "h_max slope {:.2e} [{:.2e}, {:.2e}]; late h_max {}",
-                e.value,
-                e.lo,
-                e.hi,
-                mean_or_exact(&late_means(&reps, HMAX, LATE), LEVEL).map_or("undetermined".into(), |m| est(&m))
-            ),
-            expected: expected.into(),
-            verdict: verdict(e.lo <= 0.0 && e.hi >= 0.0),
-        },
-        Err(u) => undetermined(LAW, regime, u, expected),
-    });
+    rows.push(hmax_slope(LAW, regime, expected, &reps, EQUIVALENCE_LEVEL, |e| e.lo <= 0.0 && e.hi >= 0.0));
     rows.push(slope_bound(LAW, format!("sca {params}: steepest slope at every observation"), &reps, STEEPEST));
 
     // BFS with the avalanche effect (the bundled bfs-avalanche regime),
@@ -155,6 +125,34 @@ pub fn models(cfg: &Config) -> Vec<Row> {
         2,
     ));
     rows
+}
+
+/// The late slope of h_max at `level` with the late mean beside it; the
+/// claim is a literature claim (a finding when it does not hold).
+fn hmax_slope(
+    law: &'static str,
+    regime: String,
+    expected: &str,
+    reps: &[Replica],
+    level: f64,
+    claim: fn(&stats::Estimate) -> bool,
+) -> Row {
+    match mean_or_exact(&slopes(reps, HMAX, LATE), level) {
+        Ok(e) => Row {
+            law,
+            regime,
+            measured: format!(
+                "h_max slope {:.2e} [{:.2e}, {:.2e}] per step; late h_max {}",
+                e.value,
+                e.lo,
+                e.hi,
+                mean_or_exact(&late_means(reps, HMAX, LATE), LEVEL).map_or("undetermined".into(), |m| est(&m))
+            ),
+            expected: expected.into(),
+            verdict: verdict(claim(&e)),
+        },
+        Err(u) => undetermined(law, regime, u, expected),
+    }
 }
 
 fn slope_bound(law: &'static str, regime: String, reps: &[Replica], col: usize) -> Row {

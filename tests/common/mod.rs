@@ -19,3 +19,20 @@ pub fn from_text(text: &str) -> Loaded {
 pub fn run(spec: &RunSpec, threads: usize) -> ripples::lattice::State {
     ripples::engine::run(spec, threads).expect("thread pool")
 }
+
+/// Every state of a run of `steps` steps from `s` (the initial one first).
+pub fn simulate(
+    k: &ripples::model::KernelSpec,
+    s: &ripples::lattice::State,
+    steps: u64,
+    threads: usize,
+) -> Vec<ripples::lattice::State> {
+    let pool = ripples::engine::pool(threads).unwrap();
+    let mut sim = ripples::engine::Simulation::from_state(s.clone(), k, pool);
+    let mut out = vec![sim.state.clone()];
+    for _ in 0..steps {
+        sim.step();
+        out.push(sim.state.clone());
+    }
+    out
+}
