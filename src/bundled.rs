@@ -36,6 +36,11 @@ pub fn find(name: &str) -> Option<Bundled> {
     ALL.iter().copied().find(|b| b.name == name)
 }
 
+/// The prefix that names a bundled scene even where a file of that name
+/// exists (sweep commands use it, so a runner's working folder cannot
+/// change which scene runs).
+pub const PREFIX: &str = "bundled:";
+
 impl Bundled {
     pub fn source(&self) -> crate::scene::Source {
         crate::scene::Source::from_text(format!("scenes/{}.yaml", self.name), self.text)

@@ -741,6 +741,22 @@ fn compare_models_refuses_an_unknown_or_repeated_kind() {
 }
 
 #[test]
+fn compare_models_refuses_a_bed_too_massive_for_bfs_before_running() {
+    // Valid for Nishimori–Ouchi (no window sums), beyond BFS's integer range.
+    let o = ripples(&[
+        "compare",
+        "nishimori-ouchi",
+        "--set",
+        "initial.height=1000000000000000",
+        "--models",
+        "nishimori_ouchi,bfs",
+    ]);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("--models") && o.stderr.contains("BFS's limit"), "{}", o.describe());
+    assert!(o.stdout.is_empty(), "nothing ran: {}", o.describe());
+}
+
+#[test]
 fn compare_orders_reports_paired_differences_and_cost() {
     let o = ripples(
         &["compare", "ripple-evolution", "--replicas", "3", "--orders", "synchronous,random"]

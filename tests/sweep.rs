@@ -132,7 +132,9 @@ fn the_slurm_array_covers_every_task_exactly_once() {
         assert_eq!(covered, (1..=12).collect::<Vec<_>>(), "per {per}");
         let commands = std::fs::read_to_string(dir.join("commands.txt")).unwrap();
         assert_eq!(commands.lines().count(), 12);
-        assert!(commands.lines().all(|l| l.contains(" run sigma-evolution ") && l.contains("--force")));
+        // `bundled:`: a file named like the scene in the runner's folder
+        // cannot replace it.
+        assert!(commands.lines().all(|l| l.contains(" run bundled:sigma-evolution ") && l.contains("--force")));
     }
 }
 
@@ -147,8 +149,15 @@ fn a_killed_sweep_finishes_only_the_missing_tasks() {
     let sweep = sweep_file(root.path(), &text);
     let dir = plan(root.path(), &sweep, "killed", &[]);
     let runs = dir.join("runs");
-    let done =
-        || std::fs::read_dir(&runs).unwrap().filter(|e| e.as_ref().unwrap().path().join("digest.txt").exists()).count();
+    // Finished run folders only: a run writes into `<id>.partial…` and
+    // renames it when complete.
+    let done = || {
+        std::fs::read_dir(&runs)
+            .unwrap()
+            .map(|e| e.unwrap())
+            .filter(|e| !e.file_name().to_string_lossy().contains('.') && e.path().join("digest.txt").exists())
+            .count()
+    };
     let mut child = Command::new(BIN).args(["sweep", "run", dir.to_str().unwrap(), "--jobs", "1"]).spawn().unwrap();
     let start = Instant::now();
     while done() < 4 && start.elapsed() < Duration::from_secs(60) {
@@ -200,6 +209,58 @@ fn merge_refuses_results_that_are_not_their_tasks_and_names_missing_ones() {
     let o = ripples(&["sweep", "merge", d]);
     assert_eq!(o.status.code(), Some(1));
     assert!(err(&o).contains("t000005: digest.txt says"), "{}", err(&o));
+
+    // Observables edited after the run.
+    let f = runs.join("t000006/observables.csv");
+    let text = std::fs::read_to_string(&f).unwrap();
+    std::fs::write(&f, text.replacen(",", ",9", 2)).unwrap();
+    let o = ripples(&["sweep", "merge", d]);
+    assert!(err(&o).contains("t000006: observables.csv does not match the hash in digest.txt"), "{}", err(&o));
+}
+
+#[test]
+fn a_failing_task_does_not_stop_the_rest_of_its_slurm_element() {
+    let root = tempfile::tempdir().unwrap();
+    // A string override with quotes and a newline stays on one command line.
+    let text = SMALL.replace("steps: 300,", "description: \"it's \\\"one\\\"\\nline\", steps: 300,");
+    let sweep = sweep_file(root.path(), &text);
+    let dir = plan(root.path(), &sweep, "fail", &["--per-element", "12"]);
+    let commands = std::fs::read_to_string(dir.join("commands.txt")).unwrap();
+    assert_eq!(commands.lines().count(), 12, "{commands}");
+    let broken = commands.replacen("--set", "--no-such-flag", 1);
+    std::fs::write(dir.join("commands.txt"), broken).unwrap();
+    let o = Command::new("bash").arg(dir.join("slurm.sh")).env("SLURM_ARRAY_TASK_ID", "0").output().unwrap();
+    assert_eq!(o.status.code(), Some(1), "the element reports the failure");
+    let done: Vec<bool> = (0..12).map(|i| dir.join(format!("runs/t{i:06}/digest.txt")).exists()).collect();
+    assert_eq!(done, (0..12).map(|i| i != 0).collect::<Vec<_>>());
+    let scene = std::fs::read_to_string(dir.join("runs/t000001/scene.yaml")).unwrap();
+    let v: serde_yaml::Value = serde_yaml::from_str(&scene).unwrap();
+    assert_eq!(v["description"].as_str(), Some("it's \"one\"\nline"), "{scene}");
+}
+
+#[test]
+fn a_damaged_plan_is_refused_before_anything_runs() {
+    let root = tempfile::tempdir().unwrap();
+    let sweep = sweep_file(root.path(), SMALL);
+    let dir = plan(root.path(), &sweep, "d", &[]);
+    let text = std::fs::read_to_string(dir.join("plan.yaml")).unwrap();
+    let cases = [
+        (text.replacen("id: t000002", "id: ../../escape", 1), "id \"../../escape\", expected t000002"),
+        (text.replacen("id: t000002", "id: t000001", 1), "expected t000002"),
+        (text.replacen("cell: 1\n", "cell: 3\n", 1), "cell 3 after cell 0"),
+        (text.replacen("name: small", "name: ../x", 1), "name:"),
+    ];
+    for (bad, why) in cases {
+        assert_ne!(bad, text);
+        std::fs::write(dir.join("plan.yaml"), &bad).unwrap();
+        for cmd in ["run", "merge"] {
+            let o = ripples(&["sweep", cmd, dir.to_str().unwrap()]);
+            assert_eq!(o.status.code(), Some(2), "{cmd}: {}", err(&o));
+            assert!(err(&o).contains("not a sweep plan") && err(&o).contains(why), "{why}: {}", err(&o));
+        }
+    }
+    assert_eq!(std::fs::read_dir(dir.join("runs")).unwrap().count(), 0, "nothing ran");
+    assert!(!root.path().join("escape").exists());
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -222,6 +283,15 @@ fn bad_sweep_files_are_refused_with_file_line_and_field() {
         (base.replace("count: 3", "count: 0"), ":7:", vec!["seeds.count", "1..="]),
         (base.replace("[sigma, h_max]", "[sigma, hmax]"), ":8:", vec!["keep.quantities", "hmax"]),
         (base.replace("steps: 300", "stepz: 300"), ":3:", vec!["set", "stepz"]),
+        // What the sweep sets itself, and keys given twice.
+        (base.replace("steps: 300,", "seed: 4, steps: 300,"), ":3:", vec!["set.seed", "`seeds` block"]),
+        (
+            base.replace("  update.order", "  observe.every: [10]\n  update.order"),
+            ":6:",
+            vec!["observe.every", "`keep`"],
+        ),
+        (base.replace("  update.order", "  steps: [100]\n  update.order"), ":6:", vec!["axes.steps", "also in `set`"]),
+        (base.replace("from_step: 200", "from_step: 301"), ":8:", vec!["keep.from_step", "301", "0 to 300"]),
     ];
     for (text, at, names) in edits {
         let f = sweep_file(root.path(), &text);

@@ -97,7 +97,8 @@ fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
     let threads = super::run::threads(a.threads)?;
     let steps = loaded.run.steps.max(1);
     let every = a.every.unwrap_or_else(|| steps.div_ceil(10));
-    let runs = models::compare(&loaded.run, &kinds, a.replicas as usize, every, threads);
+    let runs = models::compare(&loaded.run, &kinds, a.replicas as usize, every, threads)
+        .map_err(|e| InputError(format!("--models: {e}")))?;
     println!(
         "{} ({} sites, {steps} steps, order {}), {} replicas per model with the same seeds; mean [95% CI]",
         loaded.scene.name.0,

@@ -82,13 +82,15 @@ fn is_input(e: &anyhow::Error) -> bool {
         || e.downcast_ref::<ripples::report::Error>().is_some_and(|r| r.is_input())
 }
 
-/// A scene argument: an existing file, else a bundled scene's name.
+/// A scene argument: an existing file, else a bundled scene's name;
+/// `bundled:NAME` is always the bundled scene.
 pub fn source(arg: &str) -> anyhow::Result<Source> {
+    let named = arg.strip_prefix(ripples::bundled::PREFIX);
     let path = PathBuf::from(arg);
-    if path.exists() {
+    if named.is_none() && path.exists() {
         return Ok(Source::read(&path)?);
     }
-    if let Some(b) = ripples::bundled::find(arg) {
+    if let Some(b) = ripples::bundled::find(named.unwrap_or(arg)) {
         return Ok(b.source());
     }
     let names: Vec<&str> = ripples::bundled::ALL.iter().map(|b| b.name).collect();

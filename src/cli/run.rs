@@ -76,9 +76,14 @@ pub fn resume(a: ResumeArgs) -> anyhow::Result<()> {
 const MAX_THREADS: usize = 1024;
 
 pub fn threads(arg: Option<usize>) -> anyhow::Result<usize> {
+    workers(arg, "--threads")
+}
+
+/// Like [`threads`], for an option of another name (`--jobs`).
+pub fn workers(arg: Option<usize>, flag: &str) -> anyhow::Result<usize> {
     match arg {
         Some(t) if t == 0 || t > MAX_THREADS => {
-            Err(InputError(format!("--threads {t}: allowed: 1..={MAX_THREADS}")).into())
+            Err(InputError(format!("{flag} {t}: allowed: 1..={MAX_THREADS}")).into())
         }
         Some(t) => Ok(t),
         None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
@@ -87,35 +92,7 @@ pub fn threads(arg: Option<usize>) -> anyhow::Result<usize> {
 
 /// The resource guard: refuse before allocating anything.
 fn guard_memory(loaded: &scene::Loaded, checkpoints: bool, limit: Option<u64>) -> anyhow::Result<()> {
-    let need = report::memory(loaded, checkpoints);
-    let (limit, what) = match limit {
-        Some(l) => (l, "--memory-limit".to_string()),
-        None => {
-            let avail = available_memory().unwrap_or(4 << 30);
-            (
-                avail / 2,
-                format!(
-                    "half the available memory of {:.1} GiB; see --memory-limit",
-                    avail as f64 / (1u64 << 30) as f64
-                ),
-            )
-        }
-    };
-    if need.total() > limit {
-        return Err(InputError(format!(
-            "the scene needs about {need}, above the limit of {:.1} MiB ({what})",
-            limit as f64 / (1u64 << 20) as f64
-        ))
-        .into());
-    }
-    Ok(())
-}
-
-fn available_memory() -> Option<u64> {
-    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib * 1024)
+    Ok(report::guard_memory(loaded, checkpoints, limit)?)
 }
 
 fn parse_bytes(s: &str) -> Result<u64, String> {

@@ -68,15 +68,12 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             let dir = sweep::write(&plan, &out, &bin, slurm, force).map_err(wrap)?;
             let cells = plan.tasks.last().map_or(0, |t| t.cell + 1);
             println!("planned {} tasks ({cells} cells) of sweep {} in {}", plan.tasks.len(), plan.name, dir.display());
-            println!("  here:          ripples sweep run {}", dir.display());
-            println!("  GNU parallel:  parallel -j 2 --joblog {0}/logs/parallel.log < {0}/commands.txt", dir.display());
-            println!("  Slurm:         sbatch {}/slurm.sh", dir.display());
-            println!("  then:          ripples sweep merge {}", dir.display());
+            print_hints(&dir);
             Ok(())
         }
         SweepCommand::Run { dir, jobs, shard } => {
             let plan = sweep::open(&dir).map_err(wrap)?;
-            let jobs = super::run::threads(jobs)?;
+            let jobs = super::run::workers(jobs, "--jobs")?;
             let shard = match shard {
                 None => Shard { k: 1, m: 1 },
                 Some(s) => parse_shard(&s)?,
@@ -154,11 +151,22 @@ pub fn plan_suite(
     let bin = std::env::current_exe()?.display().to_string();
     let dir = sweep::write(&plan, dir, &bin, Slurm { per_element: 1, max_running: 64 }, force).map_err(wrap)?;
     println!("planned {} tasks of {name} in {}", plan.tasks.len(), dir.display());
-    println!("  here:          ripples sweep run {}", dir.display());
-    println!("  GNU parallel:  parallel -j 2 < {}/commands.txt", dir.display());
-    println!("  Slurm:         sbatch {}/slurm.sh", dir.display());
-    println!("  then:          ripples sweep merge {}", dir.display());
+    print_hints(&dir);
     Ok(())
+}
+
+/// How to run a planned folder, as commands to paste.
+fn print_hints(dir: &std::path::Path) {
+    let q = |p: std::path::PathBuf| sweep::shell_quote(&p.display().to_string());
+    let d = q(dir.to_path_buf());
+    println!("  here:          ripples sweep run {d}");
+    println!(
+        "  GNU parallel:  parallel -j 2 --joblog {} < {}",
+        q(dir.join("logs/parallel.log")),
+        q(dir.join("commands.txt"))
+    );
+    println!("  Slurm:         sbatch {}", q(dir.join("slurm.sh")));
+    println!("  then:          ripples sweep merge {d}");
 }
 
 /// The arguments of this process, without the value of `flag` (the output

@@ -24,11 +24,14 @@ fn defaults_scene(kind: &str) -> Option<&'static str> {
     }
 }
 
-/// `base` run under model `kind`; `None` for an unknown kind.
-pub fn variant(base: &RunSpec, kind: &str) -> Option<RunSpec> {
+/// `base` run under model `kind`; an error for an unknown kind, or when
+/// the bed is too massive for BFS's window sums.
+pub fn variant(base: &RunSpec, kind: &str) -> Result<RunSpec, String> {
     let mut s = base.clone();
     if base.kernel.model.kind() != kind {
-        let b = crate::bundled::find(defaults_scene(kind)?).expect("model scenes are bundled");
+        let name =
+            defaults_scene(kind).ok_or_else(|| format!("unknown model {kind:?}; allowed: {}", KINDS.join(", ")))?;
+        let b = crate::bundled::find(name).expect("model scenes are bundled");
         let k = crate::scene::load(&b.source(), &[]).expect("bundled scenes are valid").run.kernel;
         s.kernel.model = k.model;
         s.kernel.effects = k.effects;
@@ -40,8 +43,21 @@ pub fn variant(base: &RunSpec, kind: &str) -> Option<RunSpec> {
             s.flowing = 0;
             s.tracers = None;
         }
+        // The loader's bound for the scene's own kind does not cover BFS.
+        if let crate::model::ModelParams::Bfs(p) = s.kernel.model {
+            let sites = s.kernel.sites as u64;
+            let bound = sites as u128 * (s.profile.max_height() as u128 + s.flowing as u128);
+            let limit = crate::scene::mass_limit(sites, p.window);
+            if bound > limit {
+                return Err(format!(
+                    "the bed could hold {bound} grains, above BFS's limit {limit} for window {} on {sites} sites; \
+                     lower the heights to compare with bfs",
+                    p.window
+                ));
+            }
+        }
     }
-    Some(s)
+    Ok(s)
 }
 
 /// Median σ (NaN when undetermined) and h_max.
@@ -79,11 +95,18 @@ impl ModelRun {
 }
 
 /// Run `base` under each of `kinds` (names from [`KINDS`]).
-pub fn compare(base: &RunSpec, kinds: &[&'static str], replicas: usize, every: u64, threads: usize) -> Vec<ModelRun> {
-    kinds
-        .iter()
-        .map(|&kind| {
-            let spec = variant(base, kind).expect("kinds are checked by the caller");
+/// Every variant is built before any runs, so a bad one costs nothing.
+pub fn compare(
+    base: &RunSpec,
+    kinds: &[&'static str],
+    replicas: usize,
+    every: u64,
+    threads: usize,
+) -> Result<Vec<ModelRun>, String> {
+    let specs = kinds.iter().map(|&k| variant(base, k).map(|s| (k, s))).collect::<Result<Vec<_>, _>>()?;
+    Ok(specs
+        .into_iter()
+        .map(|(kind, spec)| {
             let reps = ensemble::run(&spec, base.kernel.seed, replicas, every, threads, measure);
             let params = format!(
                 "{:?}{}",
@@ -92,5 +115,5 @@ pub fn compare(base: &RunSpec, kinds: &[&'static str], replicas: usize, every: u
             );
             ModelRun { kind, params, replicas: reps }
         })
-        .collect()
+        .collect())
 }

@@ -40,7 +40,7 @@ use rand::seq::SliceRandom;
 pub struct NoParams {
     /// Grains each site sends per step (`q > 0`).
     pub q: f64,
-    /// Jump length on bedrock, sites (`l0 ≥ 0`).
+    /// Jump length of a site at the mean height, sites (`l0 ≥ 0`).
     pub l0: f64,
     /// Growth of the jump length with height, sites per grain (`b ≥ 0`).
     pub b: f64,

@@ -50,6 +50,9 @@ pub enum Error {
     Scene(#[from] crate::scene::SceneError),
     #[error("cannot start {threads} worker threads")]
     Threads { threads: usize, source: rayon::ThreadPoolBuildError },
+    /// The resource guard refused the scene.
+    #[error("{0}")]
+    TooLarge(String),
 }
 
 impl Error {
@@ -65,6 +68,7 @@ impl Error {
                 | Error::PartialExists { .. }
                 | Error::Checkpoint { .. }
                 | Error::Scene(_)
+                | Error::TooLarge(_)
         )
     }
 }
@@ -248,7 +252,8 @@ impl Recording {
 
     fn finish(mut self) -> Result<Outcome, Error> {
         let dir = self.dir.path().to_path_buf();
-        write_file(&dir.join("observables.csv"), self.obs.csv().as_bytes())?;
+        let observables = self.obs.csv();
+        write_file(&dir.join("observables.csv"), observables.as_bytes())?;
         if let Some(p) = self.profiles.as_mut() {
             p.sync()?;
         }
@@ -259,7 +264,8 @@ impl Recording {
         // The digest beside the state it hashes, so a copied or merged
         // result can be checked against its own data.
         let hex = crate::lattice::digest_hex(self.sim.state.digest());
-        write_file(&dir.join(DIGEST_FILE), format!("{hex}\n").as_bytes())?;
+        let obs = crate::lattice::digest_hex(xxhash_rust::xxh3::xxh3_64(observables.as_bytes()));
+        write_file(&dir.join(DIGEST_FILE), format!("{hex}\nobservables.csv {obs}\n").as_bytes())?;
         if let Some(t) = &self.sim.tracers {
             write_file(&dir.join("tracers.csv"), tracers_csv(t).as_bytes())?;
             let hop = crate::engine::tracer_hop(&self.kernel) as u64;
@@ -277,7 +283,8 @@ impl Recording {
     }
 }
 
-/// The run folder's digest file: the final state's digest in hex.
+/// The run folder's digest file: the final state's digest in hex, then
+/// `observables.csv <xxh3 of that file>`.
 pub const DIGEST_FILE: &str = "digest.txt";
 
 /// The final state from `final.csv` (`site,height,flowing`), at `step`.
@@ -353,6 +360,39 @@ pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     f.sync_all().map_err(io(path))
 }
 
+/// The resource guard: refuse (as bad input) a scene whose estimate exceeds
+/// `limit`, or half the available memory when no limit is given.
+pub fn guard_memory(scene: &Loaded, checkpoints: bool, limit: Option<u64>) -> Result<(), Error> {
+    let need = memory(scene, checkpoints);
+    let (limit, what) = match limit {
+        Some(l) => (l, "--memory-limit".to_string()),
+        None => {
+            let avail = available_memory().unwrap_or(4 << 30);
+            (
+                avail / 2,
+                format!(
+                    "half the available memory of {:.1} GiB; see --memory-limit",
+                    avail as f64 / (1u64 << 30) as f64
+                ),
+            )
+        }
+    };
+    if need.total() > limit {
+        return Err(Error::TooLarge(format!(
+            "the scene needs about {need}, above the limit of {:.1} MiB ({what})",
+            limit as f64 / (1u64 << 20) as f64
+        )));
+    }
+    Ok(())
+}
+
+fn available_memory() -> Option<u64> {
+    let info = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = info.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
 /// What a run will hold in memory, by part, in bytes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Memory {
@@ -391,11 +431,20 @@ pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
     use crate::update::Order;
     let n = scene.run.kernel.sites as u64;
     let state = 16 * n;
-    let kernel = match scene.run.kernel.order {
-        Order::Synchronous => 8 * n,
-        Order::Ascending | Order::Descending => 16 * n.min(crate::rng::CHUNK as u64),
-        Order::Random => 16 * n + 4 * n + 8 * (n + 1),
+    let kernel = match (scene.run.kernel.model, scene.run.kernel.order) {
+        (crate::model::ModelParams::Bfs(_), Order::Synchronous) => 8 * n,
+        (crate::model::ModelParams::Bfs(_), Order::Ascending | Order::Descending) => {
+            16 * n.min(crate::rng::CHUNK as u64)
+        }
+        (crate::model::ModelParams::Bfs(_), Order::Random) => 16 * n + 4 * n + 8 * (n + 1),
+        // Nishimori–Ouchi: the draws, plus sends and targets (synchronous)
+        // or the permutation (random).
+        (_, Order::Synchronous) => 24 * n,
+        (_, Order::Ascending | Order::Descending) => 8 * n,
+        (_, Order::Random) => 12 * n,
     };
+    // The avalanche queue (u32 per site) and its flags.
+    let kernel = kernel + scene.run.kernel.avalanche.map_or(0, |_| 5 * n);
     let steps = scene.run.steps;
     let rows = |every: u64| (steps / every).saturating_add(2);
     let spec = &scene.output;

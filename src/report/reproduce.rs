@@ -265,7 +265,7 @@ fn deposition(dir: &Path, threads: usize) -> Result<Figure, Error> {
 fn models(dir: &Path, threads: usize, replicas: usize) -> Result<Vec<Figure>, Error> {
     use crate::compare::models::{self, HMAX, KINDS, SIGMA};
     let base = bundled("nishimori-ouchi");
-    let runs = models::compare(&base.run, &KINDS, replicas, 250, threads);
+    let runs = models::compare(&base.run, &KINDS, replicas, 250, threads).expect("the bundled scene suits every kind");
     let mut csv = String::from("model,step,replica,sigma,h_max\n");
     for r in &runs {
         for (i, rep) in r.replicas.iter().enumerate() {

@@ -32,8 +32,8 @@ pub struct Seeds {
 }
 
 crate::scene::schema::bounded_u64!(
-    /// Seeds per cell: at most 10^7.
-    SeedCount, 1, 10_000_000
+    /// Seeds per cell: at most 10^6 (the task limit).
+    SeedCount, 1, 1_000_000
 );
 
 /// What each task keeps.
@@ -49,4 +49,10 @@ pub struct Keep {
     /// (default: the last observation only).
     #[serde(default)]
     pub from_step: Option<u64>,
+}
+
+/// Whether `name` is a valid sweep name (it names folders and Slurm jobs).
+pub fn check_name(name: &str) -> Result<(), String> {
+    use serde::de::{Deserialize, IntoDeserializer, value::Error};
+    Name::deserialize(IntoDeserializer::<Error>::into_deserializer(name)).map(|_| ()).map_err(|e| format!("name: {e}"))
 }

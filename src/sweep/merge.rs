@@ -38,25 +38,42 @@ pub fn check(plan: &Plan, dir: &Path, t: &Task) -> Result<TaskResult, Problem> {
     if recorded.run != expected.run || recorded.output != expected.output {
         return Err(bad("scene.yaml is not the task's scene (another seed, override or scene file)".into()));
     }
-    let digest = std::fs::read_to_string(out.join(DIGEST_FILE)).map_err(|e| bad(format!("{DIGEST_FILE}: {e}")))?;
-    let digest = digest.trim().to_owned();
+    // Results of another version may differ in value: never mixed.
+    let version = recorded.scene.ripples_version.as_deref().unwrap_or("unknown");
+    if version != crate::VERSION {
+        return Err(bad(format!("written by ripples {version}, this is {}", crate::VERSION)));
+    }
+    let text = std::fs::read_to_string(out.join(DIGEST_FILE)).map_err(|e| bad(format!("{DIGEST_FILE}: {e}")))?;
+    let mut lines = text.lines();
+    let digest = lines.next().unwrap_or("").trim().to_owned();
     let state = read_final(&out.join("final.csv"), expected.run.steps).map_err(bad)?;
+    if state.sites() != expected.run.kernel.sites {
+        return Err(bad(format!("final.csv has {} sites, the scene {}", state.sites(), expected.run.kernel.sites)));
+    }
     let actual = crate::lattice::digest_hex(state.digest());
     if digest != actual {
         return Err(bad(format!("{DIGEST_FILE} says {digest} but final.csv hashes to {actual}")));
     }
-    let values = kept(plan, &out.join("observables.csv")).map_err(bad)?;
+    let obs_path = out.join("observables.csv");
+    let obs = std::fs::read(&obs_path).map_err(|e| bad(format!("observables.csv: {e}")))?;
+    let obs_hash = crate::lattice::digest_hex(xxhash_rust::xxh3::xxh3_64(&obs));
+    if lines.next().and_then(|l| l.strip_prefix("observables.csv ")) != Some(obs_hash.as_str()) {
+        return Err(bad(format!("observables.csv does not match the hash in {DIGEST_FILE}")));
+    }
+    let values = kept(plan, &String::from_utf8_lossy(&obs), expected.run.steps).map_err(bad)?;
     Ok(TaskResult { digest, values })
 }
 
 /// Each kept quantity averaged over the observations at `from_step` or
 /// later (the last observation only without `from_step`).
-fn kept(plan: &Plan, path: &Path) -> Result<Vec<Option<f64>>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+fn kept(plan: &Plan, text: &str, steps: u64) -> Result<Vec<Option<f64>>, String> {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     let last = rows.last().ok_or("observables.csv has no rows")?;
+    if rows.iter().any(|r| r.len() != header.len()) || last.first().and_then(|s| s.parse::<u64>().ok()) != Some(steps) {
+        return Err(format!("observables.csv is not a complete record of {steps} steps"));
+    }
     let step_of = |r: &[&str]| r.first().and_then(|s| s.parse::<u64>().ok());
     let chosen: Vec<&Vec<&str>> = match plan.from_step {
         Some(from) => rows.iter().filter(|r| step_of(r).is_some_and(|s| s >= from)).collect(),
@@ -139,12 +156,16 @@ pub fn merge(plan: &Plan, dir: &Path) -> Merged {
         let vals: String = t.values.iter().map(|v| format!("{},", csv_field(v))).collect();
         let mut row = format!("{},{vals}{}", t.cell, count[t.cell]);
         for xs in &per_cell[t.cell] {
-            let e = if !xs.is_empty() && xs.iter().all(|&x| x == xs[0]) {
-                Some((xs[0], xs[0], xs[0]))
-            } else {
-                stats::mean_ci(xs, 0.95).ok().map(|e| (e.value, e.lo, e.hi))
+            // Identical values (n ≥ 2) are an exact result; one value has a
+            // mean but no interval.
+            let (a, b, c) = match xs.len() {
+                0 => (None, None, None),
+                1 => (Some(xs[0]), None, None),
+                _ if xs.iter().all(|&x| x == xs[0]) => (Some(xs[0]), Some(xs[0]), Some(xs[0])),
+                _ => stats::mean_ci(xs, 0.95)
+                    .ok()
+                    .map_or((stats::mean(xs).ok(), None, None), |e| (Some(e.value), Some(e.lo), Some(e.hi))),
             };
-            let (a, b, c) = e.map_or((None, None, None), |(a, b, c)| (Some(a), Some(b), Some(c)));
             let _ = write!(row, ",{},{},{},{}", xs.len(), num(a), num(b), num(c));
         }
         m.summary_csv.push_str(&row);

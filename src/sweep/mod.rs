@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 /// Sweep files are small; larger ones are refused before parsing.
 const MAX_FILE_BYTES: u64 = 1 << 20;
 /// Tasks per sweep.
-pub const MAX_TASKS: u64 = 10_000_000;
+pub const MAX_TASKS: u64 = 1_000_000;
 
 /// An expanded sweep, as `plan.yaml` stores it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -164,8 +164,34 @@ fn flow(v: &serde_yaml::Value) -> String {
             format!("{{{}}}", m.iter().map(|(k, v)| format!("{}: {}", flow(k), flow(v))).collect::<Vec<_>>().join(", "))
         }
         Value::Tagged(t) => flow(&t.value),
+        Value::String(s) => flow_string(s),
         other => serde_yaml::to_string(other).map(|s| s.trim_end().to_owned()).unwrap_or_default(),
     }
+}
+
+/// A string plain when it reads back as the same string, else
+/// double-quoted with escapes: never a block scalar, never a newline (one
+/// command per line in `commands.txt`).
+fn flow_string(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars().all(|c| c.is_ascii_alphanumeric() || "_-./".contains(c))
+        && serde_yaml::from_str::<serde_yaml::Value>(s).ok() == Some(serde_yaml::Value::String(s.to_owned()));
+    if plain {
+        return s.to_owned();
+    }
+    let mut q = String::from('"');
+    for c in s.chars() {
+        match c {
+            '"' => q.push_str("\\\""),
+            '\\' => q.push_str("\\\\"),
+            '\n' => q.push_str("\\n"),
+            '\t' => q.push_str("\\t"),
+            c if c.is_control() => q.push_str(&format!("\\u{:04x}", c as u32)),
+            c => q.push(c),
+        }
+    }
+    q.push('"');
+    q
 }
 
 /// Read, check and expand a sweep file.
@@ -223,6 +249,7 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
     let mut fixed = Vec::new();
     for (k, v) in &f.set {
         let k = key_of(src, "set", k)?;
+        reserved(src, "set", k)?;
         fixed.push((k.to_owned(), format!("{k}={}", flow(v))));
     }
     let mut axes: Vec<(String, Vec<String>)> = Vec::new();
@@ -232,12 +259,13 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
             Some(s) if !s.is_empty() => s.iter().map(flow).collect(),
             _ => return Err(err(&format!("axes.{k}"), format!("axes.{k}: must be a non-empty list of values"))),
         };
-        if k == "seed" {
-            return Err(err("axes.seed", "axes.seed: seeds are the `seeds` block, not an axis".into()));
+        reserved(src, "axes", k)?;
+        if fixed.iter().any(|f| f.0 == k) {
+            return Err(err(&format!("axes.{k}"), format!("axes.{k}: {k} is also in `set`; give it in one place")));
         }
         axes.push((k.to_owned(), values));
     }
-    let cells: u64 = axes.iter().map(|a| a.1.len() as u64).product();
+    let cells = axes.iter().try_fold(1u64, |n, a| n.checked_mul(a.1.len() as u64)).unwrap_or(u64::MAX);
     let total = cells.saturating_mul(f.seeds.count.0);
     if total > MAX_TASKS {
         return Err(err(
@@ -274,7 +302,19 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
         // make a scene invalid.
         let mut first = sets.clone();
         first.push(format!("seed={}", f.seeds.from));
-        check_cell(src, &base, &first, &fixed, &axes, &values)?;
+        let loaded = check_cell(src, &base, &first, &fixed, &axes, &values)?;
+        if let Some(from) = f.keep.from_step.filter(|&from| from > loaded.run.steps) {
+            let cell: Vec<String> = axes.iter().zip(&values).map(|(a, v)| format!("{}={v}", a.0)).collect();
+            return Err(err(
+                "keep.from_step",
+                format!(
+                    "keep.from_step: {from} is after the last step {} of the tasks{}; allowed: 0 to {}",
+                    loaded.run.steps,
+                    if cell.is_empty() { String::new() } else { format!(" (cell {})", cell.join(", ")) },
+                    loaded.run.steps
+                ),
+            ));
+        }
         for s in 0..f.seeds.count.0 {
             let seed = f.seeds.from + s;
             let mut sets = sets.clone();
@@ -300,6 +340,21 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
     })
 }
 
+/// Keys the sweep itself sets in every task: the seed (the `seeds` block)
+/// and what is observed (the `keep` block).
+fn reserved(src: &Source, section: &str, k: &str) -> Result<(), SceneError> {
+    let owner = match k.split('.').next() {
+        Some("seed") => "seeds",
+        Some("observe") => "keep",
+        _ => return Ok(()),
+    };
+    Err(SceneError::new(
+        &src.origin,
+        at(src, &format!("{section}.{k}")),
+        format!("{section}.{k}: the sweep sets {k} in every task; give it in the `{owner}` block"),
+    ))
+}
+
 /// Load one cell; an error caused by an override is reported at that
 /// override's key in the sweep file.
 fn check_cell(
@@ -309,8 +364,11 @@ fn check_cell(
     fixed: &[(String, String)],
     axes: &[(String, Vec<String>)],
     values: &[String],
-) -> Result<(), Error> {
-    let Err(e) = scene::load(base, sets) else { return Ok(()) };
+) -> Result<Loaded, Error> {
+    let e = match scene::load(base, sets) {
+        Ok(l) => return Ok(l),
+        Err(e) => e,
+    };
     let culprit = |origin: &str| -> Option<String> {
         let set = origin.strip_prefix("--set ")?;
         let key = set.split_once('=')?.0;
@@ -328,11 +386,17 @@ fn check_cell(
 impl Plan {
     /// The base scene with a task's overrides.
     pub fn load_task(&self, t: &Task) -> Result<Loaded, SceneError> {
-        let src = match crate::bundled::find(&self.scene) {
-            Some(b) if !Path::new(&self.scene).is_absolute() => b.source(),
-            _ => Source::read(Path::new(&self.scene))?,
+        let src = match self.bundled() {
+            Some(b) => b.source(),
+            None => Source::read(Path::new(&self.scene))?,
         };
         scene::load(&src, &t.sets)
+    }
+
+    /// The base scene when it is bundled (a plan names a file by its
+    /// absolute path).
+    fn bundled(&self) -> Option<crate::bundled::Bundled> {
+        crate::bundled::find(&self.scene).filter(|_| !Path::new(&self.scene).is_absolute())
     }
 
     /// The exact `ripples run` invocation of a task, quoted for a POSIX
@@ -344,7 +408,11 @@ impl Plan {
             args.push(self.result_path(dir, t).display().to_string());
             return args.iter().map(|a| shell_quote(a)).collect::<Vec<_>>().join(" ");
         }
-        let mut args = vec![bin.to_owned(), "run".into(), self.scene.clone()];
+        let scene = match self.bundled() {
+            Some(b) => format!("{}{}", crate::bundled::PREFIX, b.name),
+            None => self.scene.clone(),
+        };
+        let mut args = vec![bin.to_owned(), "run".into(), scene];
         for s in &t.sets {
             args.push("--set".into());
             args.push(s.clone());
@@ -379,7 +447,8 @@ impl Plan {
     }
 }
 
-fn shell_quote(s: &str) -> String {
+/// `s` as one word for a POSIX shell.
+pub fn shell_quote(s: &str) -> String {
     if !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "-_./=:,".contains(c)) {
         s.to_owned()
     } else {
@@ -403,6 +472,10 @@ pub const PLAN_FILE: &str = "plan.yaml";
 /// `slurm.sh` (a job array). An existing folder is reused only for the
 /// same plan (so re-planning is harmless), unless `force`.
 pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> Result<PathBuf, Error> {
+    let abs = std::path::absolute(dir).map_err(|e| folder(dir, e.to_string()))?;
+    if abs.to_string_lossy().contains('%') {
+        return Err(folder(&abs, "contains '%', which Slurm reads as a filename pattern; choose another --out"));
+    }
     std::fs::create_dir_all(dir).map_err(|e| folder(dir, e.to_string()))?;
     let dir = std::fs::canonicalize(dir).map_err(|e| folder(dir, e.to_string()))?;
     let text = serde_yaml::to_string(plan).expect("plans serialize");
@@ -444,13 +517,16 @@ pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> R
          #SBATCH --array=0-{last}%{max}\n\
          #SBATCH --cpus-per-task=1\n\
          #SBATCH --output={dir}/logs/slurm-%A_%a.out\n\
-         set -euo pipefail\n\
+         set -uo pipefail\n\
          PER={per}\n\
          TOTAL={n}\n\
          first=$(( SLURM_ARRAY_TASK_ID * PER + 1 ))\n\
          last=$(( first + PER - 1 ))\n\
          if (( last > TOTAL )); then last=$TOTAL; fi\n\
-         sed -n \"${{first}},${{last}}p\" {commands} | while IFS= read -r cmd; do bash -c \"$cmd\"; done\n",
+         # A failing task does not stop the element's other tasks; the element fails if any did.\n\
+         rc=0\n\
+         while IFS= read -r cmd; do bash -c \"$cmd\" || rc=1; done < <(sed -n \"${{first}},${{last}}p\" {commands})\n\
+         exit $rc\n",
         name = plan.name,
         dir = shell_quote(&dir.display().to_string()),
         last = elements - 1,
@@ -470,7 +546,47 @@ pub fn open(dir: &Path) -> Result<Plan, Error> {
     let p = dir.join(PLAN_FILE);
     let text = std::fs::read_to_string(&p)
         .map_err(|e| folder(&p, format!("{e}; plan the sweep first (ripples sweep plan SWEEP --out DIR)")))?;
-    serde_yaml::from_str(&text).map_err(|e| folder(&p, format!("not a sweep plan: {e}")))
+    let plan: Plan = serde_yaml::from_str(&text).map_err(|e| folder(&p, format!("not a sweep plan: {e}")))?;
+    plan.check().map_err(|m| folder(&p, format!("not a sweep plan: {m}; plan the sweep again")))?;
+    Ok(plan)
+}
+
+impl Plan {
+    /// What `write` guarantees, checked again on reading: an edited or
+    /// damaged plan cannot send results outside `runs/` or confuse merge.
+    fn check(&self) -> Result<(), String> {
+        file::check_name(&self.name)?;
+        if self.tasks.is_empty() || self.tasks.len() as u64 > MAX_TASKS {
+            return Err(format!("{} tasks; allowed: 1 to {MAX_TASKS}", self.tasks.len()));
+        }
+        let mut cell = 0;
+        for (i, t) in self.tasks.iter().enumerate() {
+            let why = if t.id != format!("t{i:06}") {
+                Some(format!("id {:?}, expected t{i:06}", t.id))
+            } else if !(t.cell == cell || (i > 0 && t.cell == cell + 1)) {
+                Some(format!("cell {} after cell {cell}", t.cell))
+            } else if t.values.len() != self.axes.len() {
+                Some(format!("{} axis values for {} axes", t.values.len(), self.axes.len()))
+            } else if self.suite.is_some() != !t.args.is_empty() || self.suite.is_some() == !t.sets.is_empty() {
+                Some("arguments that do not fit the plan's kind".into())
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                return Err(format!("task {i}: {why}"));
+            }
+            cell = t.cell;
+        }
+        if self.suite.is_none() {
+            if self.quantities.is_empty() {
+                return Err("no quantities".into());
+            }
+            if self.bundled().is_none() && !Path::new(&self.scene).is_absolute() {
+                return Err(format!("scene {:?} is neither bundled nor an absolute path", self.scene));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Which tasks a runner takes: shard `k` of `m` takes the tasks whose index
@@ -525,6 +641,7 @@ fn run_task(plan: &Plan, dir: &Path, t: &Task) -> Result<bool, String> {
         return Err("a suite task runs the ripples binary: use `ripples sweep run`".into());
     }
     let loaded = plan.load_task(t).map_err(|e| e.to_string())?;
+    report::guard_memory(&loaded, false, None).map_err(|e| e.to_string())?;
     let stop = std::sync::atomic::AtomicBool::new(false);
     let out = result_dir(dir, t);
     report::execute(
