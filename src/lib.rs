@@ -5,6 +5,7 @@
 //! `init`, `observe`, `engine`) does no I/O. `scene` turns YAML into core
 //! types; `report` writes outputs. See ARCHITECTURE.md.
 
+pub mod bench;
 pub mod binomial;
 pub mod bundled;
 pub mod compare;

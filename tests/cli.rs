@@ -798,3 +798,37 @@ fn reproduce_writes_every_figure_with_its_data() {
         assert!(models.lines().any(|l| l.starts_with(kind)), "models.csv has no {kind} rows");
     }
 }
+
+// ---------------------------------------------------------------------------
+// bench
+// ---------------------------------------------------------------------------
+
+/// The benchmark's 2-thread case is the 1-thread case's state, bit for bit,
+/// and the fixed-work mode that ci/perf-check counts runs exactly the steps
+/// asked (one step more changes the state).
+#[test]
+fn bench_count_steps_is_thread_independent_and_counts_its_steps() {
+    let digests = |cases: &str, steps: &str| -> Vec<String> {
+        let o = ripples(&["bench", "--cases", cases, "--count-steps", steps]);
+        assert_eq!(o.code, Some(0), "{}", o.describe());
+        o.stdout.lines().map(|l| l.rsplit('\t').next().unwrap().to_owned()).collect()
+    };
+    let two = digests("synchronous/N=2^20/1-thread,synchronous/N=2^20/2-threads", "2");
+    assert_eq!(two.len(), 2);
+    assert_eq!(two[0], two[1], "1 and 2 threads differ");
+    let one = digests("synchronous/N=2^20/1-thread", "1");
+    assert_ne!(one[0], two[0], "one step and two steps give the same state");
+}
+
+#[test]
+fn bench_refuses_an_unknown_case_and_a_wrong_fixture() {
+    let o = ripples(&["bench", "--cases", "synchronous,warp", "--count-steps", "1"]);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("\"warp\"") && o.stderr.contains("allowed: synchronous"), "{}", o.describe());
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("small.csv");
+    std::fs::write(&f, "site,height,flowing\n0,1,0\n1,2,0\n").unwrap();
+    let o = ripples(&["bench", "--fixture", f.to_str().unwrap(), "--count-steps", "1"]);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("2 sites; the fixture has 65536"), "{}", o.describe());
+}

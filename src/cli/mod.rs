@@ -1,6 +1,7 @@
 //! Argument parsing, dispatch and exit codes: 0 success, 2 bad input
 //! (scene, `--set`, arguments, output folder), 1 any other failure.
 
+mod bench;
 mod compare;
 mod reproduce;
 mod run;
@@ -43,6 +44,8 @@ enum Command {
     Verify(verify::VerifyArgs),
     /// Parameter sweeps as independent tasks: plan, run here, merge.
     Sweep(sweep::SweepArgs),
+    /// Time the kernels on the benchmark fixture (ns per site-update).
+    Bench(bench::BenchArgs),
 }
 
 /// An error the user can fix by changing what they asked for (exit 2).
@@ -61,6 +64,7 @@ pub fn main() -> ExitCode {
         Some(Command::Compare(args)) => compare::compare(args),
         Some(Command::Reproduce(args)) => reproduce::reproduce(args),
         Some(Command::Sweep(args)) => sweep::sweep(args),
+        Some(Command::Bench(args)) => bench::bench(args),
         Some(Command::Scenes) => {
             list_scenes();
             Ok(())

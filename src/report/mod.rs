@@ -308,6 +308,11 @@ pub fn read_final(path: &Path, step: u64) -> Result<State, String> {
     Ok(s)
 }
 
+/// Write `s` as `final.csv` is written (read back by [`read_final`]).
+pub fn write_final(path: &Path, s: &State) -> Result<(), Error> {
+    write_atomic(path, final_csv(s).as_bytes())
+}
+
 fn final_csv(s: &State) -> String {
     let mut out = String::with_capacity(16 * s.sites() + 32);
     out.push_str("site,height,flowing\n");

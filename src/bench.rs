@@ -1,0 +1,154 @@
+//! The benchmark cases: the reference fixture (a developed ripple bed) and
+//! the kernels that `benches/step.rs` times with criterion, `ripples bench`
+//! times by itself and `ci/perf-check` counts instructions of. One
+//! definition for all three, so they measure the same thing.
+//!
+//! Reference regime (issue 4): `N = 2^16`, `R = 32`, `S = 8`,
+//! `β_e = β_d = 1`, a shallow bed (`20 ± 2` grains) after 1500 synchronous
+//! steps, when the instability has grown into ripples.
+
+use crate::engine::{RunSpec, Simulation, pool};
+use crate::init::Profile;
+use crate::lattice::State;
+use crate::model::bfs::BfsParams;
+use crate::model::{Avalanche, KernelSpec, ModelParams, NoParams};
+use crate::update::{Effects, Order, Sampler};
+
+/// Sites of the fixture.
+pub const SITES: usize = 1 << 16;
+/// Steps from the flat bed to the fixture.
+pub const FIXTURE_STEPS: u64 = 1500;
+/// The fixture's seed.
+pub const FIXTURE_SEED: u64 = 1;
+
+/// What a case runs on the fixture.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Kind {
+    Bfs {
+        order: Order,
+        sampler: Sampler,
+        window: u64,
+    },
+    /// Nishimori–Ouchi with the bundled scene's parameters (`q = 1,
+    /// l0 = 20, b = 1, D = 0.1`), synchronous; with `avalanche`, SCA (`T = 3`).
+    NishimoriOuchi {
+        avalanche: bool,
+    },
+}
+
+/// One benchmark case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Case {
+    pub name: &'static str,
+    pub kind: Kind,
+    pub threads: usize,
+    /// Copies of the fixture laid side by side (`N = tiles · 2^16`).
+    pub tiles: usize,
+}
+
+const fn bfs(name: &'static str, order: Order, sampler: Sampler, window: u64, threads: usize, tiles: usize) -> Case {
+    Case { name, kind: Kind::Bfs { order, sampler, window }, threads, tiles }
+}
+
+use Order::*;
+use Sampler::*;
+
+/// Every case, the reference (`synchronous`) first.
+pub const CASES: &[Case] = &[
+    bfs("synchronous", Synchronous, Binomial, 32, 1, 1),
+    bfs("ascending", Ascending, Binomial, 32, 1, 1),
+    bfs("descending", Descending, Binomial, 32, 1, 1),
+    bfs("random", Random, Binomial, 32, 1, 1),
+    bfs("synchronous/per-grain", Synchronous, PerGrain, 32, 1, 1),
+    bfs("synchronous/R=2", Synchronous, Binomial, 2, 1, 1),
+    bfs("synchronous/R=1024", Synchronous, Binomial, 1024, 1, 1),
+    bfs("synchronous/N=2^20/1-thread", Synchronous, Binomial, 32, 1, 16),
+    bfs("synchronous/N=2^20/2-threads", Synchronous, Binomial, 32, 2, 16),
+    Case { name: "nishimori-ouchi", kind: Kind::NishimoriOuchi { avalanche: false }, threads: 1, tiles: 1 },
+    Case { name: "sca", kind: Kind::NishimoriOuchi { avalanche: true }, threads: 1, tiles: 1 },
+];
+
+pub fn find(name: &str) -> Option<Case> {
+    CASES.iter().copied().find(|c| c.name == name)
+}
+
+fn bfs_kernel(sites: usize, order: Order, sampler: Sampler, window: u64) -> KernelSpec {
+    KernelSpec {
+        seed: FIXTURE_SEED,
+        sites,
+        model: ModelParams::Bfs(BfsParams {
+            window,
+            shift: 8,
+            beta_erosion: 1.0,
+            beta_deposition: 1.0,
+            defect: Default::default(),
+        }),
+        order,
+        sampler,
+        effects: Effects::ALL,
+        hop: 1,
+        avalanche: None,
+    }
+}
+
+impl Case {
+    pub fn sites(&self) -> usize {
+        SITES * self.tiles
+    }
+
+    pub fn kernel(&self) -> KernelSpec {
+        match self.kind {
+            Kind::Bfs { order, sampler, window } => bfs_kernel(self.sites(), order, sampler, window),
+            Kind::NishimoriOuchi { avalanche } => {
+                let p = NoParams { q: 1.0, l0: 20.0, b: 1.0, d: 0.1, saltation: true, creep: true };
+                let mut k = bfs_kernel(self.sites(), Synchronous, Binomial, 32);
+                k.model = if avalanche { ModelParams::Sca(p) } else { ModelParams::NishimoriOuchi(p) };
+                k.effects = Effects { deposition: false, erosion: false, transport: false };
+                k.avalanche = avalanche.then_some(Avalanche { slope: 3, lee_only: false });
+                k
+            }
+        }
+    }
+
+    /// The case's simulation, started from `fixture` (tiled as the case
+    /// asks). Nishimori–Ouchi has no flowing grains: they are laid down.
+    pub fn simulation(&self, fixture: &State) -> Result<Simulation, rayon::ThreadPoolBuildError> {
+        let mut s = tile(fixture, self.tiles);
+        if matches!(self.kind, Kind::NishimoriOuchi { .. }) {
+            for (h, n) in s.h.iter_mut().zip(s.n.iter_mut()) {
+                *h += std::mem::take(n);
+            }
+        }
+        Ok(Simulation::from_state(s, &self.kernel(), pool(self.threads)?))
+    }
+}
+
+/// The reference fixture, built by running the model (about 1.5 s).
+pub fn fixture() -> State {
+    let spec = RunSpec {
+        kernel: bfs_kernel(SITES, Synchronous, Binomial, 32),
+        steps: FIXTURE_STEPS,
+        profile: Profile::Flat { height: 20, noise: 2 },
+        flowing: 0,
+        tracers: None,
+    };
+    crate::engine::run(&spec, 1).expect("a one-thread pool")
+}
+
+/// `copies` copies of `s` side by side (a periodic bed stays periodic).
+pub fn tile(s: &State, copies: usize) -> State {
+    let mut t = s.clone();
+    t.h = s.h.repeat(copies);
+    t.n = s.n.repeat(copies);
+    t
+}
+
+/// The measured region: `steps` steps. Not inlined, so an instruction
+/// counter can collect exactly this function (`ci/perf-check` passes
+/// `--toggle-collect=ripples::bench::measured_steps` to callgrind).
+#[inline(never)]
+pub fn measured_steps(sim: &mut Simulation, steps: u64) {
+    for _ in 0..steps {
+        sim.step();
+    }
+}
