@@ -116,7 +116,9 @@ proptest! {
     #[test]
     fn fast_kernels_match_the_literal_rules(
         sites in prop_oneof![1usize..50, 1000usize..2600],
-        window in prop_oneof![1u64..8, 8u64..70],
+        // Wide windows (rem > 64) take the synchronous kernel's slid
+        // chunk-start sums; some exceed the lattice.
+        window in prop_oneof![1u64..8, 8u64..70, 65u64..3000],
         shift in -100i64..100,
         be in 0.0..3.0f64, bd in 0.0..3.0f64,
         hop in 1u64..5,
