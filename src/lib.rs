@@ -9,6 +9,7 @@ pub mod bench;
 pub mod binomial;
 pub mod bundled;
 pub mod compare;
+pub mod cost;
 pub mod engine;
 pub mod ensemble;
 pub mod fenwick;

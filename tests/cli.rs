@@ -832,3 +832,30 @@ fn bench_refuses_an_unknown_case_and_a_wrong_fixture() {
     assert_eq!(o.code, Some(2), "{}", o.describe());
     assert!(o.stderr.contains("2 sites; the fixture has 65536"), "{}", o.describe());
 }
+
+// ---------------------------------------------------------------------------
+// cost
+// ---------------------------------------------------------------------------
+
+#[test]
+fn cost_prints_the_three_tables_and_writes_its_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cost");
+    let o = ripples(&["cost", "--out", out.to_str().unwrap(), "--order-replicas", "2"]);
+    assert_eq!(o.code, Some(0), "{}", o.describe());
+    for want in ["1. Statistical precision vs time", "2. Kernel fidelity vs speed", "3. Update order"] {
+        assert!(o.stdout.contains(want), "missing {want:?}: {}", o.describe());
+    }
+    // Every observable at 2 lengths × 2 replica counts, each with a wall time.
+    for name in ["sigma_as", "h_sat", "lambda", "coarsening_z"] {
+        let rows = o.stdout.lines().filter(|l| l.starts_with(&format!("{name} "))).count();
+        assert_eq!(rows, 4, "{name}: {}", o.describe());
+    }
+    for order in ["synchronous", "ascending", "descending", "random"] {
+        assert!(o.stdout.lines().any(|l| l.starts_with(order)), "{order}: {}", o.describe());
+    }
+    let csv = std::fs::read_to_string(out.join("precision.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 17, "{csv}");
+    assert!(std::fs::read_to_string(out.join("orders.csv")).unwrap().lines().count() == 5);
+    assert!(std::fs::metadata(out.join("precision.png")).unwrap().len() > 10_000);
+}

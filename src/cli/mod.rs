@@ -3,6 +3,7 @@
 
 mod bench;
 mod compare;
+mod cost;
 mod reproduce;
 mod run;
 mod sweep;
@@ -46,6 +47,8 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Time the kernels on the benchmark fixture (ns per site-update).
     Bench(bench::BenchArgs),
+    /// What accuracy costs in time: CI width vs run size, update-order cost vs effect.
+    Cost(cost::CostArgs),
 }
 
 /// An error the user can fix by changing what they asked for (exit 2).
@@ -65,6 +68,7 @@ pub fn main() -> ExitCode {
         Some(Command::Reproduce(args)) => reproduce::reproduce(args),
         Some(Command::Sweep(args)) => sweep::sweep(args),
         Some(Command::Bench(args)) => bench::bench(args),
+        Some(Command::Cost(args)) => cost::cost(args),
         Some(Command::Scenes) => {
             list_scenes();
             Ok(())

@@ -1,0 +1,166 @@
+//! `ripples cost`: what accuracy costs in time, as tables (and CSV and a
+//! plot with `--out`).
+
+use clap::Args;
+use indicatif::ProgressBar;
+use ripples::cost::{self, PrecisionRow};
+use ripples::report::plot::{Chart, Series, line_chart};
+use ripples::update::Order;
+use std::fmt::Write;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct CostArgs {
+    /// Also write precision.csv, orders.csv and precision.png into DIR.
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Worker threads (replicas run in parallel) [default: all cores].
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Replicas per order in the update-order table.
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u64).range(2..=1000))]
+    order_replicas: u64,
+}
+
+/// The scene of the update-order table, and its length.
+const ORDER_SCENE: &str = "sigma-evolution";
+const ORDER_STEPS: &str = "steps=2000";
+
+pub fn cost(a: CostArgs) -> anyhow::Result<()> {
+    let threads = super::run::threads(a.threads)?;
+    if let Some(dir) = &a.out {
+        // Refuse before an hour of work, not after it.
+        std::fs::create_dir_all(dir)?;
+    }
+    let runs = cost::OBSERVABLES.len() * 2 * cost::REPLICAS.len();
+    let bar = ProgressBar::new(runs as u64 + 1);
+    let rows = cost::precision(threads, &mut |_| bar.inc(1));
+    let src = ripples::bundled::find(ORDER_SCENE).expect("bundled").source();
+    let loaded = ripples::scene::load(&src, &[ORDER_STEPS.into()])?;
+    let quantities = [ripples::observe::Quantity::HMax];
+    let c = ripples::compare::compare(&loaded.run, &quantities, &Order::ALL, a.order_replicas as usize, threads);
+    bar.finish_and_clear();
+
+    let cpu = super::bench::cpu_model();
+    println!("What accuracy costs, on this machine ({cpu}, {threads} threads); 95 % intervals over replicas");
+    println!("\n1. Statistical precision vs time");
+    println!(
+        "{:<13} {:>8} {:>6} {:>13} {:<28} {:>10} {:>8} {:>8}",
+        "observable", "replicas", "steps", "site-updates", "estimate [95% CI]", "half-width", "relative", "wall s"
+    );
+    for r in &rows {
+        let (e, hw, rel) = match &r.estimate {
+            Ok(e) => (
+                format!("{:.4} [{:.4}, {:.4}]", e.value, e.lo, e.hi),
+                format!("{:.4}", e.half_width()),
+                // Relative to an estimate whose interval contains 0 says nothing.
+                if e.excludes_zero() {
+                    format!("{:.1}%", 100.0 * e.half_width() / e.value.abs())
+                } else {
+                    "(CI ∋ 0)".into()
+                },
+            ),
+            Err(why) => (format!("undetermined ({why})"), String::new(), String::new()),
+        };
+        println!(
+            "{:<13} {:>8} {:>6} {:>13.2e} {:<28} {:>10} {:>8} {:>8.2}",
+            r.observable, r.replicas, r.steps, r.site_updates, e, hw, rel, r.seconds
+        );
+    }
+    for o in cost::OBSERVABLES {
+        println!("  {}: {}", o.name, o.regime);
+    }
+    println!("\n2. Kernel fidelity vs speed");
+    println!(
+        "  The kernel has no approximate fast paths: every sampler and acceptance is exact (tables hold the\n  \
+         formula's own values), so there is no accuracy to trade here yet (issue 4 asks for opt-in ones)."
+    );
+    println!("\n3. Update order: cost per step beside the size of its effect");
+    println!(
+        "  {} (steps 2000), {} replicas per order with common random numbers; differences to synchronous",
+        ORDER_SCENE, c.replicas
+    );
+    println!("{:<12} {:>16}   {:<34} {:<34}", "order", "ns/site-update", "sigma diff [95% CI]", "h_max diff [95% CI]");
+    let sigma = c.observables.iter().position(|n| n == "sigma").expect("compared");
+    let hmax = c.observables.iter().position(|n| n == "h_max").expect("compared");
+    let diff = |o: usize, q: usize| -> String {
+        match &c.cells[o][q].versus_reference {
+            None => "reference".into(),
+            Some((Ok(d), _)) => format!(
+                "{:+.4} [{:+.4}, {:+.4}]{}",
+                d.difference.value,
+                d.difference.lo,
+                d.difference.hi,
+                if d.p_value < 0.05 { " *" } else { "" }
+            ),
+            Some((Err(why), _)) => format!("undetermined ({why})"),
+        }
+    };
+    for (o, order) in c.orders.iter().enumerate() {
+        println!(
+            "{:<12} {:>16.1}   {:<34} {:<34}",
+            order.name(),
+            c.ns_per_site_update[o],
+            diff(o, sigma),
+            diff(o, hmax)
+        );
+    }
+    println!("  * the interval excludes 0 (p < 0.05)");
+
+    if let Some(dir) = &a.out {
+        let mut csv = String::from("observable,replicas,steps,site_updates,estimate,lo,hi,seconds\n");
+        for r in &rows {
+            let (v, lo, hi) = r.estimate.as_ref().map_or((String::new(), String::new(), String::new()), |e| {
+                (e.value.to_string(), e.lo.to_string(), e.hi.to_string())
+            });
+            let _ = writeln!(
+                csv,
+                "{},{},{},{},{v},{lo},{hi},{}",
+                r.observable, r.replicas, r.steps, r.site_updates, r.seconds
+            );
+        }
+        let mut orders =
+            String::from("order,ns_per_site_update,sigma_diff,sigma_lo,sigma_hi,h_max_diff,h_max_lo,h_max_hi\n");
+        for (o, order) in c.orders.iter().enumerate() {
+            let cell = |q: usize| match &c.cells[o][q].versus_reference {
+                Some((Ok(d), _)) => format!("{},{},{}", d.difference.value, d.difference.lo, d.difference.hi),
+                _ => ",,".into(),
+            };
+            let _ = writeln!(orders, "{},{},{},{}", order.name(), c.ns_per_site_update[o], cell(sigma), cell(hmax));
+        }
+        ripples::report::write_atomic(&dir.join("precision.csv"), csv.as_bytes())?;
+        ripples::report::write_atomic(&dir.join("orders.csv"), orders.as_bytes())?;
+        line_chart(&dir.join("precision.png"), &chart(&rows), 900, 600)?;
+        println!("\nwrote precision.csv, orders.csv and precision.png into {}", dir.display());
+    }
+    Ok(())
+}
+
+/// Relative half-width against wall time, one line per observable and
+/// run length (the points are its replica counts).
+fn chart(rows: &[PrecisionRow]) -> Chart {
+    let mut series = Vec::new();
+    for o in cost::OBSERVABLES {
+        for &steps in &o.steps {
+            let points = rows
+                .iter()
+                .filter(|r| r.observable == o.name && r.steps == steps)
+                .filter_map(|r| {
+                    let e = r.estimate.as_ref().ok().filter(|e| e.excludes_zero())?;
+                    Some((r.seconds, e.half_width() / e.value.abs()))
+                })
+                .collect();
+            series.push(Series { label: format!("{} ({steps} steps)", o.name), points, band: None, markers: true });
+        }
+    }
+    Chart {
+        title: "CI half-width / estimate vs wall time (4 and 16 replicas)".into(),
+        x_label: "wall time (s, this machine)".into(),
+        y_label: "relative CI half-width (1)".into(),
+        series,
+        log_x: true,
+        log_y: true,
+        inset: None,
+        inset2: None,
+    }
+}

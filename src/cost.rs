@@ -1,0 +1,166 @@
+//! What accuracy costs in time (`ripples cost`): ensembles of the
+//! acceptance observables at several sizes, each timed, so a CI user can
+//! pick the cheapest run that resolves an effect; and the update orders'
+//! cost beside the size of their effect (from [`crate::compare`]).
+//!
+//! Every estimate is per replica, then a t interval over replicas, so its
+//! half-width falls like `1/√replicas`; longer runs change what is
+//! measured (a plateau is reached, more deposits are counted), which the
+//! table shows as the estimate moving. This module times the runs it does
+//! (a clock, not I/O); the numbers are this machine's.
+
+use crate::engine::RunSpec;
+use crate::ensemble::{self, Replica};
+use crate::lattice::State;
+use crate::observe::ripples::{Segmentation, stats as ripple_stats};
+use crate::stats::{self, Estimate};
+use crate::tracers::TracerSpec;
+use crate::update::Effects;
+use crate::verify::bfs;
+use std::time::Instant;
+
+/// Seeds of the cost ensembles (replica seeds derive from these).
+const SEED: u64 = 77_000;
+const LEVEL: f64 = 0.95;
+
+/// An acceptance observable, the regime it is measured in and its
+/// per-replica estimator.
+pub struct Observable {
+    pub name: &'static str,
+    pub regime: &'static str,
+    /// Steps of the short and the long run.
+    pub steps: [u64; 2],
+    every: u64,
+    spec: fn(steps: u64) -> RunSpec,
+    measure: fn(&State) -> Vec<f64>,
+    estimate: fn(&Replica, &RunSpec) -> Option<f64>,
+}
+
+fn sigma_and_wavelength(s: &State) -> Vec<f64> {
+    let st = ripple_stats(&s.h, &Segmentation::default());
+    vec![st.sigma_median.unwrap_or(f64::NAN), st.wavelength_count.unwrap_or(f64::NAN)]
+}
+
+fn hmax(s: &State) -> Vec<f64> {
+    let (lo, hi) = s.h.iter().fold((u64::MAX, 0), |(lo, hi), &h| (lo.min(h), hi.max(h)));
+    vec![hi.saturating_sub(lo) as f64]
+}
+
+/// Mean of column `col` over the observations in the last third.
+fn late_mean(r: &Replica, col: usize) -> Option<f64> {
+    let end = *r.steps.last()?;
+    let xs: Vec<f64> = r.steps.iter().zip(&r.series).filter(|(t, _)| 3 * **t >= 2 * end).map(|(_, v)| v[col]).collect();
+    stats::mean(&stats::finite(&xs)).ok()
+}
+
+fn tracer_length(r: &Replica, spec: &RunSpec) -> Option<f64> {
+    let hop = crate::engine::tracer_hop(&spec.kernel) as u64;
+    r.tracers.as_ref()?.fit(hop, LEVEL).ok().map(|f| f.decay_length().value)
+}
+
+/// Power-law exponent of the wavelength over `t ≥ 1000` (as the
+/// coarsening law fits it: before, ripples are still forming).
+fn coarsening_exponent(r: &Replica, _: &RunSpec) -> Option<f64> {
+    let (t, y): (Vec<f64>, Vec<f64>) = r
+        .steps
+        .iter()
+        .zip(&r.series)
+        .filter(|(t, v)| **t >= 1000 && v[1].is_finite())
+        .map(|(t, v)| (*t as f64, v[1]))
+        .unzip();
+    stats::power_law_fit(&t, &y, LEVEL).ok().map(|f| f.exponent.value)
+}
+
+pub const OBSERVABLES: &[Observable] = &[
+    Observable {
+        name: "sigma_as",
+        regime: "N=2048 R=32 S=8 beta=1, bed 20±2; mean median-sigma over the last third",
+        steps: [1000, 3000],
+        every: 100,
+        spec: |steps| bfs(2048, 20, 8, 1.0, 1.0, steps),
+        measure: sigma_and_wavelength,
+        estimate: |r, _| late_mean(r, 0),
+    },
+    Observable {
+        name: "h_sat",
+        regime: "N=1024 R=32 S=8 beta=1, bed 15±2; mean h_max over the last third",
+        steps: [1000, 3000],
+        every: 50,
+        spec: |steps| bfs(1024, 15, 8, 1.0, 1.0, steps),
+        measure: hmax,
+        estimate: |r, _| late_mean(r, 0),
+    },
+    Observable {
+        name: "lambda",
+        regime: "flat frozen bed N=512, beta_d=1, 200 tracers; fitted decay length",
+        steps: [500, 2000],
+        every: 500,
+        spec: |steps| {
+            let mut s = bfs(512, 20, 8, 1.0, 1.0, steps);
+            s.profile = crate::init::Profile::Flat { height: 20, noise: 0 };
+            s.kernel.effects = Effects { deposition: false, erosion: false, transport: true };
+            s.tracers = Some(TracerSpec { count: 200, max_distance: 1 << 20 });
+            s
+        },
+        measure: hmax,
+        estimate: tracer_length,
+    },
+    Observable {
+        name: "coarsening_z",
+        regime: "N=4096 R=32 S=8 beta=1, bed 45±2; wavelength N/count ~ t^z over t >= 1000",
+        steps: [3000, 6000],
+        every: 250,
+        spec: |steps| bfs(4096, 45, 8, 1.0, 1.0, steps),
+        measure: sigma_and_wavelength,
+        estimate: coarsening_exponent,
+    },
+];
+
+/// Replica counts of the precision table.
+pub const REPLICAS: [usize; 2] = [4, 16];
+
+/// One ensemble of the precision table.
+pub struct PrecisionRow {
+    pub observable: &'static str,
+    pub regime: &'static str,
+    pub replicas: usize,
+    pub steps: u64,
+    pub site_updates: f64,
+    /// Mean over replicas with its 95 % t interval.
+    pub estimate: Result<Estimate, String>,
+    pub seconds: f64,
+}
+
+/// Every observable × [`REPLICAS`] × its two run lengths, each ensemble
+/// timed on `threads` threads.
+pub fn precision(threads: usize, progress: &mut dyn FnMut(&PrecisionRow)) -> Vec<PrecisionRow> {
+    let mut rows = Vec::new();
+    for (k, o) in OBSERVABLES.iter().enumerate() {
+        for &steps in &o.steps {
+            for &replicas in &REPLICAS {
+                let spec = (o.spec)(steps);
+                let start = Instant::now();
+                let reps = ensemble::run(&spec, SEED + k as u64, replicas, o.every, threads, o.measure);
+                let seconds = start.elapsed().as_secs_f64();
+                let xs: Vec<f64> = reps.iter().filter_map(|r| (o.estimate)(r, &spec)).collect();
+                let estimate = if xs.len() < reps.len() {
+                    Err(format!("{} of {replicas} replicas undetermined", reps.len() - xs.len()))
+                } else {
+                    stats::mean_ci(&xs, LEVEL).map_err(|u| u.reason)
+                };
+                let row = PrecisionRow {
+                    observable: o.name,
+                    regime: o.regime,
+                    replicas,
+                    steps,
+                    site_updates: replicas as f64 * steps as f64 * spec.kernel.sites as f64,
+                    estimate,
+                    seconds,
+                };
+                progress(&row);
+                rows.push(row);
+            }
+        }
+    }
+    rows
+}
