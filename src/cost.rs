@@ -42,8 +42,7 @@ fn sigma_and_wavelength(s: &State) -> Vec<f64> {
 }
 
 fn hmax(s: &State) -> Vec<f64> {
-    let (lo, hi) = s.h.iter().fold((u64::MAX, 0), |(lo, hi), &h| (lo.min(h), hi.max(h)));
-    vec![hi.saturating_sub(lo) as f64]
+    vec![crate::observe::measure_one(s, crate::observe::Quantity::HMax).as_f64().unwrap_or(f64::NAN)]
 }
 
 /// Mean of column `col` over the observations in the last third.
