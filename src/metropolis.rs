@@ -40,20 +40,44 @@ pub struct AcceptTable {
 }
 
 impl AcceptTable {
-    /// Entries for `k < LEN` (128 KiB): enough for height differences of
-    /// about `LEN / 2R` grains.
+    /// The shortest table (128 KiB).
     pub const LEN: usize = 8192;
+    /// The longest (4 MiB).
+    pub const MAX_LEN: usize = 1 << 18;
 
     pub fn new(beta_over_r: f64) -> AcceptTable {
-        let table = (0..Self::LEN as i64).map(|k| Accept::of(k, beta_over_r)).collect();
+        Self::with_len(beta_over_r, Self::LEN)
+    }
+
+    /// Entries for `k < len`. BFS numerators are `k ≈ 2R·Δh + R`, so a
+    /// table of `256·R` entries covers height differences up to 128 grains
+    /// whatever the window: [`AcceptTable::for_window`].
+    pub fn with_len(beta_over_r: f64, len: usize) -> AcceptTable {
+        let table = (0..len as i64).map(|k| Accept::of(k, beta_over_r)).collect();
         AcceptTable { beta_over_r, table }
+    }
+
+    /// The table for window `R`: `256·R` entries, within `LEN ..= MAX_LEN`
+    /// (without it, wide windows fell back to `exp` for any height
+    /// difference above 4 grains at `R = 1024`).
+    pub fn for_window(beta_over_r: f64, window: u64) -> AcceptTable {
+        Self::with_len(beta_over_r, Self::len_for_window(window))
+    }
+
+    pub fn len_for_window(window: u64) -> usize {
+        window.saturating_mul(256).clamp(Self::LEN as u64, Self::MAX_LEN as u64) as usize
+    }
+
+    /// Bytes the table holds.
+    pub fn bytes(&self) -> usize {
+        self.table.len() * std::mem::size_of::<Accept>()
     }
 
     #[inline]
     pub fn get(&self, k: i64) -> Accept {
         if k <= 0 {
             Accept::CERTAIN
-        } else if (k as u64) < Self::LEN as u64 {
+        } else if (k as u64) < self.table.len() as u64 {
             self.table[k as usize]
         } else {
             Accept::of(k, self.beta_over_r)
@@ -71,6 +95,11 @@ mod tests {
             let t = AcceptTable::new(b);
             for k in (-5..20_000).chain([i64::MAX / 4, i64::MIN]) {
                 assert_eq!(t.get(k), Accept::of(k, b), "k {k} b {b}");
+            }
+            let wide = AcceptTable::for_window(b, 1024);
+            assert_eq!(wide.bytes(), 16 << 18);
+            for k in (-5..300_000).step_by(7).chain([i64::MAX / 4, i64::MIN]) {
+                assert_eq!(wide.get(k), Accept::of(k, b), "k {k} b {b}");
             }
         }
     }

@@ -450,6 +450,15 @@ pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
     };
     // The avalanche queue (u32 per site) and its flags.
     let kernel = kernel + scene.run.kernel.avalanche.map_or(0, |_| 5 * n);
+    // BFS's two acceptance tables.
+    let kernel = kernel
+        + match scene.run.kernel.model {
+            crate::model::ModelParams::Bfs(p) => {
+                let len = crate::metropolis::AcceptTable::len_for_window(p.window) as u64;
+                2 * len * std::mem::size_of::<crate::metropolis::Accept>() as u64
+            }
+            _ => 0,
+        };
     let steps = scene.run.steps;
     let rows = |every: u64| (steps / every).saturating_add(2);
     let spec = &scene.output;

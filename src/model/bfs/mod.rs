@@ -160,8 +160,8 @@ impl Rule {
             er_h: 2 * r,
             er_s: 2,
             er_c: half,
-            dep: AcceptTable::new(p.beta_deposition / p.window as f64),
-            ero: AcceptTable::new(p.beta_erosion / p.window as f64),
+            dep: AcceptTable::for_window(p.beta_deposition / p.window as f64, p.window),
+            ero: AcceptTable::for_window(p.beta_erosion / p.window as f64, p.window),
             dep_step: dep_h - dep_s * geo.self_count as i64,
             self_count: geo.self_count,
         }
