@@ -145,7 +145,7 @@ pub fn tile(s: &State, copies: usize) -> State {
 
 /// The measured region: `steps` steps. Not inlined, so an instruction
 /// counter can collect exactly this function (`ci/perf-check` passes
-/// `--toggle-collect=ripples::bench::measured_steps` to callgrind).
+/// `--toggle-collect='*ripples::bench::measured_steps*'` to callgrind).
 #[inline(never)]
 pub fn measured_steps(sim: &mut Simulation, steps: u64) {
     for _ in 0..steps {

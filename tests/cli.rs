@@ -752,7 +752,7 @@ fn compare_models_refuses_a_bed_too_massive_for_bfs_before_running() {
         "nishimori_ouchi,bfs",
     ]);
     assert_eq!(o.code, Some(2), "{}", o.describe());
-    assert!(o.stderr.contains("--models") && o.stderr.contains("BFS's limit"), "{}", o.describe());
+    assert!(o.stderr.contains("--models: bfs: the total mass could reach"), "{}", o.describe());
     assert!(o.stdout.is_empty(), "nothing ran: {}", o.describe());
 }
 
@@ -841,7 +841,9 @@ fn bench_refuses_an_unknown_case_and_a_wrong_fixture() {
 fn cost_prints_the_three_tables_and_writes_its_files() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cost");
-    let o = ripples(&["cost", "--out", out.to_str().unwrap(), "--order-replicas", "2"]);
+    // About 15 s alone on 2 cores; the limit only guards against a hang.
+    let args = ["cost", "--out", out.to_str().unwrap(), "--order-replicas", "2"];
+    let o = ripples_in(dir.path(), &args, Duration::from_secs(300));
     assert_eq!(o.code, Some(0), "{}", o.describe());
     for want in ["1. Statistical precision vs time", "2. Kernel fidelity vs speed", "3. Update order"] {
         assert!(o.stdout.contains(want), "missing {want:?}: {}", o.describe());
@@ -858,4 +860,8 @@ fn cost_prints_the_three_tables_and_writes_its_files() {
     assert_eq!(csv.lines().count(), 17, "{csv}");
     assert!(std::fs::read_to_string(out.join("orders.csv")).unwrap().lines().count() == 5);
     assert!(std::fs::metadata(out.join("precision.png")).unwrap().len() > 10_000);
+    // A second run does not overwrite them without --force.
+    let o = ripples(&["cost", "--out", out.to_str().unwrap()]);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("--force") && o.stderr.contains("precision.csv"), "{}", o.describe());
 }

@@ -290,7 +290,16 @@ fn bad_sweep_files_are_refused_with_file_line_and_field() {
             ":6:",
             vec!["observe.every", "`keep`"],
         ),
-        (base.replace("  update.order", "  steps: [100]\n  update.order"), ":6:", vec!["axes.steps", "also in `set`"]),
+        (
+            base.replace("  update.order", "  steps: [100]\n  update.order"),
+            ":6:",
+            vec!["axes.steps", "overlaps `set` key steps"],
+        ),
+        (
+            base.replace("  update.order", "  model: [{shift: 3}]\n  update.order"),
+            ":6:",
+            vec!["axes.model", "model.shift"],
+        ),
         (base.replace("from_step: 200", "from_step: 301"), ":8:", vec!["keep.from_step", "301", "0 to 300"]),
     ];
     for (text, at, names) in edits {

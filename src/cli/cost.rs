@@ -1,6 +1,7 @@
 //! `ripples cost`: what accuracy costs in time, as tables (and CSV and a
 //! plot with `--out`).
 
+use super::InputError;
 use clap::Args;
 use indicatif::ProgressBar;
 use ripples::cost::{self, PrecisionRow};
@@ -17,10 +18,16 @@ pub struct CostArgs {
     /// Worker threads (replicas run in parallel) [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
+    /// Replace the files of an earlier `ripples cost --out DIR`.
+    #[arg(long, requires = "out")]
+    force: bool,
     /// Replicas per order in the update-order table.
     #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u64).range(2..=1000))]
     order_replicas: u64,
 }
+
+/// What `--out` writes.
+const FILES: [&str; 3] = ["precision.csv", "orders.csv", "precision.png"];
 
 /// The scene of the update-order table, and its length.
 const ORDER_SCENE: &str = "sigma-evolution";
@@ -29,8 +36,17 @@ const ORDER_STEPS: &str = "steps=2000";
 pub fn cost(a: CostArgs) -> anyhow::Result<()> {
     let threads = super::run::threads(a.threads)?;
     if let Some(dir) = &a.out {
-        // Refuse before an hour of work, not after it.
-        std::fs::create_dir_all(dir)?;
+        // Refuse before the work, not after it.
+        let existing: Vec<&str> = FILES.into_iter().filter(|f| dir.join(f).exists()).collect();
+        if !existing.is_empty() && !a.force {
+            return Err(InputError(format!(
+                "--out {}: holds {} from an earlier run; use --force to replace them, or another --out",
+                dir.display(),
+                existing.join(", ")
+            ))
+            .into());
+        }
+        std::fs::create_dir_all(dir).map_err(|e| InputError(format!("--out {}: {e}", dir.display())))?;
     }
     let runs = cost::OBSERVABLES.len() * 2 * cost::REPLICAS.len();
     let bar = ProgressBar::new(runs as u64 + 1);

@@ -102,6 +102,9 @@ pub fn source(arg: &str) -> anyhow::Result<Source> {
         return Ok(b.source());
     }
     let names: Vec<&str> = ripples::bundled::ALL.iter().map(|b| b.name).collect();
+    if named.is_some() {
+        return Err(InputError(format!("{arg}: no bundled scene of that name; allowed: {}", names.join(", "))).into());
+    }
     Err(InputError(format!(
         "{arg}: no such scene file, and no bundled scene of that name (bundled: {})",
         names.join(", ")

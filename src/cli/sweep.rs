@@ -74,6 +74,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         SweepCommand::Run { dir, jobs, shard } => {
             let plan = sweep::open(&dir).map_err(wrap)?;
             let jobs = super::run::workers(jobs, "--jobs")?;
+            sweep::guard_memory(&plan, jobs).map_err(wrap)?;
             let shard = match shard {
                 None => Shard { k: 1, m: 1 },
                 Some(s) => parse_shard(&s)?,

@@ -67,7 +67,8 @@ pub fn compare(
         let reps = ensemble::run(&s, spec.kernel.seed, replicas, s.steps.max(1), threads, |st| measure(st, quantities));
         let secs = start.elapsed().as_secs_f64();
         let work = (replicas as f64) * (s.steps.max(1) as f64) * s.kernel.sites as f64;
-        cost.push(secs * 1e9 * threads.max(1) as f64 / work);
+        // Replica-parallel: at most `replicas` threads are busy.
+        cost.push(secs * 1e9 * threads.clamp(1, replicas.max(1)) as f64 / work);
         finals.push(reps.iter().map(|r| r.series.last().cloned().unwrap_or_default()).collect());
     }
     let column = |o: usize, q: usize| -> Vec<f64> { finals[o].iter().map(|v| v[q]).collect() };

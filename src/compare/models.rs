@@ -45,15 +45,9 @@ pub fn variant(base: &RunSpec, kind: &str) -> Result<RunSpec, String> {
         }
         // The loader's bound for the scene's own kind does not cover BFS.
         if let crate::model::ModelParams::Bfs(p) = s.kernel.model {
-            let sites = s.kernel.sites as u64;
-            let bound = sites as u128 * (s.profile.max_height() as u128 + s.flowing as u128);
-            let limit = crate::scene::mass_limit(sites, p.window);
-            if bound > limit {
-                return Err(format!(
-                    "the bed could hold {bound} grains, above BFS's limit {limit} for window {} on {sites} sites; \
-                     lower the heights to compare with bfs",
-                    p.window
-                ));
+            let excess = crate::scene::mass_excess(s.kernel.sites as u64, p.window, s.profile.max_height(), s.flowing);
+            if let Some(why) = excess {
+                return Err(format!("bfs: {why}"));
             }
         }
     }

@@ -368,7 +368,11 @@ pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 /// The resource guard: refuse (as bad input) a scene whose estimate exceeds
 /// `limit`, or half the available memory when no limit is given.
 pub fn guard_memory(scene: &Loaded, checkpoints: bool, limit: Option<u64>) -> Result<(), Error> {
-    let need = memory(scene, checkpoints);
+    guard(memory(scene, checkpoints), 1, limit)
+}
+
+/// The guard for `copies` runs of `need` at once (a sweep's `--jobs`).
+pub fn guard(need: Memory, copies: u64, limit: Option<u64>) -> Result<(), Error> {
     let (limit, what) = match limit {
         Some(l) => (l, "--memory-limit".to_string()),
         None => {
@@ -382,9 +386,10 @@ pub fn guard_memory(scene: &Loaded, checkpoints: bool, limit: Option<u64>) -> Re
             )
         }
     };
-    if need.total() > limit {
+    if need.total().saturating_mul(copies) > limit {
+        let runs = if copies > 1 { format!(" per run, {copies} runs at once") } else { String::new() };
         return Err(Error::TooLarge(format!(
-            "the scene needs about {need}, above the limit of {:.1} MiB ({what})",
+            "the scene needs about {need}{runs}, above the limit of {:.1} MiB ({what})",
             limit as f64 / (1u64 << 20) as f64
         )));
     }

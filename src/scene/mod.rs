@@ -7,7 +7,7 @@ pub mod locate;
 pub mod schema;
 mod validate;
 
-pub use validate::mass_limit;
+pub use validate::{mass_excess, mass_limit};
 
 pub use error::SceneError;
 

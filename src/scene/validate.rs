@@ -386,16 +386,18 @@ pub fn mass_limit(sites: u64, window: u64) -> u128 {
 }
 
 fn check_mass(cx: &Ctx, sites: u64, window: u64, max_h: u64, flowing: u64) -> Result<(), SceneError> {
+    mass_excess(sites, window, max_h, flowing).map_or(Ok(()), |m| Err(cx.err("initial", m)))
+}
+
+/// Why a bed of `sites` sites, heights up to `max_h` and `flowing` grains
+/// per site is too massive for window `window`; `None` when it is not.
+pub fn mass_excess(sites: u64, window: u64, max_h: u64, flowing: u64) -> Option<String> {
     let bound = sites as u128 * (max_h as u128 + flowing as u128);
     let limit = mass_limit(sites, window);
-    if bound > limit {
-        return Err(cx.err(
-            "initial",
-            format!(
-                "the total mass could reach {bound} grains (sites × (largest height + flowing)), above the limit {limit} \
-                 for window {window} on {sites} sites (window sums and 2R·h must stay below 2^63); lower the heights or the window"
-            ),
-        ));
-    }
-    Ok(())
+    (bound > limit).then(|| {
+        format!(
+            "the total mass could reach {bound} grains (sites × (largest height + flowing)), above the limit {limit} \
+             for window {window} on {sites} sites (window sums and 2R·h must stay below 2^63); lower the heights or the window"
+        )
+    })
 }

@@ -34,14 +34,14 @@ pub fn check(plan: &Plan, dir: &Path, t: &Task) -> Result<TaskResult, Problem> {
     }
     let bad = |m: String| Problem::Bad(m);
     let recorded = Source::read(&scene_file).and_then(|s| scene::load(&s, &[])).map_err(|e| bad(e.to_string()))?;
-    let expected = plan.load_task(t).map_err(|e| bad(format!("the task's scene no longer loads: {e}")))?;
-    if recorded.run != expected.run || recorded.output != expected.output {
-        return Err(bad("scene.yaml is not the task's scene (another seed, override or scene file)".into()));
-    }
     // Results of another version may differ in value: never mixed.
     let version = recorded.scene.ripples_version.as_deref().unwrap_or("unknown");
     if version != crate::VERSION {
         return Err(bad(format!("written by ripples {version}, this is {}", crate::VERSION)));
+    }
+    let expected = plan.load_task(t).map_err(|e| bad(format!("the task's scene no longer loads: {e}")))?;
+    if recorded.run != expected.run || recorded.output != expected.output {
+        return Err(bad("scene.yaml is not the task's scene (another seed, override or scene file)".into()));
     }
     let text = std::fs::read_to_string(out.join(DIGEST_FILE)).map_err(|e| bad(format!("{DIGEST_FILE}: {e}")))?;
     let mut lines = text.lines();

@@ -260,8 +260,17 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
             _ => return Err(err(&format!("axes.{k}"), format!("axes.{k}: must be a non-empty list of values"))),
         };
         reserved(src, "axes", k)?;
-        if fixed.iter().any(|f| f.0 == k) {
-            return Err(err(&format!("axes.{k}"), format!("axes.{k}: {k} is also in `set`; give it in one place")));
+        // One key inside another (`model` and `model.shift`) would let one
+        // override the other silently.
+        let overlaps = |a: &str| a == k || a.starts_with(&format!("{k}.")) || k.starts_with(&format!("{a}."));
+        if let Some(f) = fixed.iter().find(|f| overlaps(&f.0)) {
+            return Err(err(
+                &format!("axes.{k}"),
+                format!("axes.{k}: overlaps `set` key {}; give it in one place", f.0),
+            ));
+        }
+        if let Some(a) = axes.iter().find(|a| overlaps(&a.0)) {
+            return Err(err(&format!("axes.{k}"), format!("axes.{k}: overlaps axis {}; give it in one place", a.0)));
         }
         axes.push((k.to_owned(), values));
     }
@@ -478,6 +487,12 @@ pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> R
     }
     std::fs::create_dir_all(dir).map_err(|e| folder(dir, e.to_string()))?;
     let dir = std::fs::canonicalize(dir).map_err(|e| folder(dir, e.to_string()))?;
+    if dir.to_string_lossy().contains('%') {
+        return Err(folder(
+            &dir,
+            "resolves to a path with '%', which Slurm reads as a filename pattern; choose another --out",
+        ));
+    }
     let text = serde_yaml::to_string(plan).expect("plans serialize");
     let plan_path = dir.join(PLAN_FILE);
     match std::fs::read_to_string(&plan_path) {
@@ -524,8 +539,11 @@ pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> R
          last=$(( first + PER - 1 ))\n\
          if (( last > TOTAL )); then last=$TOTAL; fi\n\
          # A failing task does not stop the element's other tasks; the element fails if any did.\n\
+         [ -r {commands} ] || {{ echo \"cannot read {commands}\" >&2; exit 1; }}\n\
          rc=0\n\
-         while IFS= read -r cmd; do bash -c \"$cmd\" || rc=1; done < <(sed -n \"${{first}},${{last}}p\" {commands})\n\
+         ran=0\n\
+         while IFS= read -r cmd; do ran=$((ran + 1)); bash -c \"$cmd\" </dev/null || rc=1; done < <(sed -n \"${{first}},${{last}}p\" {commands})\n\
+         if (( ran != last - first + 1 )); then echo \"read $ran commands, expected $((last - first + 1))\" >&2; exit 1; fi\n\
          exit $rc\n",
         name = plan.name,
         dir = shell_quote(&dir.display().to_string()),
@@ -605,6 +623,27 @@ pub struct LocalRun {
     pub failed: Vec<(String, String)>,
 }
 
+/// Refuse (as bad input) a sweep whose largest task, `jobs` at a time,
+/// would not fit in half the available memory. Checked once per cell.
+pub fn guard_memory(plan: &Plan, jobs: usize) -> Result<(), Error> {
+    if plan.suite.is_some() {
+        return Ok(());
+    }
+    let mut largest: Option<report::Memory> = None;
+    // A cell's tasks are contiguous (`Plan::check`): take each cell's first.
+    let firsts = plan.tasks.iter().enumerate().filter(|(i, t)| *i == 0 || plan.tasks[i - 1].cell != t.cell);
+    for (_, t) in firsts {
+        let need = report::memory(&plan.load_task(t)?, false);
+        if largest.is_none_or(|l| need.total() > l.total()) {
+            largest = Some(need);
+        }
+    }
+    match largest {
+        Some(need) => Ok(report::guard(need, jobs as u64, None)?),
+        None => Ok(()),
+    }
+}
+
 /// Run the sweep's tasks on this machine, `jobs` at a time (one thread
 /// each), skipping tasks whose result already verifies.
 pub fn run_local(plan: &Plan, dir: &Path, jobs: usize, shard: Shard, progress: &(dyn Fn() + Sync)) -> LocalRun {
@@ -641,7 +680,6 @@ fn run_task(plan: &Plan, dir: &Path, t: &Task) -> Result<bool, String> {
         return Err("a suite task runs the ripples binary: use `ripples sweep run`".into());
     }
     let loaded = plan.load_task(t).map_err(|e| e.to_string())?;
-    report::guard_memory(&loaded, false, None).map_err(|e| e.to_string())?;
     let stop = std::sync::atomic::AtomicBool::new(false);
     let out = result_dir(dir, t);
     report::execute(

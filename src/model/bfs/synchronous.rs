@@ -83,10 +83,10 @@ fn erosion(par: bool, k: &Kernel, step: u64, h: &[u64], e: &mut [u64]) {
         for (j, e) in e.iter_mut().enumerate() {
             let draw = g.next_u64();
             *e = k.rule.erodes(h[first + j], w.sum, draw) as u64;
-            // About a dozen extra instructions per site (≈ 7 %), result
+            // An `exp` per site (about 50 instructions, ≈ 30 %), result
             // discarded: values are unchanged.
             #[cfg(feature = "planted-slowdown")]
-            std::hint::black_box(crate::rng::mix64(std::hint::black_box(w.sum)));
+            std::hint::black_box(libm::exp(-(std::hint::black_box(w.sum) as f64) * 1e-9));
             w.forward(h);
         }
     });
