@@ -114,12 +114,26 @@ impl<D: Deposit> Stepper for Synchronous<D> {
                     }
                 });
             }
+            if par && k.effects.transport && k.hop != 0 {
+                // Transport as a parallel copy into the scratch buffer and a
+                // swap: the rotation's values, without a serial pass over
+                // the lattice between the parallel ones.
+                let (hop, sites, n) = (k.hop, k.geo.sites, &s.n);
+                chunks(true, scratch, |c, out| {
+                    for (j, o) in out.iter_mut().enumerate() {
+                        let i = c * CHUNK + j;
+                        *o = n[if i >= hop { i - hop } else { i + sites - hop }];
+                    }
+                });
+                std::mem::swap(&mut s.n, scratch);
+            } else {
+                k.transport(&mut s.n);
+            }
         };
         match &self.pool {
             Some(p) => p.install(passes),
             None => passes(),
         }
-        k.transport(&mut s.n);
         s.step += 1;
     }
 
