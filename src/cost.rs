@@ -121,7 +121,6 @@ pub const REPLICAS: [usize; 2] = [4, 16];
 /// One ensemble of the precision table.
 pub struct PrecisionRow {
     pub observable: &'static str,
-    pub regime: &'static str,
     pub replicas: usize,
     pub steps: u64,
     pub site_updates: f64,
@@ -149,7 +148,6 @@ pub fn precision(threads: usize, progress: &mut dyn FnMut(&PrecisionRow)) -> Vec
                 };
                 let row = PrecisionRow {
                     observable: o.name,
-                    regime: o.regime,
                     replicas,
                     steps,
                     site_updates: replicas as f64 * steps as f64 * spec.kernel.sites as f64,

@@ -64,13 +64,14 @@ impl AcceptTable {
         Self::with_len(beta_over_r, Self::len_for_window(window))
     }
 
-    pub fn len_for_window(window: u64) -> usize {
+    fn len_for_window(window: u64) -> usize {
         window.saturating_mul(256).clamp(Self::LEN as u64, Self::MAX_LEN as u64) as usize
     }
 
-    /// Bytes the table holds.
-    pub fn bytes(&self) -> usize {
-        self.table.len() * std::mem::size_of::<Accept>()
+    /// Bytes of [`AcceptTable::for_window`]'s table (for memory estimates,
+    /// without building it).
+    pub fn bytes_for_window(window: u64) -> u64 {
+        (Self::len_for_window(window) * std::mem::size_of::<Accept>()) as u64
     }
 
     #[inline]
@@ -97,7 +98,9 @@ mod tests {
                 assert_eq!(t.get(k), Accept::of(k, b), "k {k} b {b}");
             }
             let wide = AcceptTable::for_window(b, 1024);
-            assert_eq!(wide.bytes(), 16 << 18);
+            assert_eq!(wide.table.len(), AcceptTable::MAX_LEN);
+            assert_eq!(AcceptTable::bytes_for_window(1024), 16 << 18);
+            assert_eq!(AcceptTable::for_window(b, 32).table.len(), AcceptTable::LEN);
             for k in (-5..300_000).step_by(7).chain([i64::MAX / 4, i64::MIN]) {
                 assert_eq!(wide.get(k), Accept::of(k, b), "k {k} b {b}");
             }

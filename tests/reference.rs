@@ -116,8 +116,8 @@ proptest! {
     #[test]
     fn fast_kernels_match_the_literal_rules(
         sites in prop_oneof![1usize..50, 1000usize..2600],
-        // Wide windows (rem > 64) take the synchronous kernel's slid
-        // chunk-start sums; some exceed the lattice.
+        // Wide windows: sums across several random-number chunks or the
+        // whole lattice, and the larger acceptance tables of large R.
         window in prop_oneof![1u64..8, 8u64..70, 65u64..3000],
         shift in -100i64..100,
         be in 0.0..3.0f64, bd in 0.0..3.0f64,

@@ -215,7 +215,32 @@ fn merge_refuses_results_that_are_not_their_tasks_and_names_missing_ones() {
     let text = std::fs::read_to_string(&f).unwrap();
     std::fs::write(&f, text.replacen(",", ",9", 2)).unwrap();
     let o = ripples(&["sweep", "merge", d]);
+    assert_eq!(o.status.code(), Some(1));
     assert!(err(&o).contains("t000006: observables.csv does not match the hash in digest.txt"), "{}", err(&o));
+}
+
+#[test]
+fn sweep_run_refuses_tasks_too_large_for_memory_before_running() {
+    let root = tempfile::tempdir().unwrap();
+    // 2^31 sites (the largest lattice): over 100 GiB per task, refused
+    // unless a machine has over 400 GiB available.
+    let text = SMALL.replace("steps: 300, lattice.sites: 256", "steps: 300, lattice.sites: 2147483648");
+    let dir = plan(root.path(), &sweep_file(root.path(), &text), "big", &[]);
+    let o = ripples(&["sweep", "run", dir.to_str().unwrap(), "--jobs", "2"]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    assert!(err(&o).contains("per run, 2 runs at once") && err(&o).contains("lower --jobs"), "{}", err(&o));
+    assert_eq!(std::fs::read_dir(dir.join("runs")).unwrap().count(), 0, "nothing ran");
+}
+
+#[test]
+fn a_sweep_folder_with_a_percent_sign_is_refused_before_it_exists() {
+    let root = tempfile::tempdir().unwrap();
+    let sweep = sweep_file(root.path(), SMALL);
+    let out = root.path().join("run%A");
+    let o = ripples(&["sweep", "plan", sweep.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    assert!(err(&o).contains("contains '%'"), "{}", err(&o));
+    assert!(!out.exists());
 }
 
 #[test]
@@ -248,7 +273,7 @@ fn a_damaged_plan_is_refused_before_anything_runs() {
         (text.replacen("id: t000002", "id: ../../escape", 1), "id \"../../escape\", expected t000002"),
         (text.replacen("id: t000002", "id: t000001", 1), "expected t000002"),
         (text.replacen("cell: 1\n", "cell: 3\n", 1), "cell 3 after cell 0"),
-        (text.replacen("name: small", "name: ../x", 1), "name:"),
+        (text.replacen("name: small", "name: ../x", 1), "name: \"../x\" is not allowed"),
     ];
     for (bad, why) in cases {
         assert_ne!(bad, text);

@@ -49,7 +49,8 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let loaded = scene::load(&src, &a.set)?;
     let out = a.out.unwrap_or_else(|| Path::new("out").join(&loaded.scene.name.0));
     let threads = threads(a.threads)?;
-    guard_memory(&loaded, a.checkpoint_every.is_some(), a.memory_limit)?;
+    // The resource guard: refuse before allocating anything.
+    report::guard_memory(&loaded, a.checkpoint_every.is_some(), a.memory_limit)?;
     execute(&loaded, &out, threads, a.force, a.checkpoint_every)
 }
 
@@ -88,11 +89,6 @@ pub fn workers(arg: Option<usize>, flag: &str) -> anyhow::Result<usize> {
         Some(t) => Ok(t),
         None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
     }
-}
-
-/// The resource guard: refuse before allocating anything.
-fn guard_memory(loaded: &scene::Loaded, checkpoints: bool, limit: Option<u64>) -> anyhow::Result<()> {
-    Ok(report::guard_memory(loaded, checkpoints, limit)?)
 }
 
 fn parse_bytes(s: &str) -> Result<u64, String> {

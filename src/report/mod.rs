@@ -263,9 +263,11 @@ impl Recording {
         write_file(&dir.join("final.csv"), final_csv(&self.sim.state).as_bytes())?;
         // The digest beside the state it hashes, so a copied or merged
         // result can be checked against its own data.
-        let hex = crate::lattice::digest_hex(self.sim.state.digest());
-        let obs = crate::lattice::digest_hex(xxhash_rust::xxh3::xxh3_64(observables.as_bytes()));
-        write_file(&dir.join(DIGEST_FILE), format!("{hex}\nobservables.csv {obs}\n").as_bytes())?;
+        let digests = Digests {
+            state: crate::lattice::digest_hex(self.sim.state.digest()),
+            observables: observables_hash(observables.as_bytes()),
+        };
+        write_file(&dir.join(DIGEST_FILE), digests.render().as_bytes())?;
         if let Some(t) = &self.sim.tracers {
             write_file(&dir.join("tracers.csv"), tracers_csv(t).as_bytes())?;
             let hop = crate::engine::tracer_hop(&self.kernel) as u64;
@@ -283,9 +285,35 @@ impl Recording {
     }
 }
 
-/// The run folder's digest file: the final state's digest in hex, then
-/// `observables.csv <xxh3 of that file>`.
+/// The run folder's digest file: see [`Digests`].
 pub const DIGEST_FILE: &str = "digest.txt";
+
+/// What `digest.txt` holds: the final state's digest in hex, then the line
+/// `observables.csv <xxh3 of that file, hex>`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Digests {
+    pub state: String,
+    pub observables: String,
+}
+
+impl Digests {
+    pub fn render(&self) -> String {
+        format!("{}\nobservables.csv {}\n", self.state, self.observables)
+    }
+
+    /// `None` unless `text` has both lines.
+    pub fn parse(text: &str) -> Option<Digests> {
+        let mut lines = text.lines();
+        let state = lines.next()?.trim().to_owned();
+        let observables = lines.next()?.strip_prefix("observables.csv ")?.trim().to_owned();
+        Some(Digests { state, observables })
+    }
+}
+
+/// The hash `digest.txt` records for `observables.csv`.
+pub fn observables_hash(bytes: &[u8]) -> String {
+    crate::lattice::digest_hex(xxhash_rust::xxh3::xxh3_64(bytes))
+}
 
 /// The final state from `final.csv` (`site,height,flowing`), at `step`.
 pub fn read_final(path: &Path, step: u64) -> Result<State, String> {
@@ -368,22 +396,17 @@ pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 /// The resource guard: refuse (as bad input) a scene whose estimate exceeds
 /// `limit`, or half the available memory when no limit is given.
 pub fn guard_memory(scene: &Loaded, checkpoints: bool, limit: Option<u64>) -> Result<(), Error> {
-    guard(memory(scene, checkpoints), 1, limit)
+    guard(memory(scene, checkpoints), 1, limit, "see --memory-limit")
 }
 
-/// The guard for `copies` runs of `need` at once (a sweep's `--jobs`).
-pub fn guard(need: Memory, copies: u64, limit: Option<u64>) -> Result<(), Error> {
+/// The guard for `copies` runs of `need` at once (a sweep's `--jobs`);
+/// `hint` says what the user can change.
+pub fn guard(need: Memory, copies: u64, limit: Option<u64>, hint: &str) -> Result<(), Error> {
     let (limit, what) = match limit {
         Some(l) => (l, "--memory-limit".to_string()),
         None => {
             let avail = available_memory().unwrap_or(4 << 30);
-            (
-                avail / 2,
-                format!(
-                    "half the available memory of {:.1} GiB; see --memory-limit",
-                    avail as f64 / (1u64 << 30) as f64
-                ),
-            )
+            (avail / 2, format!("half the available memory of {:.1} GiB; {hint}", avail as f64 / (1u64 << 30) as f64))
         }
     };
     if need.total().saturating_mul(copies) > limit {
@@ -437,16 +460,15 @@ impl std::fmt::Display for Memory {
 /// is allocated (the resource guard compares it with a limit). Saturating
 /// arithmetic: an absurd scene gets an absurd estimate, never a wrapped one.
 pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
+    use crate::model::ModelParams::Bfs;
     use crate::observe::Quantity;
     use crate::update::Order;
     let n = scene.run.kernel.sites as u64;
     let state = 16 * n;
     let kernel = match (scene.run.kernel.model, scene.run.kernel.order) {
-        (crate::model::ModelParams::Bfs(_), Order::Synchronous) => 8 * n,
-        (crate::model::ModelParams::Bfs(_), Order::Ascending | Order::Descending) => {
-            16 * n.min(crate::rng::CHUNK as u64)
-        }
-        (crate::model::ModelParams::Bfs(_), Order::Random) => 16 * n + 4 * n + 8 * (n + 1),
+        (Bfs(_), Order::Synchronous) => 8 * n,
+        (Bfs(_), Order::Ascending | Order::Descending) => 16 * n.min(crate::rng::CHUNK as u64),
+        (Bfs(_), Order::Random) => 16 * n + 4 * n + 8 * (n + 1),
         // Nishimori–Ouchi: the draws, plus sends and targets (synchronous)
         // or the permutation (random).
         (_, Order::Synchronous) => 24 * n,
@@ -458,10 +480,7 @@ pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
     // BFS's two acceptance tables.
     let kernel = kernel
         + match scene.run.kernel.model {
-            crate::model::ModelParams::Bfs(p) => {
-                let len = crate::metropolis::AcceptTable::len_for_window(p.window) as u64;
-                2 * len * std::mem::size_of::<crate::metropolis::Accept>() as u64
-            }
+            Bfs(p) => 2 * crate::metropolis::AcceptTable::bytes_for_window(p.window),
             _ => 0,
         };
     let steps = scene.run.steps;

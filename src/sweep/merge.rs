@@ -2,7 +2,7 @@
 //! only on the results, not on the runner or the order tasks finished.
 
 use super::{Plan, Task, result_dir};
-use crate::report::{DIGEST_FILE, read_final};
+use crate::report::{DIGEST_FILE, Digests, observables_hash, read_final};
 use crate::scene::{self, Source};
 use crate::stats;
 use std::fmt::Write as _;
@@ -44,8 +44,9 @@ pub fn check(plan: &Plan, dir: &Path, t: &Task) -> Result<TaskResult, Problem> {
         return Err(bad("scene.yaml is not the task's scene (another seed, override or scene file)".into()));
     }
     let text = std::fs::read_to_string(out.join(DIGEST_FILE)).map_err(|e| bad(format!("{DIGEST_FILE}: {e}")))?;
-    let mut lines = text.lines();
-    let digest = lines.next().unwrap_or("").trim().to_owned();
+    let recorded_digests = Digests::parse(&text)
+        .ok_or_else(|| bad(format!("{DIGEST_FILE}: not a state digest and an observables hash")))?;
+    let digest = recorded_digests.state;
     let state = read_final(&out.join("final.csv"), expected.run.steps).map_err(bad)?;
     if state.sites() != expected.run.kernel.sites {
         return Err(bad(format!("final.csv has {} sites, the scene {}", state.sites(), expected.run.kernel.sites)));
@@ -56,8 +57,7 @@ pub fn check(plan: &Plan, dir: &Path, t: &Task) -> Result<TaskResult, Problem> {
     }
     let obs_path = out.join("observables.csv");
     let obs = std::fs::read(&obs_path).map_err(|e| bad(format!("observables.csv: {e}")))?;
-    let obs_hash = crate::lattice::digest_hex(xxhash_rust::xxh3::xxh3_64(&obs));
-    if lines.next().and_then(|l| l.strip_prefix("observables.csv ")) != Some(obs_hash.as_str()) {
+    if observables_hash(&obs) != recorded_digests.observables {
         return Err(bad(format!("observables.csv does not match the hash in {DIGEST_FILE}")));
     }
     let values = kept(plan, &String::from_utf8_lossy(&obs), expected.run.steps).map_err(bad)?;

@@ -481,18 +481,15 @@ pub const PLAN_FILE: &str = "plan.yaml";
 /// `slurm.sh` (a job array). An existing folder is reused only for the
 /// same plan (so re-planning is harmless), unless `force`.
 pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> Result<PathBuf, Error> {
-    let abs = std::path::absolute(dir).map_err(|e| folder(dir, e.to_string()))?;
-    if abs.to_string_lossy().contains('%') {
-        return Err(folder(&abs, "contains '%', which Slurm reads as a filename pattern; choose another --out"));
-    }
+    // Before creating it (as given) and after (through links).
+    let no_percent = |p: &Path| match p.to_string_lossy().contains('%') {
+        true => Err(folder(p, "contains '%', which Slurm reads as a filename pattern; choose another --out")),
+        false => Ok(()),
+    };
+    no_percent(&std::path::absolute(dir).map_err(|e| folder(dir, e.to_string()))?)?;
     std::fs::create_dir_all(dir).map_err(|e| folder(dir, e.to_string()))?;
     let dir = std::fs::canonicalize(dir).map_err(|e| folder(dir, e.to_string()))?;
-    if dir.to_string_lossy().contains('%') {
-        return Err(folder(
-            &dir,
-            "resolves to a path with '%', which Slurm reads as a filename pattern; choose another --out",
-        ));
-    }
+    no_percent(&dir)?;
     let text = serde_yaml::to_string(plan).expect("plans serialize");
     let plan_path = dir.join(PLAN_FILE);
     match std::fs::read_to_string(&plan_path) {
@@ -585,7 +582,8 @@ impl Plan {
                 Some(format!("cell {} after cell {cell}", t.cell))
             } else if t.values.len() != self.axes.len() {
                 Some(format!("{} axis values for {} axes", t.values.len(), self.axes.len()))
-            } else if self.suite.is_some() != !t.args.is_empty() || self.suite.is_some() == !t.sets.is_empty() {
+            } else if self.suite.is_some() == t.args.is_empty() || self.suite.is_some() != t.sets.is_empty() {
+                // Suite tasks have arguments and no overrides; scene tasks the reverse.
                 Some("arguments that do not fit the plan's kind".into())
             } else {
                 None
@@ -629,19 +627,13 @@ pub fn guard_memory(plan: &Plan, jobs: usize) -> Result<(), Error> {
     if plan.suite.is_some() {
         return Ok(());
     }
-    let mut largest: Option<report::Memory> = None;
     // A cell's tasks are contiguous (`Plan::check`): take each cell's first.
-    let firsts = plan.tasks.iter().enumerate().filter(|(i, t)| *i == 0 || plan.tasks[i - 1].cell != t.cell);
-    for (_, t) in firsts {
-        let need = report::memory(&plan.load_task(t)?, false);
-        if largest.is_none_or(|l| need.total() > l.total()) {
-            largest = Some(need);
-        }
+    let mut largest: Option<report::Memory> = None;
+    for cell in plan.tasks.chunk_by(|a, b| a.cell == b.cell) {
+        let need = report::memory(&plan.load_task(&cell[0])?, false);
+        largest = largest.filter(|l| l.total() >= need.total()).or(Some(need));
     }
-    match largest {
-        Some(need) => Ok(report::guard(need, jobs as u64, None)?),
-        None => Ok(()),
-    }
+    largest.map_or(Ok(()), |need| Ok(report::guard(need, jobs as u64, None, "lower --jobs or the scene's size")?))
 }
 
 /// Run the sweep's tasks on this machine, `jobs` at a time (one thread
