@@ -22,6 +22,16 @@ const INVERSION_MEAN: f64 = 10.0;
 /// Number of successes in `n` trials of probability `a.p`, from one draw.
 #[inline]
 pub fn sample(n: u64, a: Accept, draw: u64) -> u64 {
+    if n == 0 || a.p == 0.0 || a.q == 0.0 {
+        return sample_with_ln(n, a, 0.0, draw);
+    }
+    sample_with_ln(n, a, a.rare_ln(), draw)
+}
+
+/// [`sample`] with `ln = a.rare_ln()` supplied (tabulated by the caller;
+/// not read when the outcome is certain or impossible).
+#[inline]
+pub fn sample_with_ln(n: u64, a: Accept, ln: f64, draw: u64) -> u64 {
     if n == 0 || a.p == 0.0 {
         return 0;
     }
@@ -30,14 +40,14 @@ pub fn sample(n: u64, a: Accept, draw: u64) -> u64 {
     }
     // Sample the rarer outcome; both p and q are accurate (see Accept).
     let (s, flip) = if a.p <= 0.5 { (a.p, false) } else { (a.q, true) };
-    let k = if (n as f64) * s < INVERSION_MEAN { inversion(n, s, unit(draw)) } else { btrs(n, s, draw) };
+    let k = if (n as f64) * s < INVERSION_MEAN { inversion(n, s, ln, unit(draw)) } else { btrs(n, s, draw) };
     if flip { n - k } else { k }
 }
 
-/// Sequential search of the CDF. `s <= 0.5` and `n·s < 10`.
-fn inversion(n: u64, s: f64, u: f64) -> u64 {
+/// Sequential search of the CDF. `s <= 0.5`, `n·s < 10`, `ln = ln(1 − s)`.
+fn inversion(n: u64, s: f64, ln: f64, u: f64) -> u64 {
     let nf = n as f64;
-    let mut f = libm::exp(nf * libm::log1p(-s)); // P(X = 0)
+    let mut f = libm::exp(nf * ln); // P(X = 0)
     let mut cdf = f;
     let ratio = s / (1.0 - s);
     let mean = nf * s;

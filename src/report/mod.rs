@@ -480,7 +480,10 @@ pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
     // BFS's two acceptance tables.
     let kernel = kernel
         + match scene.run.kernel.model {
-            Bfs(p) => 2 * crate::metropolis::AcceptTable::bytes_for_window(p.window),
+            Bfs(p) => {
+                crate::metropolis::AcceptTable::bytes_for_window(p.window)
+                    + crate::metropolis::ThresholdTable::bytes_for_window(p.window)
+            }
             _ => 0,
         };
     let steps = scene.run.steps;

@@ -9,8 +9,8 @@ mod sequential;
 mod synchronous;
 
 use crate::binomial;
-use crate::metropolis::{Accept, AcceptTable};
-use crate::rng::{substream, unit, unit_open0};
+use crate::metropolis::{Accept, AcceptTable, ThresholdTable};
+use crate::rng::{substream, unit_open0};
 use crate::update::{Effects, Order, Sampler};
 use rand::Rng;
 
@@ -78,16 +78,11 @@ impl Geometry {
     /// The window sum of the window starting at `w`, computed directly.
     /// `total` is `Σh` (only read when `R ≥ N`).
     pub fn sum_at(&self, h: &[u64], w: usize, total: u64) -> u64 {
-        let mut s = self.cycles * total;
-        let mut j = w;
-        for _ in 0..self.rem {
-            s += h[j];
-            j += 1;
-            if j == self.sites {
-                j = 0;
-            }
-        }
-        s
+        // At most two runs of consecutive sites: to the end of the lattice,
+        // then from its start.
+        let first = self.rem.min(self.sites - w);
+        let wrapped = self.rem - first;
+        self.cycles * total + h[w..w + first].iter().sum::<u64>() + h[..wrapped].iter().sum::<u64>()
     }
 }
 
@@ -118,6 +113,25 @@ impl Slider {
         self.hi = if self.hi + 1 == self.n { 0 } else { self.hi + 1 };
     }
 
+    /// The window sums of `out.len()` consecutive sites from the current
+    /// one, moving past them. The window's ends advance through at most
+    /// three runs that wrap neither end, each a plain zip.
+    #[inline]
+    pub fn fill(&mut self, h: &[u64], out: &mut [u64]) {
+        let mut done = 0;
+        while done < out.len() {
+            let m = (out.len() - done).min(self.n - self.lo).min(self.n - self.hi);
+            let run = h[self.lo..self.lo + m].iter().zip(&h[self.hi..self.hi + m]);
+            for (o, (a, b)) in out[done..done + m].iter_mut().zip(run) {
+                *o = self.sum;
+                self.sum = self.sum - a + b;
+            }
+            self.lo = if self.lo + m == self.n { 0 } else { self.lo + m };
+            self.hi = if self.hi + m == self.n { 0 } else { self.hi + m };
+            done += m;
+        }
+    }
+
     /// Move to the previous site (against the wind).
     #[inline]
     pub fn backward(&mut self, h: &[u64]) {
@@ -140,7 +154,7 @@ pub struct Rule {
     er_s: i64,
     er_c: i64,
     dep: AcceptTable,
-    ero: AcceptTable,
+    ero: ThresholdTable,
     /// Change of `k_dep` per grain the site itself deposits: `2R − 2·self_count`.
     dep_step: i64,
     /// Change of the window sum per grain the site gains or loses.
@@ -160,8 +174,10 @@ impl Rule {
             er_h: 2 * r,
             er_s: 2,
             er_c: half,
-            dep: AcceptTable::for_window(p.beta_deposition / p.window as f64, p.window),
-            ero: AcceptTable::for_window(p.beta_erosion / p.window as f64, p.window),
+            // Numerators have the parity of their constant (the `h` and `Σ`
+            // coefficients are even).
+            dep: AcceptTable::for_window(p.beta_deposition / p.window as f64, p.window, dep_c),
+            ero: ThresholdTable::for_window(p.beta_erosion / p.window as f64, p.window, half),
             dep_step: dep_h - dep_s * geo.self_count as i64,
             self_count: geo.self_count,
         }
@@ -185,7 +201,7 @@ impl Rule {
     /// Whether a site of height `h > 0` erodes one grain, from its draw.
     #[inline]
     pub fn erodes(&self, h: u64, sum: u64, draw: u64) -> bool {
-        h > 0 && unit(draw) < self.ero.get(self.k_er(h, sum)).p
+        h > 0 && self.ero.accepts(self.k_er(h, sum), draw)
     }
 }
 
@@ -201,7 +217,8 @@ pub struct PerGrainDeposit;
 impl Deposit for BinomialDeposit {
     #[inline]
     fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-        binomial::sample(n, rule.p_dep(h, sum), draw)
+        let (a, ln) = rule.dep.get_with_ln(rule.k_dep(h, sum));
+        binomial::sample_with_ln(n, a, ln, draw)
     }
 }
 
@@ -266,7 +283,7 @@ pub fn acceptances(p: &BfsParams, h: &[u64]) -> Vec<(Accept, Accept)> {
     let mut w = Slider::at(&geo, h, 0, total);
     (0..h.len())
         .map(|i| {
-            let a = (rule.p_dep(h[i], w.sum), rule.ero.get(rule.k_er(h[i], w.sum)));
+            let a = (rule.p_dep(h[i], w.sum), rule.ero.accept(rule.k_er(h[i], w.sum)));
             w.forward(h);
             a
         })
@@ -323,6 +340,7 @@ pub fn stepper(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::unit;
 
     fn direct_sum(h: &[u64], i: usize, window: u64, shift: i64) -> u64 {
         let n = h.len() as i128;
@@ -341,6 +359,14 @@ mod tests {
                     let geo = Geometry::new(n, window, shift);
                     let mut fwd = Slider::at(&geo, &h, 0, total);
                     let mut bwd = Slider::at(&geo, &h, n - 1, total);
+                    // `fill` over two turns of the lattice from any start.
+                    for start in 0..n {
+                        let mut sums = vec![0; 2 * n + 1];
+                        Slider::at(&geo, &h, start, total).fill(&h, &mut sums);
+                        for (j, s) in sums.iter().enumerate() {
+                            assert_eq!(*s, direct_sum(&h, (start + j) % n, window, shift), "fill n={n} R={window}");
+                        }
+                    }
                     for i in 0..n {
                         assert_eq!(fwd.sum, direct_sum(&h, i, window, shift), "fwd n={n} R={window} S={shift} i={i}");
                         assert_eq!(bwd.sum, direct_sum(&h, n - 1 - i, window, shift), "bwd");

@@ -58,38 +58,72 @@ fn total_if_needed(k: &Kernel, h: &[u64]) -> u64 {
     if k.geo.cycles > 0 { h.iter().sum() } else { 0 }
 }
 
+/// The window sums of the chunk at `first` (as long as `out`), from
+/// start-of-pass heights.
+fn window_sums(k: &Kernel, h: &[u64], total: u64, first: usize, out: &mut [u64]) {
+    Slider::at(&k.geo, h, first, total).fill(h, out);
+}
+
 fn deposition<D: Deposit>(par: bool, k: &Kernel, step: u64, h: &[u64], n: &mut [u64], d: &mut [u64]) {
     let total = total_if_needed(k, h);
     zip_chunks(par, n, d, |c, n, d| {
         let first = c * CHUNK;
         let mut g = stream(k.seed, step, c as u64, Lane::Deposition);
-        let mut w = Slider::at(&k.geo, h, first, total);
-        for (j, (n, d)) in n.iter_mut().zip(d.iter_mut()).enumerate() {
-            let draw = g.next_u64();
-            let dep = D::deposits(&k.rule, *n, h[first + j], w.sum, draw);
+        let mut sums = [0u64; CHUNK];
+        let sums = &mut sums[..n.len()];
+        window_sums(k, h, total, first, sums);
+        for (((n, d), &h_i), &sum) in n.iter_mut().zip(d.iter_mut()).zip(&h[first..]).zip(&*sums) {
+            let dep = D::deposits(&k.rule, *n, h_i, sum, g.next_u64());
             *n -= dep;
             *d = dep;
-            w.forward(h);
         }
     });
 }
 
-fn erosion(par: bool, k: &Kernel, step: u64, h: &[u64], e: &mut [u64]) {
+/// Writes `n_i + e_i` (the flowing grains after erosion) into `out`; `h`
+/// and `n` are left as they are until [`settle`].
+fn erosion(par: bool, k: &Kernel, step: u64, h: &[u64], n: &[u64], out: &mut [u64]) {
     let total = total_if_needed(k, h);
-    chunks(par, e, |c, e| {
+    chunks(par, out, |c, out| {
         let first = c * CHUNK;
         let mut g = stream(k.seed, step, c as u64, Lane::Erosion);
-        let mut w = Slider::at(&k.geo, h, first, total);
-        for (j, e) in e.iter_mut().enumerate() {
-            let draw = g.next_u64();
-            *e = k.rule.erodes(h[first + j], w.sum, draw) as u64;
+        let mut sums = [0u64; CHUNK];
+        let sums = &mut sums[..out.len()];
+        window_sums(k, h, total, first, sums);
+        for (((o, &n), &h_i), &sum) in out.iter_mut().zip(&n[first..]).zip(&h[first..]).zip(&*sums) {
+            *o = n + k.rule.erodes(h_i, sum, g.next_u64()) as u64;
             // An `exp` per site (about 50 instructions, ≈ 30 %), result
             // discarded: values are unchanged.
             #[cfg(feature = "planted-slowdown")]
-            std::hint::black_box(libm::exp(-(std::hint::black_box(w.sum) as f64) * 1e-9));
-            w.forward(h);
+            std::hint::black_box(libm::exp(-(std::hint::black_box(sum) as f64) * 1e-9));
         }
     });
+}
+
+/// Applies the erosion pass and transport in one pass over the lattice:
+/// `h_i −= e_i` with `e_i = after_i − n_i`, then `n_i = after_{i − hop}`.
+/// Each chunk writes only its own `h` and `n` and reads `after` anywhere, so
+/// chunks are independent.
+fn settle(par: bool, k: &Kernel, after: &[u64], h: &mut [u64], n: &mut [u64]) {
+    let hop = if k.effects.transport { k.hop } else { 0 };
+    zip_chunks(par, h, n, |c, h, n| {
+        let first = c * CHUNK;
+        for ((h, n), a) in h.iter_mut().zip(n.iter()).zip(&after[first..]) {
+            *h -= a - n;
+        }
+        upwind_copy(after, first, hop, n);
+    });
+}
+
+/// `out[j] = from[first + j − hop (mod N)]`: the chunk at `first` after
+/// transport by `hop < N` sites, as at most two contiguous copies.
+fn upwind_copy(from: &[u64], first: usize, hop: usize, out: &mut [u64]) {
+    let sites = from.len();
+    let start = if first >= hop { first - hop } else { first + sites - hop };
+    let head = out.len().min(sites - start);
+    out[..head].copy_from_slice(&from[start..start + head]);
+    let rest = out.len() - head;
+    out[head..].copy_from_slice(&from[..rest]);
 }
 
 impl<D: Deposit> Stepper for Synchronous<D> {
@@ -105,26 +139,14 @@ impl<D: Deposit> Stepper for Synchronous<D> {
                 chunks(par, &mut s.h, |c, h| h.iter_mut().zip(&d[c * CHUNK..]).for_each(|(h, d)| *h += d));
             }
             if k.effects.erosion {
-                erosion(par, k, t, &s.h, scratch);
-                let e = &*scratch;
-                zip_chunks(par, &mut s.h, &mut s.n, |c, h, n| {
-                    for ((h, n), e) in h.iter_mut().zip(n).zip(&e[c * CHUNK..]) {
-                        *h -= e;
-                        *n += e;
-                    }
-                });
-            }
-            if par && k.effects.transport && k.hop != 0 {
+                erosion(par, k, t, &s.h, &s.n, scratch);
+                settle(par, k, scratch, &mut s.h, &mut s.n);
+            } else if par && k.effects.transport && k.hop != 0 {
                 // Transport as a parallel copy into the scratch buffer and a
                 // swap: the rotation's values, without a serial pass over
                 // the lattice between the parallel ones.
-                let (hop, sites, n) = (k.hop, k.geo.sites, &s.n);
-                chunks(true, scratch, |c, out| {
-                    for (j, o) in out.iter_mut().enumerate() {
-                        let i = c * CHUNK + j;
-                        *o = n[if i >= hop { i - hop } else { i + sites - hop }];
-                    }
-                });
+                let n = &s.n;
+                chunks(true, scratch, |c, out| upwind_copy(n, c * CHUNK, k.hop, out));
                 std::mem::swap(&mut s.n, scratch);
             } else {
                 k.transport(&mut s.n);
