@@ -1,9 +1,11 @@
 //! One step of every benchmark case (`ripples::bench::CASES`: each update
-//! order and sampler, R = 2 … 1024, N = 2^20 on 1 and 2 threads, the
-//! comparison models) on the reference fixture, a developed ripple bed
+//! order and sampler, R = 2 … 1024, N = 2^16 and 2^20 on 1 and 2 threads,
+//! the comparison models, the full scene path, and a 64-replica ensemble on
+//! 1 and 2 threads) on the reference fixture, a developed ripple bed
 //! (N = 2^16, R = 32, S = 8, β_e = β_d = 1, shallow bed after 1500 steps).
-//! Throughput is in site-updates per second. `ripples bench` times the same
-//! cases without criterion; `ci/perf-check` counts their instructions.
+//! Throughput is in site-updates per second (all replicas of an ensemble).
+//! `ripples bench` times the same cases without criterion; `ci/perf-check`
+//! counts their instructions.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ripples::bench::{CASES, fixture, measured_steps};
@@ -12,9 +14,9 @@ fn step(c: &mut Criterion) {
     let fixture = fixture();
     let mut g = c.benchmark_group("step");
     for case in CASES {
-        g.throughput(Throughput::Elements(case.sites() as u64));
-        let mut sim = case.simulation(&fixture).expect("thread pool");
-        g.bench_function(case.name, |b| b.iter(|| measured_steps(&mut sim, 1)));
+        g.throughput(Throughput::Elements(case.site_updates_per_step() as u64));
+        let mut work = case.work(&fixture).expect("bench case");
+        g.bench_function(case.name, |b| b.iter(|| measured_steps(&mut work, 1)));
     }
     g.finish();
 }

@@ -7,11 +7,13 @@
 //! `β_e = β_d = 1`, a shallow bed (`20 ± 2` grains) after 1500 synchronous
 //! steps, when the instability has grown into ripples.
 
-use crate::engine::{RunSpec, Simulation, pool};
+use crate::engine::{Probe, RunSpec, Simulation, pool};
+use crate::ensemble::{combined_digest, one_thread, replica_seed};
 use crate::init::Profile;
 use crate::lattice::State;
 use crate::model::bfs::BfsParams;
 use crate::model::{Avalanche, KernelSpec, ModelParams, NoParams};
+use crate::report::probes::Observables;
 use crate::update::{Effects, Order, Sampler};
 
 /// Sites of the fixture.
@@ -34,7 +36,29 @@ pub enum Kind {
     NishimoriOuchi {
         avalanche: bool,
     },
+    /// [`SCENE`] loaded as `ripples run` loads it and advanced by the
+    /// engine's run loop with the observables probe `ripples run` attaches
+    /// (the scene observes nothing): the cost of the scene layer around
+    /// the bare `synchronous` kernel.
+    Scene,
+    /// `replicas` copies of the fixture with replica seeds, replica-parallel
+    /// as `ripples run --replicas` runs them (each replica on one thread).
+    Ensemble {
+        replicas: usize,
+    },
 }
+
+/// The scene of [`Kind::Scene`]: the fixture's model with only the three
+/// BFS processes and no observables, tracers or outputs.
+pub const SCENE: &str = "name: bare-kernel
+seed: 1
+steps: 1000000000
+lattice: { sites: 65536 }
+model: { window: 32, shift: 8, beta_erosion: 1.0, beta_deposition: 1.0 }
+effects: [deposition, erosion, transport]
+initial: { kind: flat, height: 20, noise: 2 }
+observe: { every: 1000000000, quantities: [] }
+";
 
 /// One benchmark case.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -66,6 +90,9 @@ pub const CASES: &[Case] = &[
     bfs("synchronous/N=2^20/2-threads", Synchronous, Binomial, 32, 2, 16),
     Case { name: "nishimori-ouchi", kind: Kind::NishimoriOuchi { avalanche: false }, threads: 1, tiles: 1 },
     Case { name: "sca", kind: Kind::NishimoriOuchi { avalanche: true }, threads: 1, tiles: 1 },
+    Case { name: "scene/effects-only", kind: Kind::Scene, threads: 1, tiles: 1 },
+    Case { name: "ensemble/64/1-thread", kind: Kind::Ensemble { replicas: 64 }, threads: 1, tiles: 1 },
+    Case { name: "ensemble/64/2-threads", kind: Kind::Ensemble { replicas: 64 }, threads: 2, tiles: 1 },
 ];
 
 pub fn find(name: &str) -> Option<Case> {
@@ -92,8 +119,17 @@ fn bfs_kernel(sites: usize, order: Order, sampler: Sampler, window: u64) -> Kern
 }
 
 impl Case {
+    /// Sites of one simulation.
     pub fn sites(&self) -> usize {
         SITES * self.tiles
+    }
+
+    /// Site-updates per step of the case (all replicas of an ensemble).
+    pub fn site_updates_per_step(&self) -> usize {
+        match self.kind {
+            Kind::Ensemble { replicas } => self.sites() * replicas,
+            _ => self.sites(),
+        }
     }
 
     pub fn kernel(&self) -> KernelSpec {
@@ -107,19 +143,87 @@ impl Case {
                 k.avalanche = avalanche.then_some(Avalanche { slope: 3, lee_only: false });
                 k
             }
+            Kind::Scene | Kind::Ensemble { .. } => bfs_kernel(self.sites(), Synchronous, Binomial, 32),
         }
     }
 
-    /// The case's simulation, started from `fixture` (tiled as the case
-    /// asks). Nishimori–Ouchi has no flowing grains: they are laid down.
-    pub fn simulation(&self, fixture: &State) -> Result<Simulation, rayon::ThreadPoolBuildError> {
+    /// The case's work, started from `fixture` (tiled as the case asks).
+    /// Nishimori–Ouchi has no flowing grains: they are laid down.
+    pub fn work(&self, fixture: &State) -> Result<Work, BuildError> {
         let mut s = tile(fixture, self.tiles);
         if matches!(self.kind, Kind::NishimoriOuchi { .. }) {
             for (h, n) in s.h.iter_mut().zip(s.n.iter_mut()) {
                 *h += std::mem::take(n);
             }
         }
-        Ok(Simulation::from_state(s, &self.kernel(), pool(self.threads)?))
+        Ok(match self.kind {
+            Kind::Scene => {
+                let src = crate::scene::Source { origin: "bench scene".into(), text: SCENE.into(), dir: None };
+                let loaded = crate::scene::load(&src, &[]).map_err(|e| BuildError::Scene(e.to_string()))?;
+                let sim = Simulation::from_state(s, &loaded.run.kernel, pool(self.threads)?)
+                    .with_final_step(loaded.run.steps);
+                let obs = Observables::new(loaded.output.observe_every, loaded.output.quantities.clone());
+                Work::Scene { sim, obs }
+            }
+            Kind::Ensemble { replicas } => Work::Ensemble {
+                sims: (0..replicas)
+                    .map(|r| {
+                        let k = KernelSpec { seed: replica_seed(FIXTURE_SEED, r), ..self.kernel() };
+                        Simulation::from_state(s.clone(), &k, one_thread())
+                    })
+                    .collect(),
+                pool: pool(self.threads)?,
+            },
+            _ => Work::Sim(Simulation::from_state(s, &self.kernel(), pool(self.threads)?)),
+        })
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum BuildError {
+    #[error(transparent)]
+    Pool(#[from] rayon::ThreadPoolBuildError),
+    #[error("the bench scene does not load: {0}")]
+    Scene(String),
+}
+
+/// What a case advances.
+pub enum Work {
+    Sim(Simulation),
+    Scene {
+        sim: Simulation,
+        obs: Observables,
+    },
+    /// Replicas advanced replica-parallel on `pool`, each stepping on its
+    /// own one-thread pool, as `ensemble::run` runs them.
+    Ensemble {
+        sims: Vec<Simulation>,
+        pool: std::sync::Arc<rayon::ThreadPool>,
+    },
+}
+
+impl Work {
+    fn advance(&mut self, steps: u64) {
+        match self {
+            Work::Sim(sim) => (0..steps).for_each(|_| sim.step()),
+            Work::Scene { sim, obs } => {
+                let until = sim.state.step + steps;
+                sim.run_to(until, &mut [obs as &mut dyn Probe], &mut |_| true);
+            }
+            Work::Ensemble { sims, pool } => {
+                use rayon::prelude::*;
+                pool.install(|| sims.par_iter_mut().for_each(|sim| (0..steps).for_each(|_| sim.step())));
+            }
+        }
+    }
+
+    /// The digest of what the work reached (for checking that two builds
+    /// did the same work).
+    pub fn digest(&self) -> u64 {
+        match self {
+            Work::Sim(sim) | Work::Scene { sim, .. } => sim.state.digest(),
+            Work::Ensemble { sims, .. } => combined_digest(&sims.iter().map(|s| s.state.digest()).collect::<Vec<_>>()),
+        }
     }
 }
 
@@ -147,8 +251,6 @@ pub fn tile(s: &State, copies: usize) -> State {
 /// counter can collect exactly this function (`ci/perf-check` passes
 /// `--toggle-collect='*ripples::bench::measured_steps*'` to callgrind).
 #[inline(never)]
-pub fn measured_steps(sim: &mut Simulation, steps: u64) {
-    for _ in 0..steps {
-        sim.step();
-    }
+pub fn measured_steps(work: &mut Work, steps: u64) {
+    work.advance(steps);
 }

@@ -27,30 +27,78 @@ pub struct Replica {
     pub tracers: Option<Tracers>,
 }
 
+/// `f(r)` for every replica `r < replicas`, replica-parallel on a pool of
+/// `threads`, results in replica order. Each replica should step on a
+/// one-thread pool ([`one_thread`]): replicas, not sites, are the parallel
+/// unit, so there is no synchronisation inside a step.
+pub fn map_replicas<T: Send>(replicas: usize, threads: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let outer = pool(threads).expect("thread pool");
+    outer.install(|| (0..replicas).into_par_iter().map(&f).collect())
+}
+
+/// The pool a replica steps on.
+pub fn one_thread() -> std::sync::Arc<rayon::ThreadPool> {
+    pool(1).expect("thread pool")
+}
+
+/// xxh3-64 of replica digests as little-endian u64, in replica order: one
+/// value that changes when any replica does.
+pub fn combined_digest(digests: &[u64]) -> u64 {
+    let mut x = xxhash_rust::xxh3::Xxh3::new();
+    for d in digests {
+        x.update(&d.to_le_bytes());
+    }
+    x.digest()
+}
+
+/// What one replica recorded, and what `finish` made of its simulation.
+pub struct Recorded<T> {
+    pub seed: u64,
+    pub steps: Vec<u64>,
+    pub series: Vec<Vec<f64>>,
+    pub end: T,
+}
+
 /// Run `replicas` copies of `spec` (seed replaced by `replica_seed`), each
 /// measured by `measure` every `every` steps, on a pool of `threads`.
 pub fn run<F>(spec: &RunSpec, base_seed: u64, replicas: usize, every: u64, threads: usize, measure: F) -> Vec<Replica>
 where
     F: Fn(&State) -> Vec<f64> + Sync,
 {
-    let outer = pool(threads).expect("thread pool");
-    outer.install(|| {
-        (0..replicas)
-            .into_par_iter()
-            .map(|r| {
-                let mut s = spec.clone();
-                s.kernel.seed = replica_seed(base_seed, r);
-                let mut sim = Simulation::new(&s, pool(1).expect("thread pool"));
-                let (mut steps, mut series) = (vec![0], vec![measure(&sim.state)]);
-                let mut t = 0;
-                while t < s.steps {
-                    t = (t + every).min(s.steps);
-                    sim.run_to(t, &mut [], &mut |_| true);
-                    steps.push(t);
-                    series.push(measure(&sim.state));
-                }
-                Replica { seed: s.kernel.seed, steps, series, last: sim.state, tracers: sim.tracers }
-            })
-            .collect()
+    run_with(spec, base_seed, replicas, every, threads, measure, |sim| (sim.state, sim.tracers))
+        .into_iter()
+        .map(|r| Replica { seed: r.seed, steps: r.steps, series: r.series, last: r.end.0, tracers: r.end.1 })
+        .collect()
+}
+
+/// [`run`], keeping only what `finish` returns of each finished simulation
+/// (so an ensemble need not hold every final state).
+pub fn run_with<F, G, T>(
+    spec: &RunSpec,
+    base_seed: u64,
+    replicas: usize,
+    every: u64,
+    threads: usize,
+    measure: F,
+    finish: G,
+) -> Vec<Recorded<T>>
+where
+    F: Fn(&State) -> Vec<f64> + Sync,
+    G: Fn(Simulation) -> T + Sync,
+    T: Send,
+{
+    map_replicas(replicas, threads, |r| {
+        let mut s = spec.clone();
+        s.kernel.seed = replica_seed(base_seed, r);
+        let mut sim = Simulation::new(&s, one_thread());
+        let (mut steps, mut series) = (vec![0], vec![measure(&sim.state)]);
+        let mut t = 0;
+        while t < s.steps {
+            t = (t + every).min(s.steps);
+            sim.run_to(t, &mut [], &mut |_| true);
+            steps.push(t);
+            series.push(measure(&sim.state));
+        }
+        Recorded { seed: s.kernel.seed, steps, series, end: finish(sim) }
     })
 }

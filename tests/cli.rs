@@ -713,6 +713,57 @@ fn thread_count_does_not_change_the_results() {
     }
 }
 
+/// `run --replicas`: the same files on 1 and 2 threads, and replica `r` is
+/// exactly the plain run of the scene with the seed `replicas.csv` lists.
+#[test]
+fn run_replicas_is_thread_independent_and_each_replica_is_the_plain_run_of_its_seed() {
+    let root = tempfile::tempdir().unwrap();
+    let mut args =
+        vec!["--set", "steps=120", "--set", "lattice.sites=1500", "--set", "observe.every=40", "--replicas", "3"];
+    let (a, b) = (root.path().join("t1"), root.path().join("t2"));
+    let mut one = args.clone();
+    one.extend(["--threads", "1"]);
+    let o1 = run_into(&a, "ripple-evolution", &one);
+    o1.assert_success();
+    args.extend(["--threads", "2"]);
+    let o2 = run_into(&b, "ripple-evolution", &args);
+    o2.assert_success();
+    let ensemble_line = |o: &Outcome| o.stdout.lines().find(|l| l.starts_with("ensemble digest: ")).map(str::to_owned);
+    assert!(
+        ensemble_line(&o1).is_some() && ensemble_line(&o1) == ensemble_line(&o2),
+        "{}\n{}",
+        o1.describe(),
+        o2.describe()
+    );
+    assert_eq!(folder(&a), folder(&b), "--threads 1 and 2 wrote different files");
+    let names: Vec<String> = folder(&a).into_iter().map(|(n, _)| n).collect();
+    assert_eq!(names, ["ensemble.csv", "replicas.csv", "scene.yaml"]);
+    let replicas = std::fs::read_to_string(a.join("replicas.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = replicas.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3, "{replicas}");
+    assert_ne!(rows[0][1], rows[1][1], "replicas share a seed");
+    let plain = root.path().join("plain");
+    let seed = format!("seed={}", rows[1][1]);
+    let o =
+        run_into(&plain, "ripple-evolution", &["--set", "steps=120", "--set", "lattice.sites=1500", "--set", &seed]);
+    assert_eq!(o.assert_success().digest(), rows[1][2], "replica 1 is not the plain run of its seed");
+    let ensemble = std::fs::read_to_string(a.join("ensemble.csv")).unwrap();
+    assert_eq!(ensemble.lines().count(), 1 + 4, "steps 0, 40, 80, 120: {ensemble}");
+    assert!(ensemble.lines().next().unwrap().contains(",h_max_mean,h_max_lo,h_max_hi"), "{ensemble}");
+}
+
+#[test]
+fn run_replicas_refuses_zero_and_checkpoints_without_output() {
+    for extra in [&["--replicas", "0"][..], &["--replicas", "2", "--checkpoint-every", "5"]] {
+        let root = tempfile::tempdir().unwrap();
+        let out = root.path().join("out");
+        let o = run_into(&out, "ripple-evolution", extra);
+        assert_eq!(o.code, Some(2), "{}", o.describe());
+        assert!(o.stderr.contains("--replicas") || o.stderr.contains("--checkpoint-every"), "{}", o.describe());
+        assert!(!out.exists(), "{extra:?} left an output folder");
+    }
+}
+
 // ---------------------------------------------------------------------------
 // compare and reproduce
 // ---------------------------------------------------------------------------
@@ -818,6 +869,26 @@ fn bench_count_steps_is_thread_independent_and_counts_its_steps() {
     assert_eq!(two[0], two[1], "1 and 2 threads differ");
     let one = digests("synchronous/N=2^20/1-thread", "1");
     assert_ne!(one[0], two[0], "one step and two steps give the same state");
+}
+
+/// The scene case runs the bare kernel's steps through the scene layer (so
+/// comparing their costs compares like with like), and the ensemble case
+/// is thread-independent.
+#[test]
+fn bench_scene_case_does_the_bare_kernels_work_and_the_ensemble_is_thread_independent() {
+    let o = ripples(&[
+        "bench",
+        "--cases",
+        "synchronous,scene/effects-only,ensemble/64/1-thread,ensemble/64/2-threads",
+        "--count-steps",
+        "1",
+    ]);
+    assert_eq!(o.code, Some(0), "{}", o.describe());
+    let d: Vec<&str> = o.stdout.lines().map(|l| l.rsplit('\t').next().unwrap()).collect();
+    assert_eq!(d.len(), 4, "{}", o.describe());
+    assert_eq!(d[0], d[1], "the scene case reached another state than the bare kernel");
+    assert_eq!(d[2], d[3], "the ensemble differs between 1 and 2 threads");
+    assert!(o.stdout.lines().nth(2).unwrap().contains(&format!("\t{}\t", 64 * 65536)), "{}", o.describe());
 }
 
 #[test]

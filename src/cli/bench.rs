@@ -89,14 +89,14 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     };
     if let Some(k) = a.count_steps {
         for c in &cases {
-            let mut sim = c.simulation(&fixture)?;
-            bench::measured_steps(&mut sim, k);
-            println!("{}\t{}\t{}", c.name, c.sites(), ripples::lattice::digest_hex(sim.state.digest()));
+            let mut work = c.work(&fixture)?;
+            bench::measured_steps(&mut work, k);
+            println!("{}\t{}\t{}", c.name, c.site_updates_per_step(), ripples::lattice::digest_hex(work.digest()));
         }
         return Ok(());
     }
     let mut timings = Vec::new();
-    println!("{:<30} {:>8} {:>7} {:>14} {:>10}", "case", "sites", "threads", "ns/site-update", "ms/step");
+    println!("{:<30} {:>8} {:>7} {:>14} {:>10}", "case", "updates", "threads", "ns/site-update", "ms/step");
     for c in &cases {
         let t = time(c, &fixture, a.samples)?;
         println!(
@@ -143,26 +143,26 @@ fn select(names: &[String]) -> anyhow::Result<Vec<Case>> {
 /// Median and minimum over `samples` runs of enough steps to take about
 /// 0.1 s each, after a warm-up of the same length.
 fn time(c: &Case, fixture: &ripples::lattice::State, samples: u64) -> anyhow::Result<Timing> {
-    let mut sim = c.simulation(fixture)?;
+    let mut work = c.work(fixture)?;
     let start = Instant::now();
     let mut steps = 0u64;
     while start.elapsed() < Duration::from_millis(100) {
-        bench::measured_steps(&mut sim, 1);
+        bench::measured_steps(&mut work, 1);
         steps += 1;
     }
     let mut per: Vec<f64> = (0..samples)
         .map(|_| {
             let t = Instant::now();
-            bench::measured_steps(&mut sim, steps);
+            bench::measured_steps(&mut work, steps);
             t.elapsed().as_secs_f64() / steps as f64
         })
         .collect();
     per.sort_by(f64::total_cmp);
     let median = per[per.len() / 2];
-    let n = c.sites() as f64;
+    let n = c.site_updates_per_step() as f64;
     Ok(Timing {
         case: c.name,
-        sites: c.sites(),
+        sites: c.site_updates_per_step(),
         threads: c.threads,
         steps_per_sample: steps,
         samples,
@@ -190,6 +190,12 @@ fn print_ratios(t: &[Timing]) {
     }
     if let (Some(one), Some(two)) = (get("synchronous/N=2^20/1-thread"), get("synchronous/N=2^20/2-threads")) {
         println!("N = 2^20, 2 threads / 1 thread throughput: {:.2}× (target ≥ 1.8×)", one / two);
+    }
+    if let (Some(one), Some(two)) = (get("ensemble/64/1-thread"), get("ensemble/64/2-threads")) {
+        println!("64 replicas, 2 threads / 1 thread throughput: {:.2}× (target ≥ 1.9×)", one / two);
+    }
+    if let Some(x) = get("scene/effects-only") {
+        println!("scene with only the three processes / bare kernel: {:.3}× (target ≤ 1.03×)", x / sync);
     }
 }
 

@@ -29,6 +29,14 @@ pub struct RunArgs {
     /// Write a checkpoint into OUT.partial every K steps (see `ripples resume`).
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
     checkpoint_every: Option<u64>,
+    /// Run the scene as an ensemble of K replicas (replica-parallel, seeds
+    /// derived from the scene's seed): writes replicas.csv (final digest and
+    /// quantities per replica) and ensemble.csv (means with 95 % intervals).
+    /// Tracers, profiles and the space–time image are single-run outputs
+    /// and are not computed.
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..=1_000_000),
+          conflicts_with = "checkpoint_every")]
+    replicas: Option<u64>,
     /// Refuse scenes whose estimated memory exceeds this (e.g. 512M, 8G)
     /// [default: half the available memory].
     #[arg(long, value_name = "BYTES", value_parser = parse_bytes)]
@@ -49,9 +57,29 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let loaded = scene::load(&src, &a.set)?;
     let out = a.out.unwrap_or_else(|| Path::new("out").join(&loaded.scene.name.0));
     let threads = threads(a.threads)?;
+    if let Some(k) = a.replicas {
+        // One replica per thread in memory at a time.
+        let at_once = (k as usize).min(threads) as u64;
+        report::guard(report::memory(&loaded, false), at_once, a.memory_limit, "lower --threads")?;
+        return ensemble(&loaded, &out, k as usize, threads, a.force);
+    }
     // The resource guard: refuse before allocating anything.
     report::guard_memory(&loaded, a.checkpoint_every.is_some(), a.memory_limit)?;
     execute(&loaded, &out, threads, a.force, a.checkpoint_every)
+}
+
+fn ensemble(loaded: &scene::Loaded, out: &Path, replicas: usize, threads: usize, force: bool) -> anyhow::Result<()> {
+    report::OutDir::check_target(out, force)?;
+    let bar = progress_bar(replicas as u64, &loaded.scene.name.0, "replicas");
+    let s = report::execute_ensemble(loaded, out, replicas, threads, force, &|| bar.inc(1))?;
+    bar.finish_and_clear();
+    println!("wrote {} (ensemble.csv, replicas.csv, scene.yaml)", s.out.display());
+    println!(
+        "{} replicas of {} steps on {} sites, {threads} thread(s)",
+        s.replicas, loaded.run.steps, loaded.run.kernel.sites
+    );
+    println!("ensemble digest: {}", digest_hex(s.digest()));
+    Ok(())
 }
 
 /// `ripples` with no arguments: the default bundled scene into
@@ -67,7 +95,7 @@ pub fn default_scene() -> anyhow::Result<()> {
 pub fn resume(a: ResumeArgs) -> anyhow::Result<()> {
     let threads = threads(a.threads)?;
     let stop = interrupt_flag()?;
-    let bar = progress_bar(0, "resume");
+    let bar = progress_bar(0, "resume", "steps");
     let outcome = report::resume(&a.out, threads, &mut |t| bar.set_position(t), &stop)?;
     bar.finish_and_clear();
     report_outcome(outcome)
@@ -114,9 +142,9 @@ fn interrupt_flag() -> anyhow::Result<Arc<AtomicBool>> {
     Ok(stop)
 }
 
-fn progress_bar(steps: u64, name: &str) -> ProgressBar {
-    let bar = ProgressBar::new(steps).with_style(
-        ProgressStyle::with_template("{spinner} {msg} [{bar:40}] {pos}/{len} steps ({eta})")
+fn progress_bar(len: u64, name: &str, unit: &str) -> ProgressBar {
+    let bar = ProgressBar::new(len).with_style(
+        ProgressStyle::with_template(&format!("{{spinner}} {{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit} ({{eta}})"))
             .expect("valid template")
             .progress_chars("=> "),
     );
@@ -127,7 +155,7 @@ fn progress_bar(steps: u64, name: &str) -> ProgressBar {
 fn execute(loaded: &scene::Loaded, out: &Path, threads: usize, force: bool, every: Option<u64>) -> anyhow::Result<()> {
     report::OutDir::check_target(out, force)?;
     let stop = interrupt_flag()?;
-    let bar = progress_bar(loaded.run.steps, &loaded.scene.name.0);
+    let bar = progress_bar(loaded.run.steps, &loaded.scene.name.0, "steps");
     let outcome = report::execute(
         loaded,
         RunOptions {

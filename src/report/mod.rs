@@ -2,12 +2,14 @@
 //! and the space–time image. The step loop sees only [`Probe`]s.
 
 pub mod checkpoint;
+mod ensemble;
 mod outdir;
 pub mod plot;
-mod probes;
+pub(crate) mod probes;
 pub mod reproduce;
 pub mod spacetime;
 
+pub use ensemble::{EnsembleSummary, execute_ensemble};
 pub use outdir::{OutDir, partial_path};
 
 use crate::engine::{self, Probe, Simulation};
@@ -468,7 +470,11 @@ pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
     let kernel = match (scene.run.kernel.model, scene.run.kernel.order) {
         (Bfs(_), Order::Synchronous) => 8 * n,
         (Bfs(_), Order::Ascending | Order::Descending) => 16 * n.min(crate::rng::CHUNK as u64),
-        (Bfs(_), Order::Random) => 16 * n + 4 * n + 8 * (n + 1),
+        // Draws, the permutation and, for wide windows, the Fenwick tree.
+        (Bfs(p), Order::Random) => {
+            let tree = p.window % n > crate::model::bfs::DIRECT_SUM_MAX as u64;
+            16 * n + 4 * n + if tree { 8 * (n + 1) } else { 0 }
+        }
         // Nishimori–Ouchi: the draws, plus sends and targets (synchronous)
         // or the permutation (random).
         (_, Order::Synchronous) => 24 * n,

@@ -14,7 +14,7 @@ use crate::rng::{substream, unit_open0};
 use crate::update::{Effects, Order, Sampler};
 use rand::Rng;
 
-pub use sequential::Sequential;
+pub use sequential::{DIRECT_SUM_MAX, Sequential};
 pub use synchronous::Synchronous;
 
 /// BFS parameters in core form (validated by the scene layer).

@@ -19,7 +19,7 @@ use std::marker::PhantomData;
 /// sums directly; wider ones use a Fenwick tree (O(log N) per visit).
 /// On the bench fixture (`R = 32`) the direct sums took the random order
 /// from 351 to 302 instructions per site-update (callgrind).
-const DIRECT_SUM_MAX: usize = 64;
+pub const DIRECT_SUM_MAX: usize = 64;
 
 pub struct Sequential<D, const DEP: bool, const ERO: bool> {
     k: Kernel,
