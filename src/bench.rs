@@ -84,6 +84,7 @@ pub const CASES: &[Case] = &[
     bfs("descending", Descending, Binomial, 32, 1, 1),
     bfs("random", Random, Binomial, 32, 1, 1),
     bfs("synchronous/per-grain", Synchronous, PerGrain, 32, 1, 1),
+    bfs("synchronous/grain16", Synchronous, Grain16, 32, 1, 1),
     bfs("synchronous/R=2", Synchronous, Binomial, 2, 1, 1),
     bfs("synchronous/R=1024", Synchronous, Binomial, 1024, 1, 1),
     bfs("synchronous/N=2^20/1-thread", Synchronous, Binomial, 32, 1, 16),

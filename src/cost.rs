@@ -161,3 +161,84 @@ pub fn precision(threads: usize, progress: &mut dyn FnMut(&PrecisionRow)) -> Vec
     }
     rows
 }
+
+/// An opt-in approximation of the kernel, as a scene selects it.
+pub struct Approximation {
+    /// The scene value (`update.precision`).
+    pub name: &'static str,
+    pub sampler: crate::update::Sampler,
+    pub what: &'static str,
+    /// Its kernel among the benchmark cases (`crate::bench::CASES`).
+    pub bench_case: &'static str,
+}
+
+pub const APPROXIMATIONS: &[Approximation] = &[Approximation {
+    name: "grain16",
+    sampler: crate::update::Sampler::Grain16,
+    what: "sites with <= 4 flowing grains deposit grain by grain against 16-bit uniforms (P_dep rounded up to 2^-16)",
+    bench_case: "synchronous/grain16",
+}];
+
+/// Replicas per variant of the fidelity table.
+pub const FIDELITY_REPLICAS: usize = 16;
+
+/// One approximation on one observable, against the exact kernel on the
+/// same replica seeds (the long run of [`OBSERVABLES`]).
+pub struct FidelityRow {
+    pub approximation: &'static str,
+    pub observable: &'static str,
+    pub exact: Result<Estimate, String>,
+    /// Approximate minus exact, paired by replica seed.
+    pub bias: Result<Estimate, String>,
+    /// Wall time of the exact ensemble over the approximate one (the faster
+    /// of two runs of each).
+    pub speedup: f64,
+}
+
+/// A timed ensemble's per-replica estimates (all of them, or why not).
+fn estimates(o: &Observable, spec: &RunSpec, seed: u64, threads: usize) -> (Result<Vec<f64>, String>, f64) {
+    let start = Instant::now();
+    let reps = ensemble::run(spec, seed, FIDELITY_REPLICAS, o.every, threads, o.measure);
+    let seconds = start.elapsed().as_secs_f64();
+    let xs: Vec<f64> = reps.iter().filter_map(|r| (o.estimate)(r, spec)).collect();
+    if xs.len() < reps.len() {
+        return (Err(format!("{} of {} replicas undetermined", reps.len() - xs.len(), reps.len())), seconds);
+    }
+    (Ok(xs), seconds)
+}
+
+/// Every approximation × observable: the exact estimate, the paired bias
+/// with its 95 % interval, and the wall-time speed-up, measured in one run.
+pub fn fidelity(threads: usize, progress: &mut dyn FnMut(&FidelityRow)) -> Vec<FidelityRow> {
+    let mut rows = Vec::new();
+    for a in APPROXIMATIONS {
+        for (k, o) in OBSERVABLES.iter().enumerate() {
+            let exact_spec = (o.spec)(o.steps[1]);
+            let mut approx_spec = exact_spec.clone();
+            approx_spec.kernel.sampler = a.sampler;
+            let seed = SEED + 100 + k as u64;
+            // Each variant twice, alternating, keeping the faster time: one
+            // ensemble's wall time on a shared machine is too noisy alone.
+            let (exact, t1) = estimates(o, &exact_spec, seed, threads);
+            let (approx, t2) = estimates(o, &approx_spec, seed, threads);
+            let (_, t3) = estimates(o, &exact_spec, seed, threads);
+            let (_, t4) = estimates(o, &approx_spec, seed, threads);
+            let (t_exact, t_approx) = (t1.min(t3), t2.min(t4));
+            let bias = match (&exact, &approx) {
+                (Ok(e), Ok(x)) if e == x => Err("identical in every replica".into()),
+                (Ok(e), Ok(x)) => stats::paired_difference(x, e, LEVEL).map(|d| d.difference).map_err(|u| u.reason),
+                (Err(why), _) | (_, Err(why)) => Err(why.clone()),
+            };
+            let row = FidelityRow {
+                approximation: a.name,
+                observable: o.name,
+                exact: exact.and_then(|e| stats::mean_ci(&e, LEVEL).map_err(|u| u.reason)),
+                bias,
+                speedup: t_exact / t_approx,
+            };
+            progress(&row);
+            rows.push(row);
+        }
+    }
+    rows
+}

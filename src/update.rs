@@ -38,6 +38,11 @@ pub enum Sampler {
     /// site's own height, and its window sum if it lies in its own window,
     /// include the grains deposited so far).
     PerGrain,
+    /// An approximation of `Binomial` (scene `update.precision: grain16`):
+    /// a site with `1 ≤ n ≤ 4` flowing grains tries each grain against a
+    /// 16-bit slice of its one draw, so `P_dep` is rounded up to a multiple
+    /// of 2^-16 and no `exp` is evaluated; larger `n` are sampled exactly.
+    Grain16,
 }
 
 /// The processes a scene switches on. A process that is off is not a branch

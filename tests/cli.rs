@@ -334,6 +334,10 @@ bad_input! {
         corpus("sites_zero.yaml", At::LineCol(6, 10), &["lattice.sites", "1..=2147483648"]);
     negative_beta_erosion_names_the_field_and_allowed_values:
         corpus("beta_erosion_negative.yaml", At::LineCol(10, 17), &["model.beta_erosion", "-1", "finite numbers ≥ 0"]);
+    precision_without_the_binomial_sampler_is_refused:
+        corpus("precision_with_per_grain.yaml", At::LineCol(8, 34), &["update.precision", "binomial only"]);
+    unknown_precision_names_the_allowed_values:
+        corpus("precision_unknown.yaml", At::LineCol(8, 22), &["update.precision", "fast", "`exact` or `grain16`"]);
     infinite_beta_deposition_is_refused:
         corpus("beta_deposition_inf.yaml", At::LineCol(11, 20), &["model.beta_deposition", "inf", "finite numbers ≥ 0"]);
     nan_beta_is_refused:
@@ -919,6 +923,23 @@ fn cost_prints_the_three_tables_and_writes_its_files() {
     for want in ["1. Statistical precision vs time", "2. Kernel fidelity vs speed", "3. Update order"] {
         assert!(o.stdout.contains(want), "missing {want:?}: {}", o.describe());
     }
+    // Table 2: the kernel timing, and the bias of every approximation on
+    // every observable (an interval, or why there is none).
+    assert!(
+        o.stdout.lines().any(|l| l.trim_start().starts_with("grain16") && l.contains("speed-up")),
+        "{}",
+        o.describe()
+    );
+    for name in ["sigma_as", "h_sat", "lambda", "coarsening_z"] {
+        let row = o
+            .stdout
+            .lines()
+            .find(|l| l.starts_with(&format!("grain16    {name} ")))
+            .unwrap_or_else(|| panic!("{name}: {}", o.describe()));
+        assert!(row.contains('[') && row.ends_with('×'), "{row}");
+    }
+    let fid = std::fs::read_to_string(out.join("fidelity.csv")).unwrap();
+    assert_eq!(fid.lines().count(), 5, "{fid}");
     // Every observable at 2 lengths × 2 replica counts, each with a wall time.
     for name in ["sigma_as", "h_sat", "lambda", "coarsening_z"] {
         let rows = o.stdout.lines().filter(|l| l.starts_with(&format!("{name} "))).count();
@@ -934,5 +955,5 @@ fn cost_prints_the_three_tables_and_writes_its_files() {
     // A second run does not overwrite them without --force.
     let o = ripples(&["cost", "--out", out.to_str().unwrap()]);
     assert_eq!(o.code, Some(2), "{}", o.describe());
-    assert!(o.stderr.contains("--force") && o.stderr.contains("precision.csv"), "{}", o.describe());
+    assert!(o.stderr.contains("--force") && o.stderr.contains("precision.csv, fidelity.csv"), "{}", o.describe());
 }

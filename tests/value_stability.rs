@@ -42,6 +42,15 @@ model: { window: 16, shift: 5, beta_erosion: 0.8, beta_deposition: 1.3 }
 initial: { kind: uniform, lo: 3, hi: 9, flowing: 2 }
 ";
 
+/// The opt-in approximation `update.precision: grain16` is an algorithm of
+/// its own: pinned like the exact kernel.
+#[test]
+fn the_grain16_approximation_is_stable() {
+    let text = SCENE.replace("initial:", "update: { precision: grain16 }\ninitial:");
+    let s = common::run(&common::from_text(&text).run, 2);
+    assert_eq!(ripples::lattice::digest_hex(s.digest()), "737f70bd963ec0cb");
+}
+
 /// One short run per order (1500 sites: two random-number chunks).
 #[test]
 fn short_runs_are_stable_for_every_order() {

@@ -46,14 +46,14 @@ struct Report {
 }
 
 #[derive(Serialize)]
-struct Timing {
+pub struct Timing {
     case: &'static str,
     sites: usize,
     threads: usize,
     steps_per_sample: u64,
     samples: u64,
     /// Median over samples.
-    ns_per_site_update: f64,
+    pub ns_per_site_update: f64,
     ns_per_site_update_min: f64,
     ms_per_step: f64,
 }
@@ -142,7 +142,7 @@ fn select(names: &[String]) -> anyhow::Result<Vec<Case>> {
 
 /// Median and minimum over `samples` runs of enough steps to take about
 /// 0.1 s each, after a warm-up of the same length.
-fn time(c: &Case, fixture: &ripples::lattice::State, samples: u64) -> anyhow::Result<Timing> {
+pub fn time(c: &Case, fixture: &ripples::lattice::State, samples: u64) -> anyhow::Result<Timing> {
     let mut work = c.work(fixture)?;
     let start = Instant::now();
     let mut steps = 0u64;

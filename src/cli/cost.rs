@@ -27,7 +27,7 @@ pub struct CostArgs {
 }
 
 /// What `--out` writes.
-const FILES: [&str; 3] = ["precision.csv", "orders.csv", "precision.png"];
+const FILES: [&str; 4] = ["precision.csv", "fidelity.csv", "orders.csv", "precision.png"];
 
 /// The scene of the update-order table, and its length.
 const ORDER_SCENE: &str = "sigma-evolution";
@@ -48,9 +48,12 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
         }
         std::fs::create_dir_all(dir).map_err(|e| InputError(format!("--out {}: {e}", dir.display())))?;
     }
-    let runs = cost::OBSERVABLES.len() * 2 * cost::REPLICAS.len();
-    let bar = ProgressBar::new(runs as u64 + 1);
+    let runs = cost::OBSERVABLES.len() * (2 * cost::REPLICAS.len() + cost::APPROXIMATIONS.len());
+    let bar = ProgressBar::new(runs as u64 + 2);
     let rows = cost::precision(threads, &mut |_| bar.inc(1));
+    let fidelity = cost::fidelity(threads, &mut |_| bar.inc(1));
+    let kernels = kernel_speeds()?;
+    bar.inc(1);
     let src = ripples::bundled::find(ORDER_SCENE).expect("bundled").source();
     let loaded = ripples::scene::load(&src, &[ORDER_STEPS.into()])?;
     let quantities = [ripples::observe::Quantity::HMax];
@@ -86,11 +89,40 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
     for o in cost::OBSERVABLES {
         println!("  {}: {}", o.name, o.regime);
     }
-    println!("\n2. Kernel fidelity vs speed");
+    println!("\n2. Kernel fidelity vs speed (opt-in approximations, scene key update.precision; default exact)");
+    let exact_ns = kernels[0].1;
+    println!("  kernel alone, bench fixture (N=2^16 R=32 S=8, developed bed), 1 thread, ns per site-update:");
+    println!("  {:<10} {:>8.2}", "exact", exact_ns);
+    for (name, ns) in &kernels[1..] {
+        println!("  {name:<10} {ns:>8.2}   speed-up {:.2}×", exact_ns / ns);
+    }
     println!(
-        "  The kernel has no approximate fast paths: every sampler and acceptance is exact (tables hold the\n  \
-         formula's own values), so there is no accuracy to trade here yet (issue 4 asks for opt-in ones)."
+        "{:<10} {:<13} {:<28} {:<30} {:>9}",
+        "precision", "observable", "exact [95% CI]", "approx − exact [95% CI]", "speed-up"
     );
+    let show = |e: &Result<ripples::stats::Estimate, String>, signed: bool| match e {
+        Ok(e) if signed => format!("{:+.4} [{:+.4}, {:+.4}]", e.value, e.lo, e.hi),
+        Ok(e) => format!("{:.4} [{:.4}, {:.4}]", e.value, e.lo, e.hi),
+        Err(why) => format!("undetermined ({why})"),
+    };
+    for r in &fidelity {
+        println!(
+            "{:<10} {:<13} {:<28} {:<30} {:>8.2}×",
+            r.approximation,
+            r.observable,
+            show(&r.exact, false),
+            show(&r.bias, true),
+            r.speedup
+        );
+    }
+    println!(
+        "  {} replicas per variant on the long runs of table 1, paired by seed; speed-up: the ensembles' wall time\n  \
+         (faster of two runs each). An interval containing 0 is no detectable bias at that precision.",
+        cost::FIDELITY_REPLICAS
+    );
+    for a in cost::APPROXIMATIONS {
+        println!("  {}: {}", a.name, a.what);
+    }
     println!("\n3. Update order: cost per step beside the size of its effect");
     println!(
         "  {} (steps 2000), {} replicas per order with common random numbers; differences to synchronous",
@@ -144,10 +176,26 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
             };
             let _ = writeln!(orders, "{},{},{},{}", order.name(), c.ns_per_site_update[o], cell(sigma), cell(hmax));
         }
+        let mut fid = String::from("precision,observable,exact,exact_lo,exact_hi,bias,bias_lo,bias_hi,speedup\n");
+        let cells = |e: &Result<ripples::stats::Estimate, String>| {
+            e.as_ref().map_or(",,".to_string(), |e| format!("{},{},{}", e.value, e.lo, e.hi))
+        };
+        for r in &fidelity {
+            let _ = writeln!(
+                fid,
+                "{},{},{},{},{}",
+                r.approximation,
+                r.observable,
+                cells(&r.exact),
+                cells(&r.bias),
+                r.speedup
+            );
+        }
         ripples::report::write_atomic(&dir.join("precision.csv"), csv.as_bytes())?;
+        ripples::report::write_atomic(&dir.join("fidelity.csv"), fid.as_bytes())?;
         ripples::report::write_atomic(&dir.join("orders.csv"), orders.as_bytes())?;
         line_chart(&dir.join("precision.png"), &chart(&rows), 900, 600)?;
-        println!("\nwrote precision.csv, orders.csv and precision.png into {}", dir.display());
+        println!("\nwrote {} into {}", FILES.join(", "), dir.display());
     }
     Ok(())
 }
@@ -179,4 +227,18 @@ fn chart(rows: &[PrecisionRow]) -> Chart {
         inset: None,
         inset2: None,
     }
+}
+
+/// The exact kernel and each approximation on the bench fixture, timed in
+/// this run (median of 5 samples, as `ripples bench` times them).
+fn kernel_speeds() -> anyhow::Result<Vec<(&'static str, f64)>> {
+    let fixture = ripples::bench::fixture();
+    let mut v = Vec::new();
+    let names =
+        std::iter::once(("exact", "synchronous")).chain(cost::APPROXIMATIONS.iter().map(|a| (a.name, a.bench_case)));
+    for (name, case) in names {
+        let c = ripples::bench::find(case).expect("a bench case per approximation");
+        v.push((name, super::bench::time(&c, &fixture, 5)?.ns_per_site_update));
+    }
+    Ok(v)
 }

@@ -390,6 +390,30 @@ pub struct Update {
     /// BFS only; resolved BFS scenes always list it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub deposition: Option<Sampler>,
+    /// BFS with the binomial sampler only. The exact kernel is the default
+    /// and is not written into resolved scenes (so they stay as they were);
+    /// an approximation always is.
+    #[serde(default, skip_serializing_if = "Precision::is_exact")]
+    pub precision: Precision,
+}
+
+/// Opt-in approximations of the kernel (`ripples cost` measures each one's
+/// speed-up and bias against the exact kernel).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Precision {
+    /// The exact kernel.
+    #[default]
+    Exact,
+    /// Sites with at most 4 flowing grains deposit grain by grain against
+    /// 16-bit uniforms (`P_dep` rounded up to a multiple of 2^-16).
+    Grain16,
+}
+
+impl Precision {
+    pub fn is_exact(&self) -> bool {
+        *self == Precision::Exact
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

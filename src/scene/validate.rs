@@ -51,6 +51,14 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
             ));
         }
     }
+    if !s.update.precision.is_exact() && !(bfs && s.update.deposition.unwrap_or_default() == schema::Sampler::Binomial)
+    {
+        return Err(cx.err(
+            "update.precision",
+            "approximates the binomial deposition of BFS; allowed with model kind bfs and update.deposition \
+             binomial only (or precision: exact)",
+        ));
+    }
     let hop = s.transport.unwrap_or_default().hop.0;
     let on = effects(&cx, s)?;
     let model = model(&cx, &s.model, &on)?;
@@ -137,9 +145,10 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
             schema::Order::Descending => Order::Descending,
             schema::Order::Random => Order::Random,
         },
-        sampler: match s.update.deposition.unwrap_or_default() {
-            schema::Sampler::Binomial => Sampler::Binomial,
-            schema::Sampler::PerGrain => Sampler::PerGrain,
+        sampler: match (s.update.deposition.unwrap_or_default(), s.update.precision) {
+            (schema::Sampler::Binomial, schema::Precision::Exact) => Sampler::Binomial,
+            (schema::Sampler::Binomial, schema::Precision::Grain16) => Sampler::Grain16,
+            (schema::Sampler::PerGrain, _) => Sampler::PerGrain,
         },
         effects,
         hop,

@@ -213,12 +213,38 @@ pub trait Deposit: Send + Sync + 'static {
 
 pub struct BinomialDeposit;
 pub struct PerGrainDeposit;
+pub struct Grain16Deposit;
 
 impl Deposit for BinomialDeposit {
     #[inline]
     fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
         let (a, ln) = rule.dep.get_with_ln(rule.k_dep(h, sum));
         binomial::sample_with_ln(n, a, ln, draw)
+    }
+}
+
+/// Most flowing grains per site that [`Grain16Deposit`] tries one by one
+/// (four 16-bit slices of one 64-bit draw).
+pub const GRAIN16_MAX: u64 = 4;
+
+impl Deposit for Grain16Deposit {
+    #[inline]
+    fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+        if n == 0 {
+            return 0;
+        }
+        if n > GRAIN16_MAX {
+            return BinomialDeposit::deposits(rule, n, h, sum, draw);
+        }
+        // Grain j deposits when slice j of the draw, u_j·2^-16, is below
+        // P, i.e. u_j < P·2^16 (exact in floats: u_j and the power-of-two
+        // scaling are exact), so P acts as if rounded up to the 2^-16 grid.
+        let x = rule.p_dep(h, sum).p * 65536.0;
+        let mut d = 0;
+        for j in 0..n {
+            d += ((((draw >> (16 * j)) & 0xffff) as f64) < x) as u64;
+        }
+        d
     }
 }
 
@@ -332,8 +358,10 @@ pub fn stepper(
     match (order, sampler) {
         (Order::Synchronous, Sampler::Binomial) => Box::new(Synchronous::<BinomialDeposit>::new(k, pool)),
         (Order::Synchronous, Sampler::PerGrain) => Box::new(Synchronous::<PerGrainDeposit>::new(k, pool)),
+        (Order::Synchronous, Sampler::Grain16) => Box::new(Synchronous::<Grain16Deposit>::new(k, pool)),
         (o, Sampler::Binomial) => sequential::boxed::<BinomialDeposit>(k, o),
         (o, Sampler::PerGrain) => sequential::boxed::<PerGrainDeposit>(k, o),
+        (o, Sampler::Grain16) => sequential::boxed::<Grain16Deposit>(k, o),
     }
 }
 
@@ -417,6 +445,46 @@ mod tests {
         assert!((mf - ms).abs() < 5.0 * se, "means {mf} vs {ms} (se {se})");
         assert!((vf / vs - 1.0).abs() < 0.1, "variances {vf} vs {vs}");
         assert!(ms > 3.0 && vs > 0.1, "the case must be non-trivial: mean {ms}, variance {vs}");
+    }
+
+    /// `grain16` is Binomial(n, P') with `P' = ⌈P·2^16⌉ / 2^16` for
+    /// `n ≤ 4` (means within 5 standard errors over 40 000 draws at
+    /// P ≈ 0.22, 0.05, 1.2e-4; the rounding itself is checked at a P below
+    /// the grid), and the exact sampler, draw for draw, above.
+    #[test]
+    fn grain16_is_a_binomial_with_p_rounded_up_to_the_16_bit_grid() {
+        let p = BfsParams { window: 4, shift: 1, beta_erosion: 1.0, beta_deposition: 3.0, defect: Default::default() };
+        let geo = Geometry::new(50, 4, 1);
+        let rule = Rule::new(&p, &geo);
+        let mut g = crate::rng::stream(5, 0, 0, crate::rng::Lane::Deposition);
+        // (h, Σ): k_dep = 8h − 2Σ + 4; P = exp(−0.75 k).
+        for (h, sum) in [(2u64, 9u64), (2, 8), (3, 8)] {
+            assert!(rule.p_dep(h, sum).p < 0.3 && rule.p_dep(h, sum).p > 1e-4, "a case in the tail");
+            let a = rule.p_dep(h, sum);
+            let rounded = (a.p * 65536.0).ceil() / 65536.0;
+            for n in 1..=GRAIN16_MAX {
+                let reps = 40_000;
+                let total: u64 = (0..reps).map(|_| Grain16Deposit::deposits(&rule, n, h, sum, g.next_u64())).sum();
+                let (mean, want) = (total as f64 / reps as f64, n as f64 * rounded);
+                let se = (n as f64 * rounded * (1.0 - rounded) / reps as f64).sqrt().max(1e-9);
+                assert!((mean - want).abs() <= 5.0 * se, "h {h} Σ {sum} n {n}: mean {mean} vs {want} (P {})", a.p);
+            }
+            for n in [GRAIN16_MAX + 1, 40] {
+                for _ in 0..100 {
+                    let d = g.next_u64();
+                    assert_eq!(
+                        Grain16Deposit::deposits(&rule, n, h, sum, d),
+                        BinomialDeposit::deposits(&rule, n, h, sum, d)
+                    );
+                }
+            }
+        }
+        assert_eq!(Grain16Deposit::deposits(&rule, 0, 3, 14, u64::MAX), 0);
+        // Certain deposition (k ≤ 0) and a probability below the grid.
+        assert_eq!(Grain16Deposit::deposits(&rule, 4, 0, 20, u64::MAX), 4);
+        assert!(rule.p_dep(5, 0).p < 1.0 / 65536.0);
+        assert_eq!(Grain16Deposit::deposits(&rule, 4, 5, 0, 0), 4, "u = 0 accepts any P > 0");
+        assert_eq!(Grain16Deposit::deposits(&rule, 4, 5, 0, 0x0001_0001_0001_0001), 0);
     }
 
     #[test]
