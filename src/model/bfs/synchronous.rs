@@ -1,9 +1,10 @@
 //! The synchronous (paper's) step, parallel over random-number chunks.
 //!
-//! Each pass reads the heights as they were when the pass began and writes
-//! per-site changes into a scratch buffer; the changes are applied after the
-//! pass. A chunk's results depend only on its draws and on read-only
-//! heights, so the outcome does not depend on how chunks meet threads.
+//! Each pass reads the heights as they were when the pass began: deposition
+//! reads `h` and writes the new heights into a scratch buffer, erosion reads
+//! the scratch buffer and writes `h`. A chunk's results depend only on its
+//! draws and on read-only heights, so the outcome does not depend on how
+//! chunks meet threads.
 
 use super::{Deposit, Kernel, Slider};
 use crate::lattice::State;
@@ -21,7 +22,8 @@ pub struct Synchronous<D> {
     /// adds two context switches (measured: about 40 % of an ensemble's
     /// time went to them). The chunks and their draws are the same.
     pool: Option<Arc<rayon::ThreadPool>>,
-    /// Per-site changes of the current pass (allocated once).
+    /// Post-deposition heights, then the transported flowing grains
+    /// (allocated once).
     scratch: Vec<u64>,
     _d: PhantomData<D>,
 }
@@ -64,54 +66,45 @@ fn window_sums(k: &Kernel, h: &[u64], total: u64, first: usize, out: &mut [u64])
     Slider::at(&k.geo, h, first, total).fill(h, out);
 }
 
-fn deposition<D: Deposit>(par: bool, k: &Kernel, step: u64, h: &[u64], n: &mut [u64], d: &mut [u64]) {
+/// Deposition against the start-of-step heights `h`: takes each site's
+/// deposits from `n` in place and writes the post-deposition heights
+/// `h_i + d_i` into `after` (so `h` stays intact for the other chunks).
+fn deposition<D: Deposit>(par: bool, k: &Kernel, step: u64, h: &[u64], n: &mut [u64], after: &mut [u64]) {
     let total = total_if_needed(k, h);
-    zip_chunks(par, n, d, |c, n, d| {
+    zip_chunks(par, n, after, |c, n, after| {
         let first = c * CHUNK;
         let mut g = stream(k.seed, step, c as u64, Lane::Deposition);
         let mut sums = [0u64; CHUNK];
         let sums = &mut sums[..n.len()];
         window_sums(k, h, total, first, sums);
-        for (((n, d), &h_i), &sum) in n.iter_mut().zip(d.iter_mut()).zip(&h[first..]).zip(&*sums) {
+        for (((n, a), &h_i), &sum) in n.iter_mut().zip(after.iter_mut()).zip(&h[first..]).zip(&*sums) {
             let dep = D::deposits(&k.rule, *n, h_i, sum, g.next_u64());
             *n -= dep;
-            *d = dep;
+            *a = h_i + dep;
         }
     });
 }
 
-/// Writes `n_i + e_i` (the flowing grains after erosion) into `out`; `h`
-/// and `n` are left as they are until [`settle`].
-fn erosion(par: bool, k: &Kernel, step: u64, h: &[u64], n: &[u64], out: &mut [u64]) {
-    let total = total_if_needed(k, h);
-    chunks(par, out, |c, out| {
+/// Erosion against the post-deposition heights `from`: writes the final
+/// heights `from_i − e_i` into `h` (no chunk reads `h` in this pass) and
+/// adds `e_i` to `n` in place.
+fn erosion(par: bool, k: &Kernel, step: u64, from: &[u64], h: &mut [u64], n: &mut [u64]) {
+    let total = total_if_needed(k, from);
+    zip_chunks(par, h, n, |c, h, n| {
         let first = c * CHUNK;
         let mut g = stream(k.seed, step, c as u64, Lane::Erosion);
         let mut sums = [0u64; CHUNK];
-        let sums = &mut sums[..out.len()];
-        window_sums(k, h, total, first, sums);
-        for (((o, &n), &h_i), &sum) in out.iter_mut().zip(&n[first..]).zip(&h[first..]).zip(&*sums) {
-            *o = n + k.rule.erodes(h_i, sum, g.next_u64()) as u64;
+        let sums = &mut sums[..h.len()];
+        window_sums(k, from, total, first, sums);
+        for (((h, n), &f), &sum) in h.iter_mut().zip(n.iter_mut()).zip(&from[first..]).zip(&*sums) {
+            let e = k.rule.erodes(f, sum, g.next_u64()) as u64;
+            *h = f - e;
+            *n += e;
             // An `exp` per site (about 50 instructions, ≈ 30 %), result
             // discarded: values are unchanged.
             #[cfg(feature = "planted-slowdown")]
             std::hint::black_box(libm::exp(-(std::hint::black_box(sum) as f64) * 1e-9));
         }
-    });
-}
-
-/// Applies the erosion pass and transport in one pass over the lattice:
-/// `h_i −= e_i` with `e_i = after_i − n_i`, then `n_i = after_{i − hop}`.
-/// Each chunk writes only its own `h` and `n` and reads `after` anywhere, so
-/// chunks are independent.
-fn settle(par: bool, k: &Kernel, after: &[u64], h: &mut [u64], n: &mut [u64]) {
-    let hop = if k.effects.transport { k.hop } else { 0 };
-    zip_chunks(par, h, n, |c, h, n| {
-        let first = c * CHUNK;
-        for ((h, n), a) in h.iter_mut().zip(n.iter()).zip(&after[first..]) {
-            *h -= a - n;
-        }
-        upwind_copy(after, first, hop, n);
     });
 }
 
@@ -133,18 +126,23 @@ impl<D: Deposit> Stepper for Synchronous<D> {
         let t = s.step;
         let par = self.pool.is_some();
         let mut passes = || {
+            // Three passes at most: deposition into the scratch buffer,
+            // erosion from it back into `h`, transport. Each reads only what
+            // no chunk writes in the same pass.
             if k.effects.deposition {
                 deposition::<D>(par, k, t, &s.h, &mut s.n, scratch);
-                let d = &*scratch;
-                chunks(par, &mut s.h, |c, h| h.iter_mut().zip(&d[c * CHUNK..]).for_each(|(h, d)| *h += d));
+            } else if k.effects.erosion {
+                scratch.copy_from_slice(&s.h);
             }
             if k.effects.erosion {
-                erosion(par, k, t, &s.h, &s.n, scratch);
-                settle(par, k, scratch, &mut s.h, &mut s.n);
-            } else if par && k.effects.transport && k.hop != 0 {
-                // Transport as a parallel copy into the scratch buffer and a
-                // swap: the rotation's values, without a serial pass over
-                // the lattice between the parallel ones.
+                erosion(par, k, t, scratch, &mut s.h, &mut s.n);
+            } else if k.effects.deposition {
+                std::mem::swap(&mut s.h, scratch);
+            }
+            if par && k.effects.transport && k.hop != 0 {
+                // Transport as a parallel copy into the scratch buffer (free
+                // again) and a swap: the rotation's values, without a
+                // serial pass over the lattice between the parallel ones.
                 let n = &s.n;
                 chunks(true, scratch, |c, out| upwind_copy(n, c * CHUNK, k.hop, out));
                 std::mem::swap(&mut s.n, scratch);
