@@ -95,15 +95,13 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         }
         return Ok(());
     }
-    let mut timings = Vec::new();
+    let timings = time(&cases, &fixture, a.samples)?;
     println!("{:<30} {:>8} {:>7} {:>14} {:>10}", "case", "updates", "threads", "ns/site-update", "ms/step");
-    for c in &cases {
-        let t = time(c, &fixture, a.samples)?;
+    for t in &timings {
         println!(
             "{:<30} {:>8} {:>7} {:>14.2} {:>10.3}",
             t.case, t.sites, t.threads, t.ns_per_site_update, t.ms_per_step
         );
-        timings.push(t);
     }
     print_ratios(&timings);
     if let Some(path) = &a.json {
@@ -141,35 +139,48 @@ fn select(names: &[String]) -> anyhow::Result<Vec<Case>> {
 }
 
 /// Median and minimum over `samples` runs of enough steps to take about
-/// 0.1 s each, after a warm-up of the same length.
-pub fn time(c: &Case, fixture: &ripples::lattice::State, samples: u64) -> anyhow::Result<Timing> {
-    let mut work = c.work(fixture)?;
-    let start = Instant::now();
-    let mut steps = 0u64;
-    while start.elapsed() < Duration::from_millis(100) {
-        bench::measured_steps(&mut work, 1);
-        steps += 1;
+/// 0.1 s each, after a warm-up of the same length. The cases' samples are
+/// taken in turn (case 1, case 2, …, case 1, …), so a busy spell of a
+/// shared machine slows every case alike and the ratios between cases
+/// stay meaningful.
+pub fn time(cases: &[Case], fixture: &ripples::lattice::State, samples: u64) -> anyhow::Result<Vec<Timing>> {
+    let mut works = Vec::new();
+    for c in cases {
+        let mut work = c.work(fixture)?;
+        let start = Instant::now();
+        let mut steps = 0u64;
+        while start.elapsed() < Duration::from_millis(100) {
+            bench::measured_steps(&mut work, 1);
+            steps += 1;
+        }
+        works.push((work, steps, Vec::new()));
     }
-    let mut per: Vec<f64> = (0..samples)
-        .map(|_| {
+    for _ in 0..samples {
+        for (work, steps, per) in works.iter_mut() {
             let t = Instant::now();
-            bench::measured_steps(&mut work, steps);
-            t.elapsed().as_secs_f64() / steps as f64
+            bench::measured_steps(work, *steps);
+            per.push(t.elapsed().as_secs_f64() / *steps as f64);
+        }
+    }
+    Ok(cases
+        .iter()
+        .zip(works)
+        .map(|(c, (_, steps, mut per))| {
+            per.sort_by(f64::total_cmp);
+            let median = per[per.len() / 2];
+            let n = c.site_updates_per_step() as f64;
+            Timing {
+                case: c.name,
+                sites: c.site_updates_per_step(),
+                threads: c.threads,
+                steps_per_sample: steps,
+                samples,
+                ns_per_site_update: median * 1e9 / n,
+                ns_per_site_update_min: per[0] * 1e9 / n,
+                ms_per_step: median * 1e3,
+            }
         })
-        .collect();
-    per.sort_by(f64::total_cmp);
-    let median = per[per.len() / 2];
-    let n = c.site_updates_per_step() as f64;
-    Ok(Timing {
-        case: c.name,
-        sites: c.site_updates_per_step(),
-        threads: c.threads,
-        steps_per_sample: steps,
-        samples,
-        ns_per_site_update: median * 1e9 / n,
-        ns_per_site_update_min: per[0] * 1e9 / n,
-        ms_per_step: median * 1e3,
-    })
+        .collect())
 }
 
 /// The issue-4 targets as ratios measured in this one run.

@@ -230,15 +230,14 @@ fn chart(rows: &[PrecisionRow]) -> Chart {
 }
 
 /// The exact kernel and each approximation on the bench fixture, timed in
-/// this run (median of 5 samples, as `ripples bench` times them).
+/// this run (median of 5 interleaved samples, as `ripples bench` times them).
 fn kernel_speeds() -> anyhow::Result<Vec<(&'static str, f64)>> {
     let fixture = ripples::bench::fixture();
-    let mut v = Vec::new();
-    let names =
-        std::iter::once(("exact", "synchronous")).chain(cost::APPROXIMATIONS.iter().map(|a| (a.name, a.bench_case)));
-    for (name, case) in names {
-        let c = ripples::bench::find(case).expect("a bench case per approximation");
-        v.push((name, super::bench::time(&c, &fixture, 5)?.ns_per_site_update));
-    }
-    Ok(v)
+    let names: Vec<(&'static str, &str)> = std::iter::once(("exact", "synchronous"))
+        .chain(cost::APPROXIMATIONS.iter().map(|a| (a.name, a.bench_case)))
+        .collect();
+    let cases: Vec<_> =
+        names.iter().map(|(_, c)| ripples::bench::find(c).expect("a bench case per approximation")).collect();
+    let t = super::bench::time(&cases, &fixture, 5)?;
+    Ok(names.iter().zip(t).map(|((name, _), t)| (*name, t.ns_per_site_update)).collect())
 }
