@@ -44,8 +44,28 @@ pub fn sample_with_ln(n: u64, a: Accept, ln: f64, draw: u64) -> u64 {
     if flip { n - k } else { k }
 }
 
-/// Sequential search of the CDF. `s <= 0.5`, `n·s < 10`, `ln = ln(1 − s)`.
+/// Relative margin of [`inversion`]'s shortcut: far above the rounding of
+/// both sides (the computed `P(X = 0)` is within about `30·2^-52` of
+/// `(1 − s)^n` when `n·|ln(1 − s)| < 15`; `1 − n·s` within `2·2^-52` of
+/// itself, absolutely, which is relative where `1 − n·s ≥ 1/2`).
+const SHORTCUT_MARGIN: f64 = 1e-13;
+
+/// Inversion, deciding the common outcome `0` without the `exp` where it
+/// can: `(1 − s)^n ≥ 1 − n·s` (Bernoulli), so a draw below
+/// `(1 − n·s)(1 − margin)` is below the computed `P(X = 0)` and the search
+/// would stop at once. The result is the search's, draw for draw.
+#[inline]
 fn inversion(n: u64, s: f64, ln: f64, u: f64) -> u64 {
+    let ns = n as f64 * s;
+    if ns <= 0.5 && u < (1.0 - ns) * (1.0 - SHORTCUT_MARGIN) {
+        return 0;
+    }
+    inversion_search(n, s, ln, u)
+}
+
+/// Sequential search of the CDF. `s <= 0.5`, `n·s < 10`, `ln = ln(1 − s)`.
+#[inline(never)]
+fn inversion_search(n: u64, s: f64, ln: f64, u: f64) -> u64 {
     let nf = n as f64;
     let mut f = libm::exp(nf * ln); // P(X = 0)
     let mut cdf = f;
@@ -92,6 +112,8 @@ fn stirling_tail(k: f64) -> f64 {
 /// `n·s >= 10`. (The log-ratios below lose about `n · 1e-16` in absolute
 /// terms at very large `n`; a `log1p` form would be tighter but is a
 /// value-breaking change, left for a release that can take one.)
+#[cold]
+#[inline(never)]
 fn btrs(n: u64, s: f64, draw: u64) -> u64 {
     let mut g = substream(draw);
     let nf = n as f64;
@@ -162,6 +184,40 @@ mod tests {
             assert!((m - mu).abs() < 5.0 * se, "n={n} p={p}: mean {m} vs {mu}");
             assert!((v / var - 1.0).abs() < 0.05, "n={n} p={p}: var {v} vs {var}");
         }
+    }
+
+    /// The shortcut never changes an outcome: over random trials and over
+    /// draws placed within a few ulps of its bound and of `P(X = 0)` itself.
+    #[test]
+    fn the_inversion_shortcut_gives_the_searchs_outcome() {
+        let mut g = crate::rng::stream(11, 0, 0, crate::rng::Lane::Deposition);
+        let mut decided = 0;
+        for _ in 0..200_000 {
+            let n = 1 + g.next_u64() % 200;
+            let s = 0.5 * unit(g.next_u64()).powi(1 + (g.next_u64() % 12) as i32);
+            if n as f64 * s >= INVERSION_MEAN {
+                continue;
+            }
+            let ln = libm::log1p(-s);
+            let p0 = libm::exp(n as f64 * ln);
+            let bound = (1.0 - n as f64 * s) * (1.0 - SHORTCUT_MARGIN);
+            let mut us = vec![unit(g.next_u64()), p0, bound];
+            for base in [p0, bound] {
+                let mut up = base;
+                let mut down = base;
+                for _ in 0..4 {
+                    up = f64::from_bits(up.to_bits() + 1);
+                    down = f64::from_bits(down.to_bits().saturating_sub(1));
+                    us.extend([up, down]);
+                }
+            }
+            for u in us.into_iter().filter(|u| (0.0..1.0).contains(u)) {
+                let k = inversion(n, s, ln, u);
+                assert_eq!(k, inversion_search(n, s, ln, u), "n {n} s {s} u {u}");
+                decided += (k == 0 && n as f64 * s <= 0.5 && u < bound) as u32;
+            }
+        }
+        assert!(decided > 100_000, "the shortcut must be exercised: {decided}");
     }
 
     #[test]

@@ -209,6 +209,15 @@ impl Rule {
 /// A trait so each sampler is a separate monomorphised kernel.
 pub trait Deposit: Send + Sync + 'static {
     fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64;
+
+    /// The same, for the synchronous pass's tight loop, where inlining the
+    /// binomial's common path pays (callgrind on the bench fixture: 122 →
+    /// 99 instructions per site-update) while in the sequential visit it
+    /// costs (ascending 100 → 135), so the two call sites differ.
+    #[inline]
+    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+        Self::deposits(rule, n, h, sum, draw)
+    }
 }
 
 pub struct BinomialDeposit;
@@ -218,9 +227,23 @@ pub struct Grain16Deposit;
 impl Deposit for BinomialDeposit {
     #[inline]
     fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-        let (a, ln) = rule.dep.get_with_ln(rule.k_dep(h, sum));
-        binomial::sample_with_ln(n, a, ln, draw)
+        binomial_deposits(rule, n, h, sum, draw)
     }
+
+    #[inline(always)]
+    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+        binomial_deposits(rule, n, h, sum, draw)
+    }
+}
+
+#[inline(always)]
+fn binomial_deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+    // No flowing grains, no lookup (the result is 0 whatever `P`).
+    if n == 0 {
+        return 0;
+    }
+    let (a, ln) = rule.dep.get_with_ln(rule.k_dep(h, sum));
+    binomial::sample_with_ln(n, a, ln, draw)
 }
 
 /// Most flowing grains per site that [`Grain16Deposit`] tries one by one
@@ -230,22 +253,32 @@ pub const GRAIN16_MAX: u64 = 4;
 impl Deposit for Grain16Deposit {
     #[inline]
     fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-        if n == 0 {
-            return 0;
-        }
-        if n > GRAIN16_MAX {
-            return BinomialDeposit::deposits(rule, n, h, sum, draw);
-        }
-        // Grain j deposits when slice j of the draw, u_j·2^-16, is below
-        // P, i.e. u_j < P·2^16 (exact in floats: u_j and the power-of-two
-        // scaling are exact), so P acts as if rounded up to the 2^-16 grid.
-        let x = rule.p_dep(h, sum).p * 65536.0;
-        let mut d = 0;
-        for j in 0..n {
-            d += ((((draw >> (16 * j)) & 0xffff) as f64) < x) as u64;
-        }
-        d
+        grain16_deposits(rule, n, h, sum, draw)
     }
+
+    #[inline(always)]
+    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+        grain16_deposits(rule, n, h, sum, draw)
+    }
+}
+
+#[inline(always)]
+fn grain16_deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+    if n == 0 {
+        return 0;
+    }
+    if n > GRAIN16_MAX {
+        return binomial_deposits(rule, n, h, sum, draw);
+    }
+    // Grain j deposits when slice j of the draw, u_j·2^-16, is below
+    // P, i.e. u_j < P·2^16 (exact in floats: u_j and the power-of-two
+    // scaling are exact), so P acts as if rounded up to the 2^-16 grid.
+    let x = rule.p_dep(h, sum).p * 65536.0;
+    let mut d = 0;
+    for j in 0..n {
+        d += ((((draw >> (16 * j)) & 0xffff) as f64) < x) as u64;
+    }
+    d
 }
 
 impl Deposit for PerGrainDeposit {

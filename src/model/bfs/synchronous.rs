@@ -78,7 +78,7 @@ fn deposition<D: Deposit>(par: bool, k: &Kernel, step: u64, h: &[u64], n: &mut [
         let sums = &mut sums[..n.len()];
         window_sums(k, h, total, first, sums);
         for (((n, a), &h_i), &sum) in n.iter_mut().zip(after.iter_mut()).zip(&h[first..]).zip(&*sums) {
-            let dep = D::deposits(&k.rule, *n, h_i, sum, g.next_u64());
+            let dep = D::deposits_inline(&k.rule, *n, h_i, sum, g.next_u64());
             *n -= dep;
             *a = h_i + dep;
         }
