@@ -22,16 +22,6 @@ const INVERSION_MEAN: f64 = 10.0;
 /// Number of successes in `n` trials of probability `a.p`, from one draw.
 #[inline]
 pub fn sample(n: u64, a: Accept, draw: u64) -> u64 {
-    if n == 0 || a.p == 0.0 || a.q == 0.0 {
-        return sample_with_ln(n, a, 0.0, draw);
-    }
-    sample_with_ln(n, a, a.rare_ln(), draw)
-}
-
-/// [`sample`] with `ln = a.rare_ln()` supplied (tabulated by the caller;
-/// not read when the outcome is certain or impossible).
-#[inline]
-pub fn sample_with_ln(n: u64, a: Accept, ln: f64, draw: u64) -> u64 {
     if n == 0 || a.p == 0.0 {
         return 0;
     }
@@ -40,7 +30,7 @@ pub fn sample_with_ln(n: u64, a: Accept, ln: f64, draw: u64) -> u64 {
     }
     // Sample the rarer outcome; both p and q are accurate (see Accept).
     let (s, flip) = if a.p <= 0.5 { (a.p, false) } else { (a.q, true) };
-    let k = if (n as f64) * s < INVERSION_MEAN { inversion(n, s, ln, unit(draw)) } else { btrs(n, s, draw) };
+    let k = if (n as f64) * s < INVERSION_MEAN { inversion(n, s, unit(draw)) } else { btrs(n, s, draw) };
     if flip { n - k } else { k }
 }
 
@@ -55,19 +45,19 @@ const SHORTCUT_MARGIN: f64 = 1e-13;
 /// `(1 − n·s)(1 − margin)` is below the computed `P(X = 0)` and the search
 /// would stop at once. The result is the search's, draw for draw.
 #[inline]
-fn inversion(n: u64, s: f64, ln: f64, u: f64) -> u64 {
+fn inversion(n: u64, s: f64, u: f64) -> u64 {
     let ns = n as f64 * s;
     if ns <= 0.5 && u < (1.0 - ns) * (1.0 - SHORTCUT_MARGIN) {
         return 0;
     }
-    inversion_search(n, s, ln, u)
+    inversion_search(n, s, u)
 }
 
-/// Sequential search of the CDF. `s <= 0.5`, `n·s < 10`, `ln = ln(1 − s)`.
+/// Sequential search of the CDF. `s <= 0.5`, `n·s < 10`.
 #[inline(never)]
-fn inversion_search(n: u64, s: f64, ln: f64, u: f64) -> u64 {
+fn inversion_search(n: u64, s: f64, u: f64) -> u64 {
     let nf = n as f64;
-    let mut f = libm::exp(nf * ln); // P(X = 0)
+    let mut f = libm::exp(nf * libm::log1p(-s)); // P(X = 0)
     let mut cdf = f;
     let ratio = s / (1.0 - s);
     let mean = nf * s;
@@ -198,8 +188,7 @@ mod tests {
             if n as f64 * s >= INVERSION_MEAN {
                 continue;
             }
-            let ln = libm::log1p(-s);
-            let p0 = libm::exp(n as f64 * ln);
+            let p0 = libm::exp(n as f64 * libm::log1p(-s));
             let bound = (1.0 - n as f64 * s) * (1.0 - SHORTCUT_MARGIN);
             let mut us = vec![unit(g.next_u64()), p0, bound];
             for base in [p0, bound] {
@@ -212,8 +201,8 @@ mod tests {
                 }
             }
             for u in us.into_iter().filter(|u| (0.0..1.0).contains(u)) {
-                let k = inversion(n, s, ln, u);
-                assert_eq!(k, inversion_search(n, s, ln, u), "n {n} s {s} u {u}");
+                let k = inversion(n, s, u);
+                assert_eq!(k, inversion_search(n, s, u), "n {n} s {s} u {u}");
                 decided += (k == 0 && n as f64 * s <= 0.5 && u < bound) as u32;
             }
         }

@@ -30,14 +30,6 @@ impl Accept {
     }
 }
 
-impl Accept {
-    /// `ln(1 − s)` for the rarer outcome `s = min(p, q)`: the log of a
-    /// binomial's `P(X = 0)` per trial, as `binomial` computes it.
-    pub fn rare_ln(self) -> f64 {
-        libm::log1p(-if self.p <= 0.5 { self.p } else { self.q })
-    }
-}
-
 /// Entries of a function of `k > 0`, for `k` of one parity only. BFS
 /// numerators are `k = 2m + c` with a constant `c` (`R`, or a planted
 /// defect's constant), so half the entries of a dense table would never be
@@ -78,49 +70,33 @@ fn len_for_window(window: u64) -> usize {
 const MIN_LEN: usize = 4096;
 const MAX_LEN: usize = 1 << 17;
 
-/// [`Accept::of`] for a fixed `β/R` with the log [`Accept::rare_ln`] the
-/// binomial sampler needs, tabulated. Every entry is computed by the
-/// formulas themselves, so the table changes the speed of the kernel, never
-/// its values; other `k` fall back to the direct formula.
+/// [`Accept::of`] for a fixed `β/R`, tabulated (16 bytes per entry). Every
+/// entry is computed by the formula itself, so the table changes the speed
+/// of the kernel, never its values; other `k` fall back to the formula.
 #[derive(Clone, Debug)]
 pub struct AcceptTable {
     beta_over_r: f64,
-    table: Parity<(Accept, f64)>,
+    table: Parity<Accept>,
 }
 
 impl AcceptTable {
     /// The table for window `R`, for numerators `k ≡ parity (mod 2)`.
     pub fn for_window(beta_over_r: f64, window: u64, parity: i64) -> AcceptTable {
-        let table = Parity::build(len_for_window(window), parity, |k| {
-            let a = Accept::of(k, beta_over_r);
-            (a, a.rare_ln())
-        });
-        AcceptTable { beta_over_r, table }
+        AcceptTable {
+            beta_over_r,
+            table: Parity::build(len_for_window(window), parity, |k| Accept::of(k, beta_over_r)),
+        }
     }
 
     /// Bytes of [`AcceptTable::for_window`]'s table (for memory estimates,
     /// without building it).
     pub fn bytes_for_window(window: u64) -> u64 {
-        Parity::<(Accept, f64)>::bytes(len_for_window(window))
+        Parity::<Accept>::bytes(len_for_window(window))
     }
 
     #[inline]
     pub fn get(&self, k: i64) -> Accept {
-        self.get_with_ln(k).0
-    }
-
-    /// The acceptance and its [`Accept::rare_ln`] (meaningless, and never
-    /// read, when the outcome is certain: `k <= 0`).
-    #[inline]
-    pub fn get_with_ln(&self, k: i64) -> (Accept, f64) {
-        if k <= 0 {
-            (Accept::CERTAIN, 0.0)
-        } else {
-            self.table.get(k).unwrap_or_else(|| {
-                let a = Accept::of(k, self.beta_over_r);
-                (a, a.rare_ln())
-            })
-        }
+        if k <= 0 { Accept::CERTAIN } else { self.table.get(k).unwrap_or_else(|| Accept::of(k, self.beta_over_r)) }
     }
 }
 
@@ -182,16 +158,13 @@ mod tests {
                 for k in (-5..4 * len).step_by(3).chain([i64::MAX / 4, i64::MIN]) {
                     let a = Accept::of(k, b);
                     assert_eq!(t.get(k), a, "k {k} b {b} R {window}");
-                    if k > 0 {
-                        assert_eq!(t.get_with_ln(k).1.to_bits(), a.rare_ln().to_bits(), "ln k {k}");
-                    }
                     for draw in [0, 1 << 11, u64::MAX, 0x8000_0000_0000_0000, k as u64 * 0x9e37_79b9_7f4a_7c15] {
                         assert_eq!(e.accepts(k, draw), unit(draw) < a.p, "threshold k {k} b {b} draw {draw}");
                     }
                 }
             }
         }
-        assert_eq!(AcceptTable::bytes_for_window(1024), 24 << 17);
+        assert_eq!(AcceptTable::bytes_for_window(1024), 16 << 17);
         assert_eq!(ThresholdTable::bytes_for_window(2), 8 * 4096);
     }
 

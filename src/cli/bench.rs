@@ -54,7 +54,7 @@ pub struct Timing {
     samples: u64,
     /// Median over samples.
     pub ns_per_site_update: f64,
-    ns_per_site_update_min: f64,
+    pub ns_per_site_update_min: f64,
     ms_per_step: f64,
 }
 
@@ -96,11 +96,14 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let timings = time(&cases, &fixture, a.samples)?;
-    println!("{:<30} {:>8} {:>7} {:>14} {:>10}", "case", "updates", "threads", "ns/site-update", "ms/step");
+    println!(
+        "{:<30} {:>8} {:>7} {:>10} {:>10} {:>10}",
+        "case", "updates", "threads", "ns median", "ns best", "ms/step"
+    );
     for t in &timings {
         println!(
-            "{:<30} {:>8} {:>7} {:>14.2} {:>10.3}",
-            t.case, t.sites, t.threads, t.ns_per_site_update, t.ms_per_step
+            "{:<30} {:>8} {:>7} {:>10.2} {:>10.2} {:>10.3}",
+            t.case, t.sites, t.threads, t.ns_per_site_update, t.ns_per_site_update_min, t.ms_per_step
         );
     }
     print_ratios(&timings);
@@ -184,10 +187,14 @@ pub fn time(cases: &[Case], fixture: &ripples::lattice::State, samples: u64) -> 
 }
 
 /// The issue-4 targets as ratios measured in this one run.
+/// From the best samples: on a shared machine the fastest of several
+/// interleaved samples is the least disturbed estimate of each case's cost
+/// (the medians are in the table and the JSON).
 fn print_ratios(t: &[Timing]) {
-    let get = |name: &str| t.iter().find(|x| x.case == name).map(|x| x.ns_per_site_update);
+    let get = |name: &str| t.iter().find(|x| x.case == name).map(|x| x.ns_per_site_update_min);
     let Some(sync) = get("synchronous") else { return };
     println!();
+    println!("ratios from the best sample of each case (ns per site-update):");
     println!("synchronous, 1 thread: {sync:.2} ns per site-update (target ≤ 3)");
     for o in ["ascending", "descending", "random"] {
         if let Some(x) = get(o) {

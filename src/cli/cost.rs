@@ -230,7 +230,7 @@ fn chart(rows: &[PrecisionRow]) -> Chart {
 }
 
 /// The exact kernel and each approximation on the bench fixture, timed in
-/// this run (median of 5 interleaved samples, as `ripples bench` times them).
+/// this run (best of 5 interleaved samples, as `ripples bench` compares them).
 fn kernel_speeds() -> anyhow::Result<Vec<(&'static str, f64)>> {
     let fixture = ripples::bench::fixture();
     let names: Vec<(&'static str, &str)> = std::iter::once(("exact", "synchronous"))
@@ -239,5 +239,5 @@ fn kernel_speeds() -> anyhow::Result<Vec<(&'static str, f64)>> {
     let cases: Vec<_> =
         names.iter().map(|(_, c)| ripples::bench::find(c).expect("a bench case per approximation")).collect();
     let t = super::bench::time(&cases, &fixture, 5)?;
-    Ok(names.iter().zip(t).map(|((name, _), t)| (*name, t.ns_per_site_update)).collect())
+    Ok(names.iter().zip(t).map(|((name, _), t)| (*name, t.ns_per_site_update_min)).collect())
 }

@@ -242,8 +242,7 @@ fn binomial_deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
     if n == 0 {
         return 0;
     }
-    let (a, ln) = rule.dep.get_with_ln(rule.k_dep(h, sum));
-    binomial::sample_with_ln(n, a, ln, draw)
+    binomial::sample(n, rule.p_dep(h, sum), draw)
 }
 
 /// Most flowing grains per site that [`Grain16Deposit`] tries one by one
