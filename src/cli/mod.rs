@@ -117,8 +117,12 @@ fn check(arg: &str, sets: &[String]) -> anyhow::Result<()> {
     let loaded = scene::load(&src, sets)?;
     let s = &loaded.scene;
     println!(
-        "ok: {} ({} sites, {} steps, order {:?}, seed {})",
-        s.name.0, s.lattice.sites.0, s.steps, loaded.run.kernel.order, s.seed
+        "ok: {} ({} sites, {} steps, order {}, seed {})",
+        s.name.0,
+        s.lattice.sites.0,
+        s.steps,
+        loaded.run.kernel.order.name(),
+        s.seed
     );
     Ok(())
 }
