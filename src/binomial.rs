@@ -207,6 +207,15 @@ mod tests {
             }
         }
         assert!(decided > 100_000, "the shortcut must be exercised: {decided}");
+        // The bound itself, over n up to 2^50 and s down to 1e-300, up to
+        // n·s = 1/2 where the shortcut stops: never above the computed P(X = 0).
+        for _ in 0..1_000_000 {
+            let n = 1 + (g.next_u64() >> (14 + g.next_u64() % 50));
+            let s = (0.5 / n as f64).min(0.5) * unit_open0(g.next_u64()).powf(1.0 + (g.next_u64() % 600) as f64);
+            let p0 = libm::exp(n as f64 * libm::log1p(-s));
+            let bound = (1.0 - n as f64 * s) * (1.0 - SHORTCUT_MARGIN);
+            assert!(bound < p0, "n {n} s {s}: bound {bound} above P(X = 0) {p0}");
+        }
     }
 
     #[test]

@@ -137,15 +137,8 @@ pub fn precision(threads: usize, progress: &mut dyn FnMut(&PrecisionRow)) -> Vec
         for &steps in &o.steps {
             for &replicas in &REPLICAS {
                 let spec = (o.spec)(steps);
-                let start = Instant::now();
-                let reps = ensemble::run(&spec, SEED + k as u64, replicas, o.every, threads, o.measure);
-                let seconds = start.elapsed().as_secs_f64();
-                let xs: Vec<f64> = reps.iter().filter_map(|r| (o.estimate)(r, &spec)).collect();
-                let estimate = if xs.len() < reps.len() {
-                    Err(format!("{} of {replicas} replicas undetermined", reps.len() - xs.len()))
-                } else {
-                    stats::mean_ci(&xs, LEVEL).map_err(|u| u.reason)
-                };
+                let (xs, seconds) = estimates(o, &spec, SEED + k as u64, replicas, threads);
+                let estimate = xs.and_then(|xs| stats::mean_ci(&xs, LEVEL).map_err(|u| u.reason));
                 let row = PrecisionRow {
                     observable: o.name,
                     replicas,
@@ -195,10 +188,17 @@ pub struct FidelityRow {
     pub speedup: f64,
 }
 
-/// A timed ensemble's per-replica estimates (all of them, or why not).
-fn estimates(o: &Observable, spec: &RunSpec, seed: u64, threads: usize) -> (Result<Vec<f64>, String>, f64) {
+/// A timed ensemble's per-replica estimates (all of them, or why not), and
+/// its wall time in seconds.
+fn estimates(
+    o: &Observable,
+    spec: &RunSpec,
+    seed: u64,
+    replicas: usize,
+    threads: usize,
+) -> (Result<Vec<f64>, String>, f64) {
     let start = Instant::now();
-    let reps = ensemble::run(spec, seed, FIDELITY_REPLICAS, o.every, threads, o.measure);
+    let reps = ensemble::run(spec, seed, replicas, o.every, threads, o.measure);
     let seconds = start.elapsed().as_secs_f64();
     let xs: Vec<f64> = reps.iter().filter_map(|r| (o.estimate)(r, spec)).collect();
     if xs.len() < reps.len() {
@@ -219,10 +219,10 @@ pub fn fidelity(threads: usize, progress: &mut dyn FnMut(&FidelityRow)) -> Vec<F
             let seed = SEED + 100 + k as u64;
             // Each variant twice, alternating, keeping the faster time: one
             // ensemble's wall time on a shared machine is too noisy alone.
-            let (exact, t1) = estimates(o, &exact_spec, seed, threads);
-            let (approx, t2) = estimates(o, &approx_spec, seed, threads);
-            let (_, t3) = estimates(o, &exact_spec, seed, threads);
-            let (_, t4) = estimates(o, &approx_spec, seed, threads);
+            let (exact, t1) = estimates(o, &exact_spec, seed, FIDELITY_REPLICAS, threads);
+            let (approx, t2) = estimates(o, &approx_spec, seed, FIDELITY_REPLICAS, threads);
+            let (_, t3) = estimates(o, &exact_spec, seed, FIDELITY_REPLICAS, threads);
+            let (_, t4) = estimates(o, &approx_spec, seed, FIDELITY_REPLICAS, threads);
             let (t_exact, t_approx) = (t1.min(t3), t2.min(t4));
             let bias = match (&exact, &approx) {
                 (Ok(e), Ok(x)) if e == x => Err("identical in every replica".into()),

@@ -65,20 +65,25 @@ pub fn run<F>(spec: &RunSpec, base_seed: u64, replicas: usize, every: u64, threa
 where
     F: Fn(&State) -> Vec<f64> + Sync,
 {
-    run_with(spec, base_seed, replicas, every, threads, measure, |sim| (sim.state, sim.tracers))
+    let never = std::sync::atomic::AtomicBool::new(false);
+    run_with(spec, base_seed, replicas, every, threads, &never, measure, |sim| (sim.state, sim.tracers))
         .into_iter()
         .map(|r| Replica { seed: r.seed, steps: r.steps, series: r.series, last: r.end.0, tracers: r.end.1 })
         .collect()
 }
 
 /// [`run`], keeping only what `finish` returns of each finished simulation
-/// (so an ensemble need not hold every final state).
+/// (so an ensemble need not hold every final state). When `stop` is set,
+/// every replica stops at its next step boundary and the result is
+/// incomplete: the caller must check `stop` and discard it.
+#[allow(clippy::too_many_arguments)]
 pub fn run_with<F, G, T>(
     spec: &RunSpec,
     base_seed: u64,
     replicas: usize,
     every: u64,
     threads: usize,
+    stop: &std::sync::atomic::AtomicBool,
     measure: F,
     finish: G,
 ) -> Vec<Recorded<T>>
@@ -95,7 +100,9 @@ where
         let mut t = 0;
         while t < s.steps {
             t = (t + every).min(s.steps);
-            sim.run_to(t, &mut [], &mut |_| true);
+            if !sim.run_to(t, &mut [], &mut |_| !stop.load(std::sync::atomic::Ordering::Relaxed)) {
+                break;
+            }
             steps.push(t);
             series.push(measure(&sim.state));
         }

@@ -766,6 +766,17 @@ fn run_replicas_refuses_zero_and_checkpoints_without_output() {
         assert!(o.stderr.contains("--replicas") || o.stderr.contains("--checkpoint-every"), "{}", o.describe());
         assert!(!out.exists(), "{extra:?} left an output folder");
     }
+    // The guard counts every replica's series, kept until the last replica
+    // ends (5000 replicas × 2001 rows here), not one run's.
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("out");
+    let many = ["--replicas", "5000", "--set", "steps=2000", "--set", "observe.every=1", "--set", "lattice.sites=16"];
+    let mut args = many.to_vec();
+    args.extend(["--memory-limit", "100M"]);
+    let o = run_into(&out, "ripple-evolution", &args);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("records") && o.stderr.contains("lower --replicas"), "{}", o.describe());
+    assert!(!out.exists());
 }
 
 // ---------------------------------------------------------------------------

@@ -120,3 +120,21 @@ fn sigint_stops_with_a_checkpoint_and_says_how_to_resume() {
     assert_eq!(digest(&o), want);
     same_files(&out, &dir.path().join("reference"));
 }
+
+/// An ensemble has no checkpoints: SIGINT stops it with exit code 130 and
+/// leaves neither the folder nor a partial one (which would otherwise be
+/// taken for a resumable run).
+#[test]
+fn sigint_stops_an_ensemble_without_leaving_a_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ensemble");
+    let a = ["run", "ripple-evolution", "--out", out.to_str().unwrap(), "--replicas", "400", "--set", "steps=20000"];
+    let child = Command::new(BIN).args(a).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("nothing was written"), "{err}");
+    assert!(!out.exists() && !dir.path().join("ensemble.partial").exists(), "a folder was left behind");
+}

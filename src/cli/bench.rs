@@ -48,7 +48,8 @@ struct Report {
 #[derive(Serialize)]
 pub struct Timing {
     case: &'static str,
-    sites: usize,
+    /// Site-updates per step (all replicas of an ensemble case).
+    site_updates_per_step: usize,
     threads: usize,
     steps_per_sample: u64,
     samples: u64,
@@ -103,7 +104,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     for t in &timings {
         println!(
             "{:<30} {:>8} {:>7} {:>10.2} {:>10.2} {:>10.3}",
-            t.case, t.sites, t.threads, t.ns_per_site_update, t.ns_per_site_update_min, t.ms_per_step
+            t.case, t.site_updates_per_step, t.threads, t.ns_per_site_update, t.ns_per_site_update_min, t.ms_per_step
         );
     }
     print_ratios(&timings);
@@ -174,7 +175,7 @@ pub fn time(cases: &[Case], fixture: &ripples::lattice::State, samples: u64) -> 
             let n = c.site_updates_per_step() as f64;
             Timing {
                 case: c.name,
-                sites: c.site_updates_per_step(),
+                site_updates_per_step: c.site_updates_per_step(),
                 threads: c.threads,
                 steps_per_sample: steps,
                 samples,

@@ -58,9 +58,9 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
     let out = a.out.unwrap_or_else(|| Path::new("out").join(&loaded.scene.name.0));
     let threads = threads(a.threads)?;
     if let Some(k) = a.replicas {
-        // One replica per thread in memory at a time.
         let at_once = (k as usize).min(threads) as u64;
-        report::guard(report::memory(&loaded, false), at_once, a.memory_limit, "lower --threads")?;
+        let need = report::ensemble_memory(&loaded, k, at_once);
+        report::guard(need, 1, a.memory_limit, "lower --replicas or --threads")?;
         return ensemble(&loaded, &out, k as usize, threads, a.force);
     }
     // The resource guard: refuse before allocating anything.
@@ -70,8 +70,16 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
 
 fn ensemble(loaded: &scene::Loaded, out: &Path, replicas: usize, threads: usize, force: bool) -> anyhow::Result<()> {
     report::OutDir::check_target(out, force)?;
+    let stop = interrupt_flag()?;
     let bar = progress_bar(replicas as u64, &loaded.scene.name.0, "replicas");
-    let s = report::execute_ensemble(loaded, out, replicas, threads, force, &|| bar.inc(1))?;
+    let s = match report::execute_ensemble(loaded, out, replicas, threads, force, &stop, &|| bar.inc(1)) {
+        Err(report::Error::Stopped) => {
+            bar.finish_and_clear();
+            eprintln!("{}", report::Error::Stopped);
+            return Err(Interrupted.into());
+        }
+        r => r?,
+    };
     bar.finish_and_clear();
     println!("wrote {} (ensemble.csv, replicas.csv, scene.yaml)", s.out.display());
     println!(

@@ -37,12 +37,15 @@ impl EnsembleSummary {
 
 /// Run `scene` as `replicas` replicas on `threads` threads into `out`
 /// (complete or not at all); `done` is called as each replica finishes.
+/// When `stop` is set (SIGINT) the replicas stop and nothing is written:
+/// [`Error::Stopped`].
 pub fn execute_ensemble(
     scene: &Loaded,
     out: &Path,
     replicas: usize,
     threads: usize,
     force: bool,
+    stop: &std::sync::atomic::AtomicBool,
     done: &(dyn Fn() + Sync),
 ) -> Result<EnsembleSummary, Error> {
     let dir = OutDir::create(out, force)?;
@@ -53,18 +56,15 @@ pub fn execute_ensemble(
     let measure = |s: &crate::lattice::State| -> Vec<f64> {
         quantities.iter().map(|&q| measure_one(s, q).as_f64().unwrap_or(f64::NAN)).collect()
     };
-    let runs = ensemble::run_with(
-        &spec,
-        scene.run.kernel.seed,
-        replicas,
-        scene.output.observe_every,
-        threads,
-        measure,
-        |sim| {
-            done();
-            sim.state.digest()
-        },
-    );
+    let every = scene.output.observe_every;
+    let runs = ensemble::run_with(&spec, scene.run.kernel.seed, replicas, every, threads, stop, measure, |sim| {
+        done();
+        sim.state.digest()
+    });
+    if stop.load(std::sync::atomic::Ordering::Relaxed) {
+        // The partial folder goes with `dir`.
+        return Err(Error::Stopped);
+    }
     let digests: Vec<u64> = runs.iter().map(|r| r.end).collect();
     write_file(&dir.path().join("replicas.csv"), replicas_csv(quantities, &runs).as_bytes())?;
     write_file(&dir.path().join("ensemble.csv"), ensemble_csv(quantities, &runs).as_bytes())?;

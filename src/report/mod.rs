@@ -55,6 +55,9 @@ pub enum Error {
     /// The resource guard refused the scene.
     #[error("{0}")]
     TooLarge(String),
+    /// An ensemble stopped by SIGINT: nothing was written.
+    #[error("interrupted; nothing was written (an ensemble keeps no checkpoints: run it again)")]
+    Stopped,
 }
 
 impl Error {
@@ -462,17 +465,59 @@ impl std::fmt::Display for Memory {
 /// is allocated (the resource guard compares it with a limit). Saturating
 /// arithmetic: an absurd scene gets an absurd estimate, never a wrapped one.
 pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
-    use crate::model::ModelParams::Bfs;
-    use crate::observe::Quantity;
-    use crate::update::Order;
     let n = scene.run.kernel.sites as u64;
     let state = 16 * n;
+    let kernel = kernel_bytes(scene);
+    let steps = scene.run.steps;
+    let rows = |every: u64| (steps / every).saturating_add(2);
+    let spec = &scene.output;
+    let observables = rows(spec.observe_every).saturating_mul(8 + 24 * spec.quantities.len() as u64);
+    let spacetime = spec.spacetime_every.map_or(0, |e| rows(e).saturating_mul(8 * n.min(1024)));
+    let tracers = scene.run.tracers.map_or(0, |t| 12 * t.count as u64 + 8 * (t.max_distance + 1));
+    // final.csv is built in memory (up to about 40 bytes a site).
+    let records = observables
+        .saturating_add(spacetime)
+        .saturating_add(tracers)
+        .saturating_add(observation_scratch(scene) + 40 * n + (64 << 10));
+    // A checkpoint clones the state and records, then encodes them.
+    let checkpoint = if checkpoints {
+        (state + tracers).saturating_add(observables).saturating_add(spacetime).saturating_mul(3)
+    } else {
+        0
+    };
+    Memory { state, kernel, records, checkpoint }
+}
+
+/// What `run --replicas K` holds at its peak: `at_once` replicas running
+/// (state, kernel buffers, observation scratch), and every replica's
+/// series until the last one finishes, then the two CSV files.
+pub fn ensemble_memory(scene: &Loaded, replicas: u64, at_once: u64) -> Memory {
+    let n = scene.run.kernel.sites as u64;
+    let q = scene.output.quantities.len() as u64;
+    let rows = (scene.run.steps / scene.output.observe_every).saturating_add(2);
+    let series = replicas.saturating_mul(rows.saturating_mul(8 + 8 * q + 24));
+    let csv = rows.saturating_mul(8 + 72 * q).saturating_add(replicas.saturating_mul(64 + 24 * q));
+    Memory {
+        state: at_once.saturating_mul(16 * n),
+        kernel: at_once.saturating_mul(kernel_bytes(scene) + observation_scratch(scene)),
+        records: series.saturating_add(csv).saturating_add(64 << 10),
+        checkpoint: 0,
+    }
+}
+
+/// The stepper's buffers and tables.
+fn kernel_bytes(scene: &Loaded) -> u64 {
+    use crate::model::ModelParams::Bfs;
+    use crate::update::Order;
+    let n = scene.run.kernel.sites as u64;
     let kernel = match (scene.run.kernel.model, scene.run.kernel.order) {
         (Bfs(_), Order::Synchronous) => 8 * n,
         (Bfs(_), Order::Ascending | Order::Descending) => 16 * n.min(crate::rng::CHUNK as u64),
         // Draws, the permutation and, for wide windows, the Fenwick tree.
         (Bfs(p), Order::Random) => {
-            let tree = p.window % n > crate::model::bfs::DIRECT_SUM_MAX as u64;
+            let tree = crate::model::bfs::random_order_uses_tree(&crate::model::bfs::Geometry::new(
+                n as usize, p.window, p.shift,
+            ));
             16 * n + 4 * n + if tree { 8 * (n + 1) } else { 0 }
         }
         // Nishimori–Ouchi: the draws, plus sends and targets (synchronous)
@@ -484,24 +529,24 @@ pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
     // The avalanche queue (u32 per site) and its flags.
     let kernel = kernel + scene.run.kernel.avalanche.map_or(0, |_| 5 * n);
     // BFS's two acceptance tables.
-    let kernel = kernel
+    kernel
         + match scene.run.kernel.model {
             Bfs(p) => {
                 crate::metropolis::AcceptTable::bytes_for_window(p.window)
                     + crate::metropolis::ThresholdTable::bytes_for_window(p.window)
             }
             _ => 0,
-        };
-    let steps = scene.run.steps;
-    let rows = |every: u64| (steps / every).saturating_add(2);
-    let spec = &scene.output;
-    let observables = rows(spec.observe_every).saturating_mul(8 + 24 * spec.quantities.len() as u64);
-    let spacetime = spec.spacetime_every.map_or(0, |e| rows(e).saturating_mul(8 * n.min(1024)));
-    let tracers = scene.run.tracers.map_or(0, |t| 12 * t.count as u64 + 8 * (t.max_distance + 1));
-    // Scratch of one observation: the smoothed profile of the segmentation,
-    // and the FFT buffers of the structure factor (Bluestein: up to 4N
-    // complex values, twice).
-    let segmented = spec.quantities.iter().any(|q| {
+        }
+}
+
+/// Scratch of one observation: the smoothed profile of the segmentation,
+/// and the FFT buffers of the structure factor (Bluestein: up to 4N
+/// complex values, twice).
+fn observation_scratch(scene: &Loaded) -> u64 {
+    use crate::observe::Quantity;
+    let n = scene.run.kernel.sites as u64;
+    let quantities = &scene.output.quantities;
+    let segmented = quantities.iter().any(|q| {
         !matches!(
             q,
             Quantity::HMax
@@ -513,16 +558,6 @@ pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
                 | Quantity::Mass
         )
     });
-    let spectral = spec.quantities.contains(&Quantity::WavelengthSpectral);
-    let scratch = if segmented { 16 * n } else { 0 } + if spectral { 160 * n } else { 0 };
-    // final.csv is built in memory (up to about 40 bytes a site).
-    let records =
-        observables.saturating_add(spacetime).saturating_add(tracers).saturating_add(scratch + 40 * n + (64 << 10));
-    // A checkpoint clones the state and records, then encodes them.
-    let checkpoint = if checkpoints {
-        (state + tracers).saturating_add(observables).saturating_add(spacetime).saturating_mul(3)
-    } else {
-        0
-    };
-    Memory { state, kernel, records, checkpoint }
+    let spectral = quantities.contains(&Quantity::WavelengthSpectral);
+    (if segmented { 16 * n } else { 0 }) + if spectral { 160 * n } else { 0 }
 }

@@ -14,7 +14,7 @@ use crate::rng::{substream, unit_open0};
 use crate::update::{Effects, Order, Sampler};
 use rand::Rng;
 
-pub use sequential::{DIRECT_SUM_MAX, Sequential};
+pub use sequential::{Sequential, random_order_uses_tree};
 pub use synchronous::Synchronous;
 
 /// BFS parameters in core form (validated by the scene layer).
@@ -480,9 +480,10 @@ mod tests {
     }
 
     /// `grain16` is Binomial(n, P') with `P' = ⌈P·2^16⌉ / 2^16` for
-    /// `n ≤ 4` (means within 5 standard errors over 40 000 draws at
-    /// P ≈ 0.22, 0.05, 1.2e-4; the rounding itself is checked at a P below
-    /// the grid), and the exact sampler, draw for draw, above.
+    /// `n ≤ 4` (means within 5 standard errors and variances within 15 %
+    /// over 40 000 draws at P ≈ 0.22, 0.05, 1.2e-4; the rounding itself is
+    /// checked at a P below the grid), and the exact sampler, draw for
+    /// draw, above.
     #[test]
     fn grain16_is_a_binomial_with_p_rounded_up_to_the_16_bit_grid() {
         let p = BfsParams { window: 4, shift: 1, beta_erosion: 1.0, beta_deposition: 3.0, defect: Default::default() };
@@ -496,10 +497,18 @@ mod tests {
             let rounded = (a.p * 65536.0).ceil() / 65536.0;
             for n in 1..=GRAIN16_MAX {
                 let reps = 40_000;
-                let total: u64 = (0..reps).map(|_| Grain16Deposit::deposits(&rule, n, h, sum, g.next_u64())).sum();
-                let (mean, want) = (total as f64 / reps as f64, n as f64 * rounded);
-                let se = (n as f64 * rounded * (1.0 - rounded) / reps as f64).sqrt().max(1e-9);
+                let d: Vec<f64> =
+                    (0..reps).map(|_| Grain16Deposit::deposits(&rule, n, h, sum, g.next_u64()) as f64).collect();
+                let mean = d.iter().sum::<f64>() / reps as f64;
+                let var = d.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (reps - 1) as f64;
+                let (want, want_var) = (n as f64 * rounded, n as f64 * rounded * (1.0 - rounded));
+                let se = (want_var / reps as f64).sqrt().max(1e-9);
                 assert!((mean - want).abs() <= 5.0 * se, "h {h} Σ {sum} n {n}: mean {mean} vs {want} (P {})", a.p);
+                // Independent slices: the variance of a binomial, not the
+                // n²·P(1 − P) of one slice shared by every grain.
+                if want >= 0.1 {
+                    assert!((var / want_var - 1.0).abs() < 0.15, "h {h} Σ {sum} n {n}: variance {var} vs {want_var}");
+                }
             }
             for n in [GRAIN16_MAX + 1, 40] {
                 for _ in 0..100 {

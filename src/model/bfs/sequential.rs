@@ -19,7 +19,13 @@ use std::marker::PhantomData;
 /// sums directly; wider ones use a Fenwick tree (O(log N) per visit).
 /// On the bench fixture (`R = 32`) the direct sums took the random order
 /// from 351 to 302 instructions per site-update (callgrind).
-pub const DIRECT_SUM_MAX: usize = 64;
+const DIRECT_SUM_MAX: usize = 64;
+
+/// Whether the random order keeps a Fenwick tree for this window (for
+/// memory estimates too).
+pub fn random_order_uses_tree(geo: &super::Geometry) -> bool {
+    geo.rem > DIRECT_SUM_MAX
+}
 
 pub struct Sequential<D, const DEP: bool, const ERO: bool> {
     k: Kernel,
@@ -46,7 +52,7 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
         let n = k.geo.sites;
         let random = order == Order::Random;
         let buf = if random { n } else { CHUNK.min(n) };
-        let tree = random && k.geo.rem > DIRECT_SUM_MAX;
+        let tree = random && random_order_uses_tree(&k.geo);
         Sequential {
             k,
             order,
