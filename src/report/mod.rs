@@ -401,17 +401,19 @@ pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 /// The resource guard: refuse (as bad input) a scene whose estimate exceeds
 /// `limit`, or half the available memory when no limit is given.
 pub fn guard_memory(scene: &Loaded, checkpoints: bool, limit: Option<u64>) -> Result<(), Error> {
-    guard(memory(scene, checkpoints), 1, limit, "see --memory-limit")
+    guard(memory(scene, checkpoints), 1, limit, if limit.is_none() { "see --memory-limit" } else { "" })
 }
 
 /// The guard for `copies` runs of `need` at once (a sweep's `--jobs`);
-/// `hint` says what the user can change.
+/// `hint` says what else the user can change (or is empty).
 pub fn guard(need: Memory, copies: u64, limit: Option<u64>, hint: &str) -> Result<(), Error> {
+    let more = if hint.is_empty() { String::new() } else { format!("; {hint}") };
     let (limit, what) = match limit {
-        Some(l) => (l, "--memory-limit".to_string()),
+        Some(l) => (l, format!("--memory-limit{more}")),
         None => {
             let avail = available_memory().unwrap_or(4 << 30);
-            (avail / 2, format!("half the available memory of {:.1} GiB; {hint}", avail as f64 / (1u64 << 30) as f64))
+            let gib = avail as f64 / (1u64 << 30) as f64;
+            (avail / 2, format!("half the available memory of {gib:.1} GiB{more}"))
         }
     };
     if need.total().saturating_mul(copies) > limit {
