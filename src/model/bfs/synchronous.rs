@@ -25,14 +25,27 @@ pub struct Synchronous<D> {
     /// Post-deposition heights, then the transported flowing grains
     /// (allocated once).
     scratch: Vec<u64>,
+    /// When erosion moves the grains itself ([`fused_hop`]): each chunk's
+    /// last `hop` flowing counts, which belong to the next chunk.
+    carry: Vec<u64>,
     _d: PhantomData<D>,
+}
+
+/// The hop that the erosion pass applies as it writes (`0 < hop` and
+/// shorter than every chunk, so each chunk's grains land in itself or in
+/// the next chunk's first `hop` sites); `None`: a separate transport step.
+fn fused_hop(k: &Kernel) -> Option<usize> {
+    let last = k.geo.sites - (k.geo.sites - 1) / CHUNK * CHUNK;
+    let moving = k.effects.erosion && k.effects.transport && k.hop != 0;
+    (moving && k.hop < last.min(CHUNK)).then_some(k.hop)
 }
 
 impl<D: Deposit> Synchronous<D> {
     pub fn new(k: Kernel, pool: Arc<rayon::ThreadPool>) -> Self {
         let scratch = vec![0; k.geo.sites];
+        let carry = vec![0; fused_hop(&k).map_or(0, |hop| hop * k.geo.sites.div_ceil(CHUNK))];
         let pool = (pool.current_num_threads() > 1).then_some(pool);
-        Synchronous { k, pool, scratch, _d: PhantomData }
+        Synchronous { k, pool, scratch, carry, _d: PhantomData }
     }
 }
 
@@ -87,10 +100,46 @@ fn deposition<D: Deposit>(par: bool, k: &Kernel, step: u64, h: &[u64], n: &mut [
 
 /// Erosion against the post-deposition heights `from`: writes the final
 /// heights `from_i − e_i` into `h` (no chunk reads `h` in this pass) and
-/// adds `e_i` to `n` in place.
-fn erosion(par: bool, k: &Kernel, step: u64, from: &[u64], h: &mut [u64], n: &mut [u64]) {
+/// adds `e_i` to `n` in place. With a `carry` (one slot of `hop` per chunk)
+/// it also moves the grains `hop` sites downwind within each chunk: the
+/// chunk's last `hop` counts go to its slot, its first `hop` sites are left
+/// for [`land_carry`].
+fn erosion(par: bool, k: &Kernel, step: u64, from: &[u64], h: &mut [u64], n: &mut [u64], carry: &mut [u64]) {
     let total = total_if_needed(k, from);
-    zip_chunks(par, h, n, |c, h, n| {
+    if carry.is_empty() {
+        zip_chunks(par, h, n, |c, h, n| erode_chunk(k, step, from, total, c, h, n));
+        return;
+    }
+    let hop = carry.len() / k.geo.sites.div_ceil(CHUNK);
+    let f = |c: usize, ((h, n), slot): ((&mut [u64], &mut [u64]), &mut [u64])| {
+        erode_chunk(k, step, from, total, c, h, n);
+        let len = n.len();
+        slot.copy_from_slice(&n[len - hop..]);
+        n.copy_within(..len - hop, hop);
+    };
+    if par {
+        h.par_chunks_mut(CHUNK)
+            .zip(n.par_chunks_mut(CHUNK))
+            .zip(carry.par_chunks_mut(hop))
+            .enumerate()
+            .for_each(|(c, x)| f(c, x));
+    } else {
+        h.chunks_mut(CHUNK).zip(n.chunks_mut(CHUNK)).zip(carry.chunks_mut(hop)).enumerate().for_each(|(c, x)| f(c, x));
+    }
+}
+
+/// The grains each chunk passed on: chunk `c`'s slot fills the first `hop`
+/// sites of chunk `c + 1` (the last chunk's, of chunk 0).
+fn land_carry(carry: &[u64], hop: usize, n: &mut [u64]) {
+    let chunks = n.len().div_ceil(CHUNK);
+    for c in 0..chunks {
+        let from = if c == 0 { chunks - 1 } else { c - 1 };
+        n[c * CHUNK..c * CHUNK + hop].copy_from_slice(&carry[from * hop..(from + 1) * hop]);
+    }
+}
+
+fn erode_chunk(k: &Kernel, step: u64, from: &[u64], total: u64, c: usize, h: &mut [u64], n: &mut [u64]) {
+    {
         let first = c * CHUNK;
         let mut g = stream(k.seed, step, c as u64, Lane::Erosion);
         let mut sums = [0u64; CHUNK];
@@ -105,7 +154,7 @@ fn erosion(par: bool, k: &Kernel, step: u64, from: &[u64], h: &mut [u64], n: &mu
             #[cfg(feature = "planted-slowdown")]
             std::hint::black_box(libm::exp(-(std::hint::black_box(sum) as f64) * 1e-9));
         }
-    });
+    }
 }
 
 /// `out[j] = from[first + j − hop (mod N)]`: the chunk at `first` after
@@ -123,23 +172,28 @@ impl<D: Deposit> Stepper for Synchronous<D> {
     fn step(&mut self, s: &mut State) {
         let k = &self.k;
         let scratch = &mut self.scratch;
+        let carry = &mut self.carry;
         let t = s.step;
         let par = self.pool.is_some();
         let mut passes = || {
-            // Three passes at most: deposition into the scratch buffer,
-            // erosion from it back into `h`, transport. Each reads only what
-            // no chunk writes in the same pass.
+            // Deposition into the scratch buffer, erosion from it back into
+            // `h` (moving the grains too, for hops shorter than a chunk),
+            // transport otherwise. Each pass reads only what no chunk
+            // writes in the same pass.
             if k.effects.deposition {
                 deposition::<D>(par, k, t, &s.h, &mut s.n, scratch);
             } else if k.effects.erosion {
                 scratch.copy_from_slice(&s.h);
             }
             if k.effects.erosion {
-                erosion(par, k, t, scratch, &mut s.h, &mut s.n);
+                erosion(par, k, t, scratch, &mut s.h, &mut s.n, carry);
             } else if k.effects.deposition {
                 std::mem::swap(&mut s.h, scratch);
             }
-            if par && k.effects.transport && k.hop != 0 {
+            if !carry.is_empty() {
+                // Erosion moved the grains within their chunks.
+                land_carry(carry, k.hop, &mut s.n);
+            } else if par && k.effects.transport && k.hop != 0 {
                 // Transport as a parallel copy into the scratch buffer (free
                 // again) and a swap: the rotation's values, without a
                 // serial pass over the lattice between the parallel ones.
@@ -159,5 +213,46 @@ impl<D: Deposit> Stepper for Synchronous<D> {
 
     fn deposition_acceptance(&self, h: &[u64], site: usize) -> f64 {
         self.k.deposition_acceptance(h, site)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::init::{Profile, build};
+    use crate::model::bfs::{BfsParams, BinomialDeposit};
+    use crate::update::Effects;
+
+    /// Erosion that moves the grains itself (with the carry between chunks)
+    /// gives the states of erosion followed by a separate transport, for
+    /// hops up to and around the chunk length and lattices with a short
+    /// last chunk, on 1 and 2 threads.
+    #[test]
+    fn fused_transport_is_the_separate_transport() {
+        let p = BfsParams { window: 12, shift: 3, beta_erosion: 0.7, beta_deposition: 1.1, defect: Default::default() };
+        for sites in [1usize, 5, 1024, 1025, 2047, 3000] {
+            let last = sites - (sites - 1) / CHUNK * CHUNK;
+            for hop in [1, 2, 7, last.saturating_sub(1), last, 1023, 1024, 1025, sites.saturating_sub(1)] {
+                if hop == 0 {
+                    continue;
+                }
+                for threads in [1, 2] {
+                    let k = Kernel::new(9, sites, &p, Effects::ALL, hop as u64);
+                    let pool = crate::engine::pool(threads).unwrap();
+                    let mut fused = Synchronous::<BinomialDeposit>::new(k.clone(), pool.clone());
+                    let mut plain = Synchronous::<BinomialDeposit>::new(k, pool);
+                    let expect_fused = hop % sites != 0 && hop % sites < last.min(CHUNK);
+                    assert_eq!(!fused.carry.is_empty(), expect_fused, "N {sites} hop {hop}");
+                    plain.carry.clear();
+                    let mut a = build(&Profile::Uniform { lo: 2, hi: 9 }, 3, sites, 4);
+                    let mut b = a.clone();
+                    for _ in 0..6 {
+                        fused.step(&mut a);
+                        plain.step(&mut b);
+                        assert_eq!(a, b, "N {sites} hop {hop} threads {threads} step {}", a.step);
+                    }
+                }
+            }
+        }
     }
 }
