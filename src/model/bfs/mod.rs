@@ -208,15 +208,17 @@ impl Rule {
 /// Number of the `n` flowing grains of a site that deposit, from its draw.
 /// A trait so each sampler is a separate monomorphised kernel.
 pub trait Deposit: Send + Sync + 'static {
-    fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64;
+    /// The sampler's body, for the synchronous pass's tight loop, where
+    /// inlining its common path pays (implementations mark it
+    /// `#[inline(always)]`; callgrind on the bench fixture: 122 → 99
+    /// instructions per site-update).
+    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64;
 
-    /// The same, for the synchronous pass's tight loop, where inlining the
-    /// binomial's common path pays (callgrind on the bench fixture: 122 →
-    /// 99 instructions per site-update) while in the sequential visit it
-    /// costs (ascending 100 → 135), so the two call sites differ.
+    /// The same as an ordinary call, for the sequential visit, where
+    /// inlining the sampler costs (ascending 100 → 135).
     #[inline]
-    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-        Self::deposits(rule, n, h, sum, draw)
+    fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+        Self::deposits_inline(rule, n, h, sum, draw)
     }
 }
 
@@ -225,24 +227,14 @@ pub struct PerGrainDeposit;
 pub struct Grain16Deposit;
 
 impl Deposit for BinomialDeposit {
-    #[inline]
-    fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-        binomial_deposits(rule, n, h, sum, draw)
-    }
-
     #[inline(always)]
     fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-        binomial_deposits(rule, n, h, sum, draw)
+        // No flowing grains, no lookup (the result is 0 whatever `P`).
+        if n == 0 {
+            return 0;
+        }
+        binomial::sample(n, rule.p_dep(h, sum), draw)
     }
-}
-
-#[inline(always)]
-fn binomial_deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-    // No flowing grains, no lookup (the result is 0 whatever `P`).
-    if n == 0 {
-        return 0;
-    }
-    binomial::sample(n, rule.p_dep(h, sum), draw)
 }
 
 /// Most flowing grains per site that [`Grain16Deposit`] tries one by one
@@ -250,38 +242,28 @@ fn binomial_deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
 pub const GRAIN16_MAX: u64 = 4;
 
 impl Deposit for Grain16Deposit {
-    #[inline]
-    fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-        grain16_deposits(rule, n, h, sum, draw)
-    }
-
     #[inline(always)]
     fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-        grain16_deposits(rule, n, h, sum, draw)
+        if n == 0 {
+            return 0;
+        }
+        if n > GRAIN16_MAX {
+            return BinomialDeposit::deposits_inline(rule, n, h, sum, draw);
+        }
+        // Grain j deposits when slice j of the draw, u_j·2^-16, is below
+        // P, i.e. u_j < P·2^16 (exact in floats: u_j and the power-of-two
+        // scaling are exact), so P acts as if rounded up to the 2^-16 grid.
+        let x = rule.p_dep(h, sum).p * 65536.0;
+        let mut d = 0;
+        for j in 0..n {
+            d += ((((draw >> (16 * j)) & 0xffff) as f64) < x) as u64;
+        }
+        d
     }
-}
-
-#[inline(always)]
-fn grain16_deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-    if n == 0 {
-        return 0;
-    }
-    if n > GRAIN16_MAX {
-        return binomial_deposits(rule, n, h, sum, draw);
-    }
-    // Grain j deposits when slice j of the draw, u_j·2^-16, is below
-    // P, i.e. u_j < P·2^16 (exact in floats: u_j and the power-of-two
-    // scaling are exact), so P acts as if rounded up to the 2^-16 grid.
-    let x = rule.p_dep(h, sum).p * 65536.0;
-    let mut d = 0;
-    for j in 0..n {
-        d += ((((draw >> (16 * j)) & 0xffff) as f64) < x) as u64;
-    }
-    d
 }
 
 impl Deposit for PerGrainDeposit {
-    fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
         per_grain(rule, n, rule.k_dep(h, sum), draw)
     }
 }
