@@ -758,12 +758,16 @@ fn run_replicas_is_thread_independent_and_each_replica_is_the_plain_run_of_its_s
 
 #[test]
 fn run_replicas_refuses_zero_and_checkpoints_without_output() {
-    for extra in [&["--replicas", "0"][..], &["--replicas", "2", "--checkpoint-every", "5"]] {
+    let cases: [(&[&str], &[&str]); 2] = [
+        (&["--replicas", "0"], &["--replicas", "0"]),
+        (&["--replicas", "2", "--checkpoint-every", "5"], &["--replicas", "--checkpoint-every", "cannot be used with"]),
+    ];
+    for (extra, words) in cases {
         let root = tempfile::tempdir().unwrap();
         let out = root.path().join("out");
         let o = run_into(&out, "ripple-evolution", extra);
         assert_eq!(o.code, Some(2), "{}", o.describe());
-        assert!(o.stderr.contains("--replicas") || o.stderr.contains("--checkpoint-every"), "{}", o.describe());
+        assert!(words.iter().all(|w| o.stderr.contains(w)), "{words:?}: {}", o.describe());
         assert!(!out.exists(), "{extra:?} left an output folder");
     }
     // The guard counts every replica's series, kept until the last replica

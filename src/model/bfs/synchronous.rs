@@ -25,25 +25,25 @@ pub struct Synchronous<D> {
     /// Post-deposition heights, then the transported flowing grains
     /// (allocated once).
     scratch: Vec<u64>,
-    /// When erosion moves the grains itself ([`fused_hop`]): each chunk's
-    /// last `hop` flowing counts, which belong to the next chunk.
+    /// When erosion moves the grains itself ([`fuses_transport`]): each
+    /// chunk's last `hop` flowing counts, which belong to the next chunk.
+    /// Empty otherwise.
     carry: Vec<u64>,
     _d: PhantomData<D>,
 }
 
-/// The hop that the erosion pass applies as it writes (`0 < hop` and
+/// Whether the erosion pass applies transport as it writes: `0 < hop` and
 /// shorter than every chunk, so each chunk's grains land in itself or in
-/// the next chunk's first `hop` sites); `None`: a separate transport step.
-fn fused_hop(k: &Kernel) -> Option<usize> {
+/// the next chunk's first `hop` sites. Otherwise transport is its own step.
+fn fuses_transport(k: &Kernel) -> bool {
     let last = k.geo.sites - (k.geo.sites - 1) / CHUNK * CHUNK;
-    let moving = k.effects.erosion && k.effects.transport && k.hop != 0;
-    (moving && k.hop < last.min(CHUNK)).then_some(k.hop)
+    k.effects.erosion && k.effects.transport && k.hop != 0 && k.hop < last.min(CHUNK)
 }
 
 impl<D: Deposit> Synchronous<D> {
     pub fn new(k: Kernel, pool: Arc<rayon::ThreadPool>) -> Self {
         let scratch = vec![0; k.geo.sites];
-        let carry = vec![0; fused_hop(&k).map_or(0, |hop| hop * k.geo.sites.div_ceil(CHUNK))];
+        let carry = vec![0; if fuses_transport(&k) { k.hop * k.geo.sites.div_ceil(CHUNK) } else { 0 }];
         let pool = (pool.current_num_threads() > 1).then_some(pool);
         Synchronous { k, pool, scratch, carry, _d: PhantomData }
     }
@@ -100,8 +100,8 @@ fn deposition<D: Deposit>(par: bool, k: &Kernel, step: u64, h: &[u64], n: &mut [
 
 /// Erosion against the post-deposition heights `from`: writes the final
 /// heights `from_i − e_i` into `h` (no chunk reads `h` in this pass) and
-/// adds `e_i` to `n` in place. With a `carry` (one slot of `hop` per chunk)
-/// it also moves the grains `hop` sites downwind within each chunk: the
+/// adds `e_i` to `n` in place. With a `carry` (one slot of `k.hop` per
+/// chunk) it also moves the grains `hop` sites downwind within each chunk: the
 /// chunk's last `hop` counts go to its slot, its first `hop` sites are left
 /// for [`land_carry`].
 fn erosion(par: bool, k: &Kernel, step: u64, from: &[u64], h: &mut [u64], n: &mut [u64], carry: &mut [u64]) {
@@ -110,7 +110,7 @@ fn erosion(par: bool, k: &Kernel, step: u64, from: &[u64], h: &mut [u64], n: &mu
         zip_chunks(par, h, n, |c, h, n| erode_chunk(k, step, from, total, c, h, n));
         return;
     }
-    let hop = carry.len() / k.geo.sites.div_ceil(CHUNK);
+    let hop = k.hop;
     let f = |c: usize, ((h, n), slot): ((&mut [u64], &mut [u64]), &mut [u64])| {
         erode_chunk(k, step, from, total, c, h, n);
         let len = n.len();
@@ -139,21 +139,19 @@ fn land_carry(carry: &[u64], hop: usize, n: &mut [u64]) {
 }
 
 fn erode_chunk(k: &Kernel, step: u64, from: &[u64], total: u64, c: usize, h: &mut [u64], n: &mut [u64]) {
-    {
-        let first = c * CHUNK;
-        let mut g = stream(k.seed, step, c as u64, Lane::Erosion);
-        let mut sums = [0u64; CHUNK];
-        let sums = &mut sums[..h.len()];
-        window_sums(k, from, total, first, sums);
-        for (((h, n), &f), &sum) in h.iter_mut().zip(n.iter_mut()).zip(&from[first..]).zip(&*sums) {
-            let e = k.rule.erodes(f, sum, g.next_u64()) as u64;
-            *h = f - e;
-            *n += e;
-            // An `exp` per site (about 50 instructions, ≈ 30 %), result
-            // discarded: values are unchanged.
-            #[cfg(feature = "planted-slowdown")]
-            std::hint::black_box(libm::exp(-(std::hint::black_box(sum) as f64) * 1e-9));
-        }
+    let first = c * CHUNK;
+    let mut g = stream(k.seed, step, c as u64, Lane::Erosion);
+    let mut sums = [0u64; CHUNK];
+    let sums = &mut sums[..h.len()];
+    window_sums(k, from, total, first, sums);
+    for (((h, n), &f), &sum) in h.iter_mut().zip(n.iter_mut()).zip(&from[first..]).zip(&*sums) {
+        let e = k.rule.erodes(f, sum, g.next_u64()) as u64;
+        *h = f - e;
+        *n += e;
+        // An `exp` per site (about 50 instructions, ≈ 30 %), result
+        // discarded: values are unchanged.
+        #[cfg(feature = "planted-slowdown")]
+        std::hint::black_box(libm::exp(-(std::hint::black_box(sum) as f64) * 1e-9));
     }
 }
 
@@ -243,6 +241,7 @@ mod tests {
                     let mut plain = Synchronous::<BinomialDeposit>::new(k, pool);
                     let expect_fused = hop % sites != 0 && hop % sites < last.min(CHUNK);
                     assert_eq!(!fused.carry.is_empty(), expect_fused, "N {sites} hop {hop}");
+                    assert_eq!(fuses_transport(&fused.k), expect_fused);
                     plain.carry.clear();
                     let mut a = build(&Profile::Uniform { lo: 2, hi: 9 }, 3, sites, 4);
                     let mut b = a.clone();
