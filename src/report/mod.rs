@@ -513,7 +513,13 @@ fn kernel_bytes(scene: &Loaded) -> u64 {
     use crate::update::Order;
     let n = scene.run.kernel.sites as u64;
     let kernel = match (scene.run.kernel.model, scene.run.kernel.order) {
-        (Bfs(_), Order::Synchronous) => 8 * n,
+        // The delay lines, window sums and transport carry, for the most
+        // blocks any thread count gives.
+        (Bfs(p), Order::Synchronous) => {
+            let k = &scene.run.kernel;
+            let geo = crate::model::bfs::Geometry::new(n as usize, p.window, p.shift);
+            crate::model::bfs::synchronous_buffer_bytes(&geo, k.effects, (k.hop % n) as usize, None)
+        }
         (Bfs(_), Order::Ascending | Order::Descending) => 16 * n.min(crate::rng::CHUNK as u64),
         // Draws, the permutation and, for wide windows, the Fenwick tree.
         (Bfs(p), Order::Random) => {

@@ -15,7 +15,7 @@ use crate::update::{Effects, Order, Sampler};
 use rand::Rng;
 
 pub use sequential::{Sequential, random_order_uses_tree};
-pub use synchronous::Synchronous;
+pub use synchronous::{Synchronous, buffer_bytes as synchronous_buffer_bytes};
 
 /// BFS parameters in core form (validated by the scene layer).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,150 +1,369 @@
-//! The synchronous (paper's) step, parallel over random-number chunks.
+//! The synchronous (paper's) step, in place, parallel over blocks of
+//! random-number chunks.
 //!
-//! Each pass reads the heights as they were when the pass began: deposition
-//! reads `h` and writes the new heights into a scratch buffer, erosion reads
-//! the scratch buffer and writes `h`. A chunk's results depend only on its
-//! draws and on read-only heights, so the outcome does not depend on how
-//! chunks meet threads.
+//! Deposition must see the heights as they were when the step began, and
+//! erosion the heights after every site's deposition, while both overwrite
+//! them. Each block of chunks is walked in order; deposition runs a chunk or
+//! two ahead of erosion in the same sweep, and each keeps a delay line of
+//! the heights it still needs (see [`Reach`]):
+//! - deposition reads start-of-step heights: the lattice from its chunk on
+//!   (not yet written), a ring of the `back` sites before it (filled just
+//!   before erosion overwrites them), and copies of the `fwd` sites past the
+//!   block's end taken before the sweep (another thread may overwrite them);
+//! - erosion reads post-deposition heights from a ring that deposition fills
+//!   (`h + d`, never written into the lattice), which starts with the `back`
+//!   sites before the block and ends with the `fwd` sites past it, computed
+//!   before the sweep by the same rule and draws as their own block will.
+//!
+//! So every site sees the heights the paper's synchronous step gives it,
+//! whatever the blocks; the lattice is read and written once per step; and
+//! the buffers are fixed (they grow with `R + |S|`, not with `N`). Windows
+//! over the whole lattice (`R ≥ N`) need the post-deposition total before
+//! erosion starts, and take two sweeps.
 
-use super::{Deposit, Kernel, Slider};
+use super::{Deposit, Geometry, Kernel, Slider};
 use crate::lattice::State;
 use crate::model::Stepper;
 use crate::rng::{CHUNK, Lane, stream};
+use crate::update::Effects;
 use rand::Rng;
 use rayon::prelude::*;
 use std::marker::PhantomData;
 use std::sync::Arc;
 
+/// Most blocks a sweep is cut into (with several threads, four per thread,
+/// so a disturbed core holds the sweep up by at most a quarter of its share).
+const MAX_BLOCKS: usize = 64;
+
+/// Where the windows of a chunk's sites lie, relative to the chunk: site
+/// `i` reads the `rem` positions from `i + a` (unwrapped), so a chunk reads
+/// `back` sites before its first site and `fwd` past its last. Of the two
+/// readings of the window offset (`offset` and `offset − N`) the one with
+/// the shorter reach is taken.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Reach {
+    a: i64,
+    back: usize,
+    fwd: usize,
+}
+
+impl Reach {
+    fn of(geo: &Geometry) -> Reach {
+        let rem = geo.rem as i64;
+        let reach = |a: i64| Reach { a, back: (-a).max(0) as usize, fwd: (a + rem - 1).max(0) as usize };
+        let (down, up) = (reach(geo.offset as i64), reach(geo.offset as i64 - geo.sites as i64));
+        if up.back + up.fwd < down.back + down.fwd { up } else { down }
+    }
+
+    /// Chunks deposition runs ahead of erosion: erosion of a chunk reads
+    /// post-deposition heights up to `fwd` sites past it.
+    fn lead(&self) -> usize {
+        self.fwd.div_ceil(CHUNK)
+    }
+
+    /// Ring index of block-relative position 0 in the post-deposition ring
+    /// (whole chunks, at least `back`, so each chunk is one slice of it).
+    fn post_base(&self) -> usize {
+        self.back.div_ceil(CHUNK) * CHUNK
+    }
+
+    /// Length of the post-deposition ring: the `back` sites erosion reads
+    /// behind its chunk up to the end of deposition's chunk.
+    fn post_len(&self) -> usize {
+        self.post_base() + (self.lead() + 1) * CHUNK
+    }
+}
+
+/// How a sweep cuts the lattice: `chunks` chunks per block (the last block
+/// may be shorter). One thread takes the whole lattice as one block;
+/// several take up to four blocks each, fewer when the delay lines' copies
+/// would exceed half the lattice.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Layout {
+    reach: Reach,
+    chunks: usize,
+    blocks: usize,
+    /// Deposition and erosion in one sweep (both on, `R < N`).
+    pipelined: bool,
+}
+
+impl Layout {
+    fn new(geo: &Geometry, effects: Effects, threads: usize) -> Layout {
+        let reach = Reach::of(geo);
+        let all = geo.sites.div_ceil(CHUNK);
+        let want = if threads <= 1 { 1 } else { (4 * threads).min(MAX_BLOCKS) };
+        let copies = 2 * (reach.back + reach.fwd) + 1;
+        let blocks = want.min(all).min((geo.sites / (2 * copies)).max(1));
+        let chunks = all.div_ceil(blocks);
+        let pipelined = effects.deposition && effects.erosion && geo.cycles == 0;
+        Layout { reach, chunks, blocks: all.div_ceil(chunks), pipelined }
+    }
+
+    fn block_sites(&self) -> usize {
+        self.chunks * CHUNK
+    }
+}
+
+/// A block's delay lines and buffers (allocated once).
+struct Lag {
+    /// Start-of-step heights of the `back` sites before deposition's chunk;
+    /// block-relative position `r` (from `−back`) at `(r + back) mod back`.
+    ring: Vec<u64>,
+    /// Start-of-step heights of the `fwd` sites past the block's end.
+    ahead: Vec<u64>,
+    /// Post-deposition heights, position `r` at `(r + post_base) mod len`
+    /// (pipelined); one chunk's start-of-pass heights (two sweeps).
+    post: Vec<u64>,
+    /// Post-deposition heights of the `fwd` sites past the block's end
+    /// (pipelined).
+    post_ahead: Vec<u64>,
+    /// The window sums of the chunk at hand.
+    sums: Vec<u64>,
+    /// When erosion moves the grains itself ([`fuses_transport`]): each of
+    /// the block's chunks' last `hop` flowing counts, which belong to the
+    /// next chunk. Empty otherwise.
+    carry: Vec<u64>,
+}
+
+impl Lag {
+    fn new(layout: &Layout, sites: usize, hop: usize) -> Lag {
+        let r = layout.reach;
+        let chunk = CHUNK.min(sites);
+        Lag {
+            ring: vec![0; r.back],
+            ahead: vec![0; r.fwd],
+            post: vec![0; if layout.pipelined { r.post_len() } else { chunk }],
+            post_ahead: vec![0; if layout.pipelined { r.fwd } else { 0 }],
+            sums: vec![0; chunk],
+            carry: vec![0; hop * layout.chunks],
+        }
+    }
+
+    fn bytes(layout: &Layout, sites: usize, hop: usize) -> u64 {
+        let r = layout.reach;
+        let post = if layout.pipelined { r.post_len() + r.fwd } else { CHUNK.min(sites) };
+        8 * (r.back + r.fwd + post + CHUNK.min(sites) + hop * layout.chunks) as u64
+    }
+}
+
+/// Bytes of the synchronous stepper's buffers for `threads` threads (any
+/// thread count when `None`: the most blocks). Fixed in `N` apart from the
+/// transport carry (`hop` counts per chunk).
+pub fn buffer_bytes(geo: &Geometry, effects: Effects, hop: usize, threads: Option<usize>) -> u64 {
+    let l = Layout::new(geo, effects, threads.unwrap_or(MAX_BLOCKS));
+    let carry_hop = if fuses_transport(geo, effects, hop) { hop } else { 0 };
+    l.blocks as u64 * Lag::bytes(&l, geo.sites, carry_hop)
+}
+
 pub struct Synchronous<D> {
     k: Kernel,
-    /// `None` for a one-thread pool: the passes then run inline, because
-    /// handing each pass to a single pool thread and waiting for it only
-    /// adds two context switches (measured: about 40 % of an ensemble's
-    /// time went to them). The chunks and their draws are the same.
+    /// `None` for a one-thread pool: the sweeps then run inline, because
+    /// handing each to a single pool thread and waiting for it only adds
+    /// context switches (measured: about 40 % of an ensemble's time went to
+    /// them). The chunks and their draws are the same.
     pool: Option<Arc<rayon::ThreadPool>>,
-    /// Post-deposition heights, then the transported flowing grains
-    /// (allocated once).
-    scratch: Vec<u64>,
-    /// When erosion moves the grains itself ([`fuses_transport`]): each
-    /// chunk's last `hop` flowing counts, which belong to the next chunk.
-    /// Empty otherwise.
-    carry: Vec<u64>,
+    layout: Layout,
+    lags: Vec<Lag>,
+    /// Whether erosion moves the grains as it writes them.
+    fused: bool,
     _d: PhantomData<D>,
 }
 
 /// Whether the erosion pass applies transport as it writes: `0 < hop` and
 /// shorter than every chunk, so each chunk's grains land in itself or in
 /// the next chunk's first `hop` sites. Otherwise transport is its own step.
-fn fuses_transport(k: &Kernel) -> bool {
-    let last = k.geo.sites - (k.geo.sites - 1) / CHUNK * CHUNK;
-    k.effects.erosion && k.effects.transport && k.hop != 0 && k.hop < last.min(CHUNK)
+fn fuses_transport(geo: &Geometry, effects: Effects, hop: usize) -> bool {
+    let last = geo.sites - (geo.sites - 1) / CHUNK * CHUNK;
+    effects.erosion && effects.transport && hop != 0 && hop < last.min(CHUNK)
 }
 
 impl<D: Deposit> Synchronous<D> {
     pub fn new(k: Kernel, pool: Arc<rayon::ThreadPool>) -> Self {
-        let scratch = vec![0; k.geo.sites];
-        let carry = vec![0; if fuses_transport(&k) { k.hop * k.geo.sites.div_ceil(CHUNK) } else { 0 }];
-        let pool = (pool.current_num_threads() > 1).then_some(pool);
-        Synchronous { k, pool, scratch, carry, _d: PhantomData }
+        let threads = pool.current_num_threads();
+        let layout = Layout::new(&k.geo, k.effects, threads);
+        let fused = fuses_transport(&k.geo, k.effects, k.hop);
+        let carry_hop = if fused { k.hop } else { 0 };
+        let lags = (0..layout.blocks).map(|_| Lag::new(&layout, k.geo.sites, carry_hop)).collect();
+        let pool = (threads > 1).then_some(pool);
+        Synchronous { k, pool, layout, lags, fused, _d: PhantomData }
     }
 }
 
-/// `f(chunk index, a's chunk, b's chunk)` over the random-number chunks, in
-/// parallel or inline.
-fn zip_chunks<A: Send, B: Send>(par: bool, a: &mut [A], b: &mut [B], f: impl Fn(usize, &mut [A], &mut [B]) + Sync) {
-    if par {
-        a.par_chunks_mut(CHUNK).zip(b.par_chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c, a, b));
-    } else {
-        a.chunks_mut(CHUNK).zip(b.chunks_mut(CHUNK)).enumerate().for_each(|(c, (a, b))| f(c, a, b));
+/// `out[j] = h[(start + j) mod N]`.
+fn copy_wrapped(h: &[u64], start: usize, out: &mut [u64]) {
+    let (mut pos, mut done) = (start % h.len(), 0);
+    while done < out.len() {
+        let m = (out.len() - done).min(h.len() - pos);
+        out[done..done + m].copy_from_slice(&h[pos..pos + m]);
+        done += m;
+        pos = 0;
     }
 }
 
-/// `f(chunk index, a's chunk)` over the random-number chunks.
-fn chunks<A: Send>(par: bool, a: &mut [A], f: impl Fn(usize, &mut [A]) + Sync) {
-    if par {
-        a.par_chunks_mut(CHUNK).enumerate().for_each(|(c, a)| f(c, a));
-    } else {
-        a.chunks_mut(CHUNK).enumerate().for_each(|(c, a)| f(c, a));
-    }
+/// The site `back` sites before site `start`, modulo `N`.
+fn site_before(start: usize, back: usize, sites: usize) -> usize {
+    (start + sites * back.div_ceil(sites) - back) % sites
 }
 
-/// Heights sum, only when a window wraps the whole lattice (`R ≥ N`).
-fn total_if_needed(k: &Kernel, h: &[u64]) -> u64 {
-    if k.geo.cycles > 0 { h.iter().sum() } else { 0 }
-}
-
-/// The window sums of the chunk at `first` (as long as `out`), from
-/// start-of-pass heights.
-fn window_sums(k: &Kernel, h: &[u64], total: u64, first: usize, out: &mut [u64]) {
-    Slider::at(&k.geo, h, first, total).fill(h, out);
-}
-
-/// Deposition against the start-of-step heights `h`: takes each site's
-/// deposits from `n` in place and writes the post-deposition heights
-/// `h_i + d_i` into `after` (so `h` stays intact for the other chunks).
-fn deposition<D: Deposit>(par: bool, k: &Kernel, step: u64, h: &[u64], n: &mut [u64], after: &mut [u64]) {
-    let total = total_if_needed(k, h);
-    zip_chunks(par, n, after, |c, n, after| {
-        let first = c * CHUNK;
-        let mut g = stream(k.seed, step, c as u64, Lane::Deposition);
-        let mut sums = [0u64; CHUNK];
-        let sums = &mut sums[..n.len()];
-        window_sums(k, h, total, first, sums);
-        for (((n, a), &h_i), &sum) in n.iter_mut().zip(after.iter_mut()).zip(&h[first..]).zip(&*sums) {
-            let dep = D::deposits_inline(&k.rule, *n, h_i, sum, g.next_u64());
-            *n -= dep;
-            *a = h_i + dep;
+/// `out[j]`: the post-deposition height of site `first + j (mod N)`, from
+/// start-of-step `h` and `n` and the site's own draw, as its chunk's
+/// deposition computes it. `R < N`.
+fn post_deposition<D: Deposit>(
+    k: &Kernel,
+    t: u64,
+    h: &[u64],
+    n: &[u64],
+    first: usize,
+    out: &mut [u64],
+    sums: &mut [u64],
+) {
+    let sites = h.len();
+    let (mut p, mut done) = (first % sites, 0);
+    while done < out.len() {
+        let off = p % CHUNK;
+        let m = (out.len() - done).min(CHUNK - off).min(sites - p).min(sums.len());
+        Slider::at(&k.geo, h, p, 0).fill(h, &mut sums[..m]);
+        let mut g = stream(k.seed, t, (p / CHUNK) as u64, Lane::Deposition);
+        g.advance(off as u128);
+        for (j, (o, &sum)) in out[done..done + m].iter_mut().zip(&sums[..m]).enumerate() {
+            let i = p + j;
+            *o = h[i] + D::deposits(&k.rule, n[i], h[i], sum, g.next_u64());
         }
-    });
+        done += m;
+        p = (p + m) % sites;
+    }
 }
 
-/// Erosion against the post-deposition heights `from`: writes the final
-/// heights `from_i − e_i` into `h` (no chunk reads `h` in this pass) and
-/// adds `e_i` to `n` in place. With a `carry` (one slot of `k.hop` per
-/// chunk) it also moves the grains `hop` sites downwind within each chunk: the
-/// chunk's last `hop` counts go to its slot, its first `hop` sites are left
-/// for [`land_carry`].
-fn erosion(par: bool, k: &Kernel, step: u64, from: &[u64], h: &mut [u64], n: &mut [u64], carry: &mut [u64]) {
-    let total = total_if_needed(k, from);
-    if carry.is_empty() {
-        zip_chunks(par, h, n, |c, h, n| erode_chunk(k, step, from, total, c, h, n));
+/// Before a sweep, from start-of-step `h` (and `n`, pipelined): each
+/// block's delay lines get the sites before and past it.
+fn prepare<D: Deposit>(k: &Kernel, t: u64, layout: &Layout, h: &[u64], n: &[u64], lags: &mut [Lag]) {
+    let (sites, bs, r) = (h.len(), layout.block_sites(), layout.reach);
+    for (b, lag) in lags.iter_mut().enumerate() {
+        let (start, end) = (b * bs, ((b + 1) * bs).min(sites));
+        // Position −back + j at ring index j.
+        copy_wrapped(h, site_before(start, r.back, sites), &mut lag.ring);
+        copy_wrapped(h, end, &mut lag.ahead);
+        if layout.pipelined {
+            let base = r.post_base();
+            let before = &mut lag.post[base - r.back..base];
+            post_deposition::<D>(k, t, h, n, site_before(start, r.back, sites), before, &mut lag.sums);
+            post_deposition::<D>(k, t, h, n, end, &mut lag.post_ahead, &mut lag.sums);
+        }
+    }
+}
+
+/// Heights of one moment (start of step, or after deposition) at
+/// block-relative positions, held in three places: positions below `done`
+/// in `ring` (position `r` at `(r + base) mod ring.len()`), the next
+/// `mid.len()` in `mid`, and positions from `end` on in `ahead`.
+struct View<'a> {
+    ring: &'a [u64],
+    base: usize,
+    done: usize,
+    mid: &'a [u64],
+    end: usize,
+    ahead: &'a [u64],
+}
+
+impl View<'_> {
+    /// The longest run of consecutive positions from `r` (at most `max`)
+    /// held in one place. Only positions the chunk at hand reads are asked
+    /// for.
+    #[inline]
+    fn run(&self, r: i64, max: usize) -> &[u64] {
+        let s = if r < self.done as i64 {
+            let cap = self.ring.len();
+            let i = (r + self.base as i64) as usize % cap;
+            &self.ring[i..i + max.min(cap - i).min((self.done as i64 - r) as usize)]
+        } else if (r as usize) - self.done < self.mid.len() {
+            let j = r as usize - self.done;
+            &self.mid[j..j + max.min(self.mid.len() - j)]
+        } else {
+            let j = r as usize - self.end;
+            &self.ahead[j..j + max.min(self.ahead.len() - j)]
+        };
+        debug_assert!(!s.is_empty(), "a read outside the delay line: r {r}");
+        s
+    }
+}
+
+/// The window sums of the chunk at block-relative `start` (as long as
+/// `out`), from the heights `view` holds.
+#[inline]
+fn window_sums(k: &Kernel, reach: Reach, view: &View, start: usize, total: u64, out: &mut [u64]) {
+    let lo0 = start as i64 + reach.a;
+    let mut sum = k.geo.cycles * total;
+    let (mut r, mut left) = (lo0, k.geo.rem);
+    while left > 0 {
+        let s = view.run(r, left);
+        sum += s.iter().sum::<u64>();
+        r += s.len() as i64;
+        left -= s.len();
+    }
+    out[0] = sum;
+    // Window(i+1) = window(i) − {lo} + {lo + rem}, in runs that each lie
+    // in one place.
+    let (mut lo, mut hi, mut done) = (lo0, lo0 + k.geo.rem as i64, 1);
+    while done < out.len() {
+        let a = view.run(lo, out.len() - done);
+        let b = view.run(hi, a.len());
+        let m = b.len();
+        for (o, (x, y)) in out[done..done + m].iter_mut().zip(a.iter().zip(b)) {
+            sum = sum - x + y;
+            *o = sum;
+        }
+        lo += m as i64;
+        hi += m as i64;
+        done += m;
+    }
+}
+
+/// Into the ring, just before the chunk at block-relative `start` can be
+/// overwritten: the last `back` of its start-of-step heights.
+fn remember(ring: &mut [u64], start: usize, chunk: &[u64]) {
+    let back = ring.len();
+    let keep = chunk.len().min(back);
+    if keep == 0 {
         return;
     }
-    let hop = k.hop;
-    let f = |c: usize, ((h, n), slot): ((&mut [u64], &mut [u64]), &mut [u64])| {
-        erode_chunk(k, step, from, total, c, h, n);
-        let len = n.len();
-        slot.copy_from_slice(&n[len - hop..]);
-        n.copy_within(..len - hop, hop);
-    };
-    if par {
-        h.par_chunks_mut(CHUNK)
-            .zip(n.par_chunks_mut(CHUNK))
-            .zip(carry.par_chunks_mut(hop))
-            .enumerate()
-            .for_each(|(c, x)| f(c, x));
-    } else {
-        h.chunks_mut(CHUNK).zip(n.chunks_mut(CHUNK)).zip(carry.chunks_mut(hop)).enumerate().for_each(|(c, x)| f(c, x));
+    let skip = chunk.len() - keep;
+    let i = (start + skip + back) % back;
+    let head = keep.min(back - i);
+    ring[i..i + head].copy_from_slice(&chunk[skip..skip + head]);
+    ring[..keep - head].copy_from_slice(&chunk[skip + head..]);
+}
+
+/// Deposition of one chunk against start-of-step heights `h` (window sums
+/// `sums`): takes each site's deposits from `n` and writes `h + d` to `post`.
+#[inline]
+fn deposit_chunk<D: Deposit>(k: &Kernel, t: u64, c: usize, sums: &[u64], h: &[u64], n: &mut [u64], post: &mut [u64]) {
+    let mut g = stream(k.seed, t, c as u64, Lane::Deposition);
+    for (((n, p), &h), &sum) in n.iter_mut().zip(post.iter_mut()).zip(h).zip(sums) {
+        let dep = D::deposits_inline(&k.rule, *n, h, sum, g.next_u64());
+        *n -= dep;
+        *p = h + dep;
     }
 }
 
-/// The grains each chunk passed on: chunk `c`'s slot fills the first `hop`
-/// sites of chunk `c + 1` (the last chunk's, of chunk 0).
-fn land_carry(carry: &[u64], hop: usize, n: &mut [u64]) {
-    let chunks = n.len().div_ceil(CHUNK);
-    for c in 0..chunks {
-        let from = if c == 0 { chunks - 1 } else { c - 1 };
-        n[c * CHUNK..c * CHUNK + hop].copy_from_slice(&carry[from * hop..(from + 1) * hop]);
-    }
-}
-
-fn erode_chunk(k: &Kernel, step: u64, from: &[u64], total: u64, c: usize, h: &mut [u64], n: &mut [u64]) {
-    let first = c * CHUNK;
-    let mut g = stream(k.seed, step, c as u64, Lane::Erosion);
-    let mut sums = [0u64; CHUNK];
-    let sums = &mut sums[..h.len()];
-    window_sums(k, from, total, first, sums);
-    for (((h, n), &f), &sum) in h.iter_mut().zip(n.iter_mut()).zip(&from[first..]).zip(&*sums) {
+/// Erosion of one chunk against post-deposition heights `post`: writes the
+/// final heights to `h` and adds each site's grain to `n`. With a carry
+/// `slot` (of `k.hop` counts) it also moves the grains `hop` sites downwind
+/// within the chunk: the chunk's last `hop` counts go to the slot, its first
+/// `hop` sites are left for [`land_carry`].
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn erode_chunk(
+    k: &Kernel,
+    t: u64,
+    c: usize,
+    sums: &[u64],
+    post: &[u64],
+    h: &mut [u64],
+    n: &mut [u64],
+    slot: &mut [u64],
+) {
+    let mut g = stream(k.seed, t, c as u64, Lane::Erosion);
+    for (((h, n), &f), &sum) in h.iter_mut().zip(n.iter_mut()).zip(post).zip(sums) {
         let e = k.rule.erodes(f, sum, g.next_u64()) as u64;
         *h = f - e;
         *n += e;
@@ -153,58 +372,143 @@ fn erode_chunk(k: &Kernel, step: u64, from: &[u64], total: u64, c: usize, h: &mu
         #[cfg(feature = "planted-slowdown")]
         std::hint::black_box(libm::exp(-(std::hint::black_box(sum) as f64) * 1e-9));
     }
+    if !slot.is_empty() {
+        let (len, hop) = (n.len(), slot.len());
+        slot.copy_from_slice(&n[len - hop..]);
+        n.copy_within(..len - hop, hop);
+    }
 }
 
-/// `out[j] = from[first + j − hop (mod N)]`: the chunk at `first` after
-/// transport by `hop < N` sites, as at most two contiguous copies.
-fn upwind_copy(from: &[u64], first: usize, hop: usize, out: &mut [u64]) {
-    let sites = from.len();
-    let start = if first >= hop { first - hop } else { first + sites - hop };
-    let head = out.len().min(sites - start);
-    out[..head].copy_from_slice(&from[start..start + head]);
-    let rest = out.len() - head;
-    out[head..].copy_from_slice(&from[..rest]);
+/// `block(block index, (h, n), lag)` over the blocks, in parallel or inline.
+fn blocks<F>(par: bool, layout: &Layout, lags: &mut [Lag], h: &mut [u64], n: &mut [u64], block: F)
+where
+    F: Fn(usize, &mut [u64], &mut [u64], &mut Lag) + Sync,
+{
+    let bs = layout.block_sites();
+    if par {
+        h.par_chunks_mut(bs)
+            .zip(n.par_chunks_mut(bs))
+            .zip(lags.par_iter_mut())
+            .enumerate()
+            .for_each(|(b, ((h, n), lag))| block(b, h, n, lag));
+    } else {
+        h.chunks_mut(bs)
+            .zip(n.chunks_mut(bs))
+            .zip(lags.iter_mut())
+            .enumerate()
+            .for_each(|(b, ((h, n), lag))| block(b, h, n, lag));
+    }
+}
+
+/// The view of start-of-step heights for deposition's chunk at `start`.
+fn start_view<'a>(ring: &'a [u64], ahead: &'a [u64], h: &'a [u64], start: usize) -> View<'a> {
+    View { ring, base: ring.len(), done: start, mid: &h[start..], end: h.len(), ahead }
+}
+
+impl<D: Deposit> Synchronous<D> {
+    /// Deposition and erosion in one sweep per block: deposition of chunk
+    /// `j` (filling the post-deposition ring), then erosion of chunk
+    /// `j − lead`, whose windows reach at most `fwd ≤ lead` chunks ahead.
+    fn pipelined(&mut self, s: &mut State) {
+        let (k, layout, t) = (&self.k, &self.layout, s.step);
+        let (r, lead, base) = (layout.reach, layout.reach.lead(), layout.reach.post_base());
+        prepare::<D>(k, t, layout, &s.h, &s.n, &mut self.lags);
+        let block = |b: usize, h: &mut [u64], n: &mut [u64], lag: &mut Lag| {
+            let (chunks, cap) = (h.len().div_ceil(CHUNK), lag.post.len());
+            let c0 = b * layout.chunks;
+            for j in 0..chunks + lead {
+                if j < chunks {
+                    let (start, len) = (j * CHUNK, CHUNK.min(h.len() - j * CHUNK));
+                    window_sums(k, r, &start_view(&lag.ring, &lag.ahead, h, start), start, 0, &mut lag.sums[..len]);
+                    // Erosion overwrites this chunk before deposition is
+                    // done with its heights.
+                    remember(&mut lag.ring, start, &h[start..start + len]);
+                    let at = (start + base) % cap;
+                    let (sums, post) = (&lag.sums[..len], &mut lag.post[at..at + len]);
+                    deposit_chunk::<D>(k, t, c0 + j, sums, &h[start..start + len], &mut n[start..start + len], post);
+                }
+                if j >= lead {
+                    let e = j - lead;
+                    let (start, len) = (e * CHUNK, CHUNK.min(h.len() - e * CHUNK));
+                    let done = ((j + 1) * CHUNK).min(h.len());
+                    let view = View { ring: &lag.post, base, done, mid: &[], end: h.len(), ahead: &lag.post_ahead };
+                    window_sums(k, r, &view, start, 0, &mut lag.sums[..len]);
+                    let at = (start + base) % cap;
+                    let hop = lag.carry.len() / layout.chunks;
+                    let slot = &mut lag.carry[e * hop..(e + 1) * hop];
+                    let (sums, post) = (&lag.sums[..len], &lag.post[at..at + len]);
+                    erode_chunk(k, t, c0 + e, sums, post, &mut h[start..start + len], &mut n[start..start + len], slot);
+                }
+            }
+        };
+        blocks(self.pool.is_some(), layout, &mut self.lags, &mut s.h, &mut s.n, block);
+    }
+
+    /// One process as its own sweep (one effect on, or `R ≥ N`): each
+    /// chunk's start-of-sweep heights are copied aside and the process
+    /// writes the lattice.
+    fn sweep(&mut self, s: &mut State, erosion: bool) {
+        let (k, layout, t) = (&self.k, &self.layout, s.step);
+        let r = layout.reach;
+        // The heights' sum, only when a window wraps the whole lattice.
+        let total = if k.geo.cycles > 0 { s.h.iter().sum() } else { 0 };
+        prepare::<D>(k, t, layout, &s.h, &s.n, &mut self.lags);
+        let block = |b: usize, h: &mut [u64], n: &mut [u64], lag: &mut Lag| {
+            for (j, start) in (0..h.len()).step_by(CHUNK).enumerate() {
+                let len = CHUNK.min(h.len() - start);
+                window_sums(k, r, &start_view(&lag.ring, &lag.ahead, h, start), start, total, &mut lag.sums[..len]);
+                remember(&mut lag.ring, start, &h[start..start + len]);
+                let from = &mut lag.post[..len];
+                from.copy_from_slice(&h[start..start + len]);
+                let (c, sums, h, n) =
+                    (b * layout.chunks + j, &lag.sums[..len], &mut h[start..start + len], &mut n[start..start + len]);
+                if erosion {
+                    let hop = lag.carry.len() / layout.chunks;
+                    erode_chunk(k, t, c, sums, from, h, n, &mut lag.carry[j * hop..(j + 1) * hop]);
+                } else {
+                    deposit_chunk::<D>(k, t, c, sums, from, n, h);
+                }
+            }
+        };
+        blocks(self.pool.is_some(), layout, &mut self.lags, &mut s.h, &mut s.n, block);
+    }
+}
+
+/// The grains each chunk passed on: chunk `c`'s slot fills the first `hop`
+/// sites of chunk `c + 1` (the last chunk's, of chunk 0).
+fn land_carry(lags: &[Lag], per_block: usize, hop: usize, n: &mut [u64]) {
+    let chunks = n.len().div_ceil(CHUNK);
+    for c in 0..chunks {
+        let from = if c == 0 { chunks - 1 } else { c - 1 };
+        let slot = (from % per_block) * hop;
+        n[c * CHUNK..c * CHUNK + hop].copy_from_slice(&lags[from / per_block].carry[slot..slot + hop]);
+    }
 }
 
 impl<D: Deposit> Stepper for Synchronous<D> {
     fn step(&mut self, s: &mut State) {
-        let k = &self.k;
-        let scratch = &mut self.scratch;
-        let carry = &mut self.carry;
-        let t = s.step;
-        let par = self.pool.is_some();
-        let mut passes = || {
-            // Deposition into the scratch buffer, erosion from it back into
-            // `h` (moving the grains too, for hops shorter than a chunk),
-            // transport otherwise. Each pass reads only what no chunk
-            // writes in the same pass.
-            if k.effects.deposition {
-                deposition::<D>(par, k, t, &s.h, &mut s.n, scratch);
-            } else if k.effects.erosion {
-                scratch.copy_from_slice(&s.h);
-            }
-            if k.effects.erosion {
-                erosion(par, k, t, scratch, &mut s.h, &mut s.n, carry);
-            } else if k.effects.deposition {
-                std::mem::swap(&mut s.h, scratch);
-            }
-            if !carry.is_empty() {
-                // Erosion moved the grains within their chunks.
-                land_carry(carry, k.hop, &mut s.n);
-            } else if par && k.effects.transport && k.hop != 0 {
-                // Transport as a parallel copy into the scratch buffer (free
-                // again) and a swap: the rotation's values, without a
-                // serial pass over the lattice between the parallel ones.
-                let n = &s.n;
-                chunks(true, scratch, |c, out| upwind_copy(n, c * CHUNK, k.hop, out));
-                std::mem::swap(&mut s.n, scratch);
+        let pool = self.pool.clone();
+        let mut sweeps = || {
+            let e = self.k.effects;
+            if self.layout.pipelined {
+                self.pipelined(s);
             } else {
-                k.transport(&mut s.n);
+                if e.deposition {
+                    self.sweep(s, false);
+                }
+                if e.erosion {
+                    self.sweep(s, true);
+                }
+            }
+            if self.fused {
+                land_carry(&self.lags, self.layout.chunks, self.k.hop, &mut s.n);
+            } else {
+                self.k.transport(&mut s.n);
             }
         };
-        match &self.pool {
-            Some(p) => p.install(passes),
-            None => passes(),
+        match &pool {
+            Some(p) => p.install(sweeps),
+            None => sweeps(),
         }
         s.step += 1;
     }
@@ -220,6 +524,116 @@ mod tests {
     use crate::init::{Profile, build};
     use crate::model::bfs::{BfsParams, BinomialDeposit};
     use crate::update::Effects;
+
+    fn direct_sum(h: &[u64], i: usize, window: u64, shift: i64) -> u64 {
+        let n = h.len() as i128;
+        (0..window as i128)
+            .map(|k| h[(i as i128 - shift as i128 - (window / 2) as i128 + k).rem_euclid(n) as usize])
+            .sum()
+    }
+
+    /// The paper's synchronous step, literally: every window summed
+    /// directly on copies of the heights.
+    fn literal_step(k: &Kernel, s: &mut State, window: u64, shift: i64) {
+        let (sites, t) = (s.sites(), s.step);
+        let draws = |lane| {
+            let mut d = vec![0; sites];
+            for (c, out) in d.chunks_mut(CHUNK).enumerate() {
+                crate::rng::fill(k.seed, t, c as u64, lane, out);
+            }
+            d
+        };
+        let (dep, ero) = (draws(Lane::Deposition), draws(Lane::Erosion));
+        if k.effects.deposition {
+            let h0 = s.h.clone();
+            for i in 0..sites {
+                let d = BinomialDeposit::deposits(&k.rule, s.n[i], h0[i], direct_sum(&h0, i, window, shift), dep[i]);
+                s.n[i] -= d;
+                s.h[i] += d;
+            }
+        }
+        if k.effects.erosion {
+            let h1 = s.h.clone();
+            for i in 0..sites {
+                let e = k.rule.erodes(h1[i], direct_sum(&h1, i, window, shift), ero[i]) as u64;
+                s.h[i] -= e;
+                s.n[i] += e;
+            }
+        }
+        k.transport(&mut s.n);
+        s.step += 1;
+    }
+
+    /// The in-place stepper (deposition and erosion in one sweep, or one
+    /// sweep per process) gives the literal step's states, for windows
+    /// reaching behind, ahead and across several blocks, windows over the
+    /// whole lattice (R ≥ N), short last chunks, each effect alone, and
+    /// 1 to 8 threads (up to 32 blocks).
+    #[test]
+    fn in_place_sweeps_are_the_literal_synchronous_step() {
+        let only = |deposition, erosion| Effects { deposition, erosion, transport: true };
+        for sites in [1usize, 7, 1024, 3000, 9 * 1024 + 5, 16 * 1024] {
+            let windows = [(1u64, 0i64), (32, 8), (5, -2), (12, 900), (1024, 8), (300, -2500), (3, 5000)];
+            // Whole-lattice windows on the smaller lattices (the literal
+            // sums cost N·R).
+            let whole = if sites <= 3000 { vec![(sites as u64, 3), (2 * sites as u64 + 1, -1)] } else { vec![] };
+            for (window, shift) in windows.into_iter().chain(whole) {
+                for effects in [Effects::ALL, only(true, false), only(false, true)] {
+                    let p = BfsParams {
+                        window,
+                        shift,
+                        beta_erosion: 0.6,
+                        beta_deposition: 0.9,
+                        defect: Default::default(),
+                    };
+                    let k = Kernel::new(3, sites, &p, effects, 1);
+                    let init = build(&Profile::Uniform { lo: 0, hi: 9 }, 4, sites, 5);
+                    let mut states = vec![init.clone()];
+                    for _ in 0..3 {
+                        let mut next = states.last().unwrap().clone();
+                        literal_step(&k, &mut next, window, shift);
+                        states.push(next);
+                    }
+                    for threads in [1, 2, 8] {
+                        let mut st =
+                            Synchronous::<BinomialDeposit>::new(k.clone(), crate::engine::pool(threads).unwrap());
+                        assert_eq!(st.layout.pipelined, effects == Effects::ALL && window < sites as u64);
+                        if threads == 8 && sites == 16 * 1024 && window == 32 {
+                            assert_eq!(st.layout.blocks, 16, "several blocks per thread");
+                        }
+                        let mut a = init.clone();
+                        for want in &states[1..] {
+                            st.step(&mut a);
+                            assert_eq!(
+                                &a, want,
+                                "N {sites} R {window} S {shift} threads {threads} {effects:?} step {}",
+                                a.step
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The delay line's buffers do not grow with the lattice: the same
+    /// bytes at N = 2^16 and 2^20 (apart from the transport carry, `hop`
+    /// counts per chunk), and a few KiB for the bench fixture's window.
+    #[test]
+    fn buffers_are_fixed_in_the_lattice_size() {
+        let geo = |n| Geometry::new(n, 32, 8);
+        let plain = Effects { transport: false, ..Effects::ALL };
+        for threads in [Some(1), Some(2), None] {
+            assert_eq!(buffer_bytes(&geo(1 << 16), plain, 1, threads), buffer_bytes(&geo(1 << 20), plain, 1, threads));
+        }
+        assert_eq!(Reach::of(&geo(1 << 16)), Reach { a: -24, back: 24, fwd: 7 });
+        // Rings of 24 and 3 · 1024 (deposition a chunk ahead), 7 sites past
+        // the block twice, the sums; then the carry of 64 chunks.
+        let one = 8 * (24 + 7 + 3 * 1024 + 7 + 1024);
+        assert_eq!(buffer_bytes(&geo(1 << 16), plain, 1, Some(1)), one);
+        assert_eq!(buffer_bytes(&geo(1 << 16), Effects::ALL, 1, Some(1)), one + 8 * 64);
+        assert_eq!(buffer_bytes(&geo(1 << 16), plain, 1, None), 64 * one);
+    }
 
     /// Erosion that moves the grains itself (with the carry between chunks)
     /// gives the states of erosion followed by a separate transport, for
@@ -240,9 +654,10 @@ mod tests {
                     let mut fused = Synchronous::<BinomialDeposit>::new(k.clone(), pool.clone());
                     let mut plain = Synchronous::<BinomialDeposit>::new(k, pool);
                     let expect_fused = hop % sites != 0 && hop % sites < last.min(CHUNK);
-                    assert_eq!(!fused.carry.is_empty(), expect_fused, "N {sites} hop {hop}");
-                    assert_eq!(fuses_transport(&fused.k), expect_fused);
-                    plain.carry.clear();
+                    assert_eq!(fused.fused, expect_fused, "N {sites} hop {hop}");
+                    assert_eq!(fused.lags.iter().any(|l| !l.carry.is_empty()), expect_fused);
+                    plain.fused = false;
+                    plain.lags.iter_mut().for_each(|l| l.carry.clear());
                     let mut a = build(&Profile::Uniform { lo: 2, hi: 9 }, 3, sites, 4);
                     let mut b = a.clone();
                     for _ in 0..6 {
