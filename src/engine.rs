@@ -111,7 +111,7 @@ impl Simulation {
         after_step: &mut dyn FnMut(u64) -> bool,
     ) -> bool {
         let last = self.final_step;
-        let due = |p: &dyn Probe, t: u64| t % p.every() == 0 || t == last;
+        let due = |p: &dyn Probe, t: u64| t.is_multiple_of(p.every()) || t == last;
         if self.initial_pending {
             for p in probes.iter_mut() {
                 p.record(&self.state);

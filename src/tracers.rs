@@ -159,7 +159,7 @@ mod tests {
                 t.hist.iter().enumerate().fold((0.0, 0.0), |(n, s), (l, &c)| (n + c as f64, s + (l as f64) * c as f64));
             let p = n / travelled; // MLE of a geometric on l = 1, 2, …
             let lambda = -1.0 / (1.0 - p).ln();
-            let theory = -1.0 / (1.0 - (-bd as f64).exp()).ln();
+            let theory = -1.0 / (1.0 - (-bd).exp()).ln();
             assert!(n > 50_000.0, "β_d = {bd}: only {n} deposits");
             assert!((lambda / theory - 1.0).abs() < 0.02, "β_d = {bd}: λ = {lambda}, theory {theory}");
             assert_eq!(t.hist[0], 0, "every distance is at least one hop");

@@ -3,6 +3,9 @@
 //! window sums by a loop with `%` indexing, one site at a time, the same
 //! draws. Any difference is a bug in the fast path.
 
+// The reference is index loops on purpose: the literal rules, site by site.
+#![allow(clippy::needless_range_loop)]
+
 use proptest::prelude::*;
 use rand::Rng;
 use rand::seq::SliceRandom;

@@ -112,7 +112,7 @@ fn fwd(a: usize, b: usize, n: usize) -> usize {
 /// The effective (odd, `≤ n`) smoothing window.
 fn effective_width(width: usize, n: usize) -> usize {
     let w = width.max(1).min(n.max(1));
-    if w % 2 == 0 { w - 1 } else { w }
+    if w.is_multiple_of(2) { w - 1 } else { w }
 }
 
 /// Periodic window sums `Σ_{|j| ≤ half} h[i + j]`, exact.
@@ -168,7 +168,9 @@ fn smoothed_extrema(s: &[u128], threshold: f64) -> (Vec<usize>, Vec<usize>) {
     let n = s.len();
     let lo = *s.iter().min().unwrap();
     let hi = *s.iter().max().unwrap();
-    if !((hi - lo) as f64 > threshold) {
+    let relief = (hi - lo) as f64;
+    // A NaN threshold finds no ripples.
+    if threshold.is_nan() || relief <= threshold {
         return (Vec::new(), Vec::new());
     }
     // The start: the midpoint of the (cyclic) plateau of the global minimum
@@ -645,7 +647,7 @@ pub(crate) mod tests {
         for (n, salt) in [(1000usize, 1u64), (4096, 2), (65536, 3)] {
             let mut h = vec![100u64; n];
             add_noise(&mut h, salt, 2);
-            assert!(h.iter().any(|&x| x == 98) && h.iter().any(|&x| x == 102));
+            assert!(h.contains(&98) && h.contains(&102));
             let s = stats(&h, &Segmentation::default());
             assert_eq!(s.count, 0, "n={n}");
             assert_eq!(s.wavelength_count, None);
@@ -666,9 +668,7 @@ pub(crate) mod tests {
     fn sub_prominence_bump_does_not_split_a_ripple() {
         let mut h = sawtooth(2, 30, 10, 1, 10, 0);
         // A 3-grain notch half-way up the first stoss slope.
-        for i in 14..17 {
-            h[i] -= 3;
-        }
+        h[14..17].iter_mut().for_each(|x| *x -= 3);
         let r = segment(&h, &Segmentation::default());
         assert_eq!(r.len(), 2, "{r:?}");
         assert_eq!((r[0].crest, r[0].stoss, r[0].lee), (30, 30, 10));
@@ -686,9 +686,7 @@ pub(crate) mod tests {
         }
         // A deep notch (10 grains) is a ripple of its own.
         let mut h = sawtooth(2, 30, 10, 1, 10, 0);
-        for i in 12..18 {
-            h[i] -= 10;
-        }
+        h[12..18].iter_mut().for_each(|x| *x -= 10);
         assert_eq!(segment(&h, &Segmentation::default()).len(), 3);
     }
 
@@ -736,14 +734,12 @@ pub(crate) mod tests {
         // 80..=84): the crests are the plateau midpoints.
         let mut h = vec![10u64; 100];
         for (start, cr) in [(20usize, 30usize), (70, 80)] {
-            for i in start..cr {
-                h[i] = 10 + (i - start) as u64 * 2; // 10..=28
+            for (j, x) in h[start..cr].iter_mut().enumerate() {
+                *x = 10 + j as u64 * 2; // 10..=28
             }
-            for i in cr..cr + 5 {
-                h[i] = 30;
-            }
-            for i in cr + 5..cr + 9 {
-                h[i] = 30 - (i - cr - 4) as u64 * 5; // 25, 20, 15, 10
+            h[cr..cr + 5].fill(30);
+            for (j, x) in h[cr + 5..cr + 9].iter_mut().enumerate() {
+                *x = 25 - j as u64 * 5; // 25, 20, 15, 10
             }
         }
         let r = segment(&h, &Segmentation::default());

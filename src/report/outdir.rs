@@ -93,10 +93,10 @@ impl OutDir {
         } else {
             std::fs::rename(&self.partial, &self.target).map_err(io(&self.target))?;
         }
-        if let Some(parent) = self.target.parent().filter(|p| !p.as_os_str().is_empty()) {
-            if let Ok(d) = std::fs::File::open(parent) {
-                let _ = d.sync_all();
-            }
+        if let Some(parent) = self.target.parent().filter(|p| !p.as_os_str().is_empty())
+            && let Ok(d) = std::fs::File::open(parent)
+        {
+            let _ = d.sync_all();
         }
         self.done = true;
         Ok(self.target.clone())

@@ -409,7 +409,7 @@ impl Canvas<'_> {
             }
         };
         let edge = 0.9;
-        if kind % 5 == 0 {
+        if kind.is_multiple_of(5) {
             self.area.draw(&Circle::new((hp(x), hp(y)), hp(r + edge), WHITE.filled()))?;
             self.area.draw(&Circle::new((hp(x), hp(y)), hp(r), color.filled()))?;
         } else {
@@ -1424,7 +1424,8 @@ mod tests {
     #[test]
     fn plot_profile_panels_degenerate() {
         let dir = tempfile::tempdir().unwrap();
-        let cases: Vec<(&str, Vec<(String, Vec<u64>)>)> = vec![
+        type Panels = Vec<(String, Vec<u64>)>;
+        let cases: Vec<(&str, Panels)> = vec![
             ("none", vec![]),
             ("empty", vec![("t = 0".into(), vec![])]),
             ("single", vec![("t = 0".into(), vec![5])]),

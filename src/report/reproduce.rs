@@ -203,7 +203,7 @@ fn deposition(dir: &Path, threads: usize) -> Result<Figure, Error> {
         let pooled = pooled.expect("two replicas");
         let hist = pooled.hist.clone();
         let total: u64 = hist.iter().sum();
-        let p = (-bd as f64).exp();
+        let p = (-bd).exp();
         let hop = crate::engine::tracer_hop(&l.run.kernel) as u64;
         if let Ok(f) = pooled.fit(hop, 0.95) {
             lambda.push((bd, f.decay_length()));

@@ -165,21 +165,21 @@ pub(crate) fn from_yaml(src: &Source, e: &serde_yaml::Error) -> SceneError {
             msg.replace_range(p..p + suffix.len(), "");
         }
     }
-    if msg.contains("duplicate field") {
-        if let Some((path, l, c)) = locate::duplicate(&src.text) {
-            msg = format!("{path}: duplicate key; each key may appear once");
-            at = Some((l, c));
-        }
+    if msg.contains("duplicate field")
+        && let Some((path, l, c)) = locate::duplicate(&src.text)
+    {
+        msg = format!("{path}: duplicate key; each key may appear once");
+        at = Some((l, c));
     }
     // serde names nested fields with a path prefix; a bare one is top-level.
     if let Some(field) = msg.strip_prefix("missing field `").and_then(|m| m.strip_suffix('`')) {
         msg = format!("missing required key `{field}` at the top level");
         at = None;
     }
-    if msg.starts_with("found a tab character") {
-        if let Some((l, _)) = at {
-            msg = tab_message(&src.text, l);
-        }
+    if msg.starts_with("found a tab character")
+        && let Some((l, _)) = at
+    {
+        msg = tab_message(&src.text, l);
     }
     SceneError::new(&src.origin, at, msg)
 }
@@ -189,7 +189,7 @@ pub(crate) fn from_yaml(src: &Source, e: &serde_yaml::Error) -> SceneError {
 fn tab_message(text: &str, line: usize) -> String {
     let spaced = text.replace('\t', "  ");
     let key = locate::keys(&spaced).into_iter().find(|(_, l, _)| *l == line).map(|(p, ..)| p);
-    let what = key.map_or_else(|| format!("line {line}"), |k| k);
+    let what = key.unwrap_or_else(|| format!("line {line}"));
     format!("{what}: indented with a tab; YAML indentation must use spaces")
 }
 

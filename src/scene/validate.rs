@@ -51,8 +51,8 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
             ));
         }
     }
-    if !s.update.precision.is_exact() && !(bfs && s.update.deposition.unwrap_or_default() == schema::Sampler::Binomial)
-    {
+    let binomial_bfs = bfs && s.update.deposition.unwrap_or_default() == schema::Sampler::Binomial;
+    if !s.update.precision.is_exact() && !binomial_bfs {
         return Err(cx.err(
             "update.precision",
             "approximates the binomial deposition of BFS; allowed with model kind bfs and update.deposition \
@@ -88,7 +88,7 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<(RunSpec, Ou
         (true, _) if !effects.transport => {
             return Err(cx.err("effects", "tracers move with the flowing grains: they need `transport` in effects"));
         }
-        (true, _) if hop % sites == 0 => {
+        (true, _) if hop.is_multiple_of(sites) => {
             return Err(cx.err(
                 "transport.hop",
                 format!("{} is a multiple of lattice.sites = {sites}: tracers would never move; allowed with tracers: hop mod sites ≠ 0", hop),

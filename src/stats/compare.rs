@@ -112,6 +112,17 @@ pub fn welch(a: &[f64], b: &[f64], level: f64) -> Outcome<WelchComparison> {
     Ok(WelchComparison { difference, t_statistic, df, p_value, n_a: a.len(), n_b: b.len() })
 }
 
+/// A difference with standard error `se` and `df` degrees of freedom: its t
+/// interval, t statistic and two-sided p-value.
+fn t_test(diff: f64, se: f64, df: f64, level: f64) -> Outcome<(Estimate, f64, f64)> {
+    let t = diff / se;
+    Ok((
+        Estimate::symmetric(diff, dist::student_t_critical(level, df) * se, level)?,
+        t,
+        dist::student_t_two_sided(t, df),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::testutil::{assert_undetermined, normal, normals, seeded};
@@ -208,15 +219,4 @@ mod tests {
         assert_undetermined(welch(&[1.7e308, -1.7e308], &a, 0.95), "overflow");
         assert_undetermined(paired_difference(&[1.7e308, -1.7e308], &[-1.7e308, 1.7e308], 0.95), "overflow");
     }
-}
-
-/// A difference with standard error `se` and `df` degrees of freedom: its t
-/// interval, t statistic and two-sided p-value.
-fn t_test(diff: f64, se: f64, df: f64, level: f64) -> Outcome<(Estimate, f64, f64)> {
-    let t = diff / se;
-    Ok((
-        Estimate::symmetric(diff, dist::student_t_critical(level, df) * se, level)?,
-        t,
-        dist::student_t_two_sided(t, df),
-    ))
 }

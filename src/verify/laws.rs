@@ -413,7 +413,7 @@ pub fn deposition_length(cfg: &Config) -> Vec<Row> {
         spec.kernel.effects = crate::update::Effects { deposition: false, erosion: false, transport: true };
         spec.tracers = Some(crate::tracers::TracerSpec { count: 1000, max_distance: 1 << 20 });
         let regime = format!("flat frozen bed N=512, beta_e=1, beta_d={bd}, 1000 tracers x 2000 steps");
-        let theory = -1.0 / (1.0 - (-bd as f64).exp()).ln();
+        let theory = -1.0 / (1.0 - (-bd).exp()).ln();
         let expected = format!("lambda = -1/ln(1-exp(-beta_d)) = {theory:.4} within 2 %");
         let reps = ensemble(cfg, spec.clone(), 5_000 + 100 * k as u64, 2, 2000);
         rows.push(match decay_length(&reps, &planted(cfg, spec)) {

@@ -83,8 +83,11 @@ impl Config {
     }
 }
 
-/// The laws, in the order of the issue: name and function.
-pub const LAWS: [(&str, fn(&Config) -> Vec<Row>); 8] = [
+/// A law of the suite: its name and the function that checks it.
+pub type Law = (&'static str, fn(&Config) -> Vec<Row>);
+
+/// The laws, in the order of the issue.
+pub const LAWS: [Law; 8] = [
     ("instability", laws::instability),
     ("coarsening", laws::coarsening),
     ("sigma-saturation", laws::sigma_saturation),

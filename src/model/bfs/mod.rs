@@ -304,7 +304,8 @@ fn per_grain(rule: &Rule, n: u64, k0: i64, draw: u64) -> u64 {
         }
         let ln_fail = if a.p < 0.5 { libm::log1p(-a.p) } else { libm::log(a.q) };
         let fails = libm::floor(libm::log(unit_open0(g.next_u64())) / ln_fail);
-        if !(fails < left as f64) {
+        // A NaN count of failures (it cannot arise for 0 < p < 1) stops too.
+        if fails.is_nan() || fails >= left as f64 {
             break;
         }
         left -= fails as u64 + 1;
