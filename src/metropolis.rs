@@ -158,7 +158,9 @@ mod tests {
                 for k in (-5..4 * len).step_by(3).chain([i64::MAX / 4, i64::MIN]) {
                     let a = Accept::of(k, b);
                     assert_eq!(t.get(k), a, "k {k} b {b} R {window}");
-                    for draw in [0, 1 << 11, u64::MAX, 0x8000_0000_0000_0000, k as u64 * 0x9e37_79b9_7f4a_7c15] {
+                    for draw in
+                        [0, 1 << 11, u64::MAX, 0x8000_0000_0000_0000, (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)]
+                    {
                         assert_eq!(e.accepts(k, draw), unit(draw) < a.p, "threshold k {k} b {b} draw {draw}");
                     }
                 }

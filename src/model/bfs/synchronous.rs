@@ -3,9 +3,10 @@
 //!
 //! Deposition must see the heights as they were when the step began, and
 //! erosion the heights after every site's deposition, while both overwrite
-//! them. Each block of chunks is walked in order; deposition runs a chunk or
-//! two ahead of erosion in the same sweep, and each keeps a delay line of
-//! the heights it still needs (see [`Reach`]):
+//! them. Each block of chunks is walked in order; deposition runs
+//! `⌈fwd/1024⌉` chunks ahead of erosion in the same sweep (one for the
+//! bench's window, none for a window wholly behind its site), and each keeps
+//! a delay line of the heights it still needs (see [`Reach`]):
 //! - deposition reads start-of-step heights: the lattice from its chunk on
 //!   (not yet written), a ring of the `back` sites before it (filled just
 //!   before erosion overwrites them), and copies of the `fwd` sites past the
@@ -17,9 +18,11 @@
 //!
 //! So every site sees the heights the paper's synchronous step gives it,
 //! whatever the blocks; the lattice is read and written once per step; and
-//! the buffers are fixed (they grow with `R + |S|`, not with `N`). Windows
-//! over the whole lattice (`R ≥ N`) need the post-deposition total before
-//! erosion starts, and take two sweeps.
+//! the buffers grow with the reach `R + 2|S|`, not with `N` (apart from the
+//! transport carry, [`buffer_bytes`]). Windows over the whole lattice
+//! (`R ≥ N`) need the post-deposition total before erosion starts, and
+//! windows reaching over a quarter of it would need buffers larger than a
+//! scratch lattice: both take one sweep per process.
 
 use super::{Deposit, Geometry, Kernel, Slider};
 use crate::lattice::State;
@@ -95,7 +98,12 @@ impl Layout {
         let copies = 2 * (reach.back + reach.fwd) + 1;
         let blocks = want.min(all).min((geo.sites / (2 * copies)).max(1));
         let chunks = all.div_ceil(blocks);
-        let pipelined = effects.deposition && effects.erosion && geo.cycles == 0;
+        // The pipelined sweep keeps about two copies of the reach per block:
+        // for windows reaching over a quarter of the lattice, one sweep per
+        // process keeps the buffers below the one-value-per-site scratch of a
+        // double-buffered step.
+        let narrow = 4 * (reach.back + reach.fwd) <= geo.sites;
+        let pipelined = effects.deposition && effects.erosion && geo.cycles == 0 && narrow;
         Layout { reach, chunks, blocks: all.div_ceil(chunks), pipelined }
     }
 
@@ -146,13 +154,20 @@ impl Lag {
     }
 }
 
-/// Bytes of the synchronous stepper's buffers for `threads` threads (any
-/// thread count when `None`: the most blocks). Fixed in `N` apart from the
-/// transport carry (`hop` counts per chunk).
+/// Bytes of the synchronous stepper's buffers for `threads` threads (the
+/// most over every thread count when `None`). They grow with the reach
+/// `R + 2|S|` and the number of blocks, not with `N`, apart from the
+/// transport carry (`hop` counts per chunk, when erosion moves the grains).
 pub fn buffer_bytes(geo: &Geometry, effects: Effects, hop: usize, threads: Option<usize>) -> u64 {
-    let l = Layout::new(geo, effects, threads.unwrap_or(MAX_BLOCKS));
     let carry_hop = if fuses_transport(geo, effects, hop) { hop } else { 0 };
-    l.blocks as u64 * Lag::bytes(&l, geo.sites, carry_hop)
+    let bytes = |threads| {
+        let l = Layout::new(geo, effects, threads);
+        l.blocks as u64 * Lag::bytes(&l, geo.sites, carry_hop)
+    };
+    // Rounding the chunks to whole blocks makes the carry depend on the
+    // layout, so take every layout there is (one per thread count up to
+    // MAX_BLOCKS / 4; more threads give the same layout).
+    threads.map_or_else(|| (1..=MAX_BLOCKS / 4 + 1).map(bytes).max().unwrap_or(0), bytes)
 }
 
 pub struct Synchronous<D> {
@@ -236,9 +251,11 @@ fn post_deposition<D: Deposit>(
 
 /// Before a sweep, from start-of-step `h` (and `n`, pipelined): each
 /// block's delay lines get the sites before and past it.
-fn prepare<D: Deposit>(k: &Kernel, t: u64, layout: &Layout, h: &[u64], n: &[u64], lags: &mut [Lag]) {
+/// In parallel over the blocks when `par`: the lattice is only read, and
+/// the sweep starts after every block is prepared.
+fn prepare<D: Deposit>(par: bool, k: &Kernel, t: u64, layout: &Layout, h: &[u64], n: &[u64], lags: &mut [Lag]) {
     let (sites, bs, r) = (h.len(), layout.block_sites(), layout.reach);
-    for (b, lag) in lags.iter_mut().enumerate() {
+    let one = |b: usize, lag: &mut Lag| {
         let (start, end) = (b * bs, ((b + 1) * bs).min(sites));
         // Position −back + j at ring index j.
         copy_wrapped(h, site_before(start, r.back, sites), &mut lag.ring);
@@ -249,6 +266,11 @@ fn prepare<D: Deposit>(k: &Kernel, t: u64, layout: &Layout, h: &[u64], n: &[u64]
             post_deposition::<D>(k, t, h, n, site_before(start, r.back, sites), before, &mut lag.sums);
             post_deposition::<D>(k, t, h, n, end, &mut lag.post_ahead, &mut lag.sums);
         }
+    };
+    if par {
+        lags.par_iter_mut().enumerate().for_each(|(b, lag)| one(b, lag));
+    } else {
+        lags.iter_mut().enumerate().for_each(|(b, lag)| one(b, lag));
     }
 }
 
@@ -412,7 +434,7 @@ impl<D: Deposit> Synchronous<D> {
     fn pipelined(&mut self, s: &mut State) {
         let (k, layout, t) = (&self.k, &self.layout, s.step);
         let (r, lead, base) = (layout.reach, layout.reach.lead(), layout.reach.post_base());
-        prepare::<D>(k, t, layout, &s.h, &s.n, &mut self.lags);
+        prepare::<D>(self.pool.is_some(), k, t, layout, &s.h, &s.n, &mut self.lags);
         let block = |b: usize, h: &mut [u64], n: &mut [u64], lag: &mut Lag| {
             let (chunks, cap) = (h.len().div_ceil(CHUNK), lag.post.len());
             let c0 = b * layout.chunks;
@@ -452,7 +474,7 @@ impl<D: Deposit> Synchronous<D> {
         let r = layout.reach;
         // The heights' sum, only when a window wraps the whole lattice.
         let total = if k.geo.cycles > 0 { s.h.iter().sum() } else { 0 };
-        prepare::<D>(k, t, layout, &s.h, &s.n, &mut self.lags);
+        prepare::<D>(self.pool.is_some(), k, t, layout, &s.h, &s.n, &mut self.lags);
         let block = |b: usize, h: &mut [u64], n: &mut [u64], lag: &mut Lag| {
             for (j, start) in (0..h.len()).step_by(CHUNK).enumerate() {
                 let len = CHUNK.min(h.len() - start);
@@ -567,8 +589,8 @@ mod tests {
     /// The in-place stepper (deposition and erosion in one sweep, or one
     /// sweep per process) gives the literal step's states, for windows
     /// reaching behind, ahead and across several blocks, windows over the
-    /// whole lattice (R ≥ N), short last chunks, each effect alone, and
-    /// 1 to 8 threads (up to 32 blocks).
+    /// whole lattice (R ≥ N) or a quarter of it, short last chunks, each
+    /// effect alone, and 1 to 8 threads (up to 16 blocks).
     #[test]
     fn in_place_sweeps_are_the_literal_synchronous_step() {
         let only = |deposition, erosion| Effects { deposition, erosion, transport: true };
@@ -597,7 +619,9 @@ mod tests {
                     for threads in [1, 2, 8] {
                         let mut st =
                             Synchronous::<BinomialDeposit>::new(k.clone(), crate::engine::pool(threads).unwrap());
-                        assert_eq!(st.layout.pipelined, effects == Effects::ALL && window < sites as u64);
+                        let r = Reach::of(&k.geo);
+                        let narrow = 4 * (r.back + r.fwd) <= sites;
+                        assert_eq!(st.layout.pipelined, effects == Effects::ALL && window < sites as u64 && narrow);
                         if threads == 8 && sites == 16 * 1024 && window == 32 {
                             assert_eq!(st.layout.blocks, 16, "several blocks per thread");
                         }
@@ -633,6 +657,18 @@ mod tests {
         assert_eq!(buffer_bytes(&geo(1 << 16), plain, 1, Some(1)), one);
         assert_eq!(buffer_bytes(&geo(1 << 16), Effects::ALL, 1, Some(1)), one + 8 * 64);
         assert_eq!(buffer_bytes(&geo(1 << 16), plain, 1, None), 64 * one);
+        // Windows reaching over a quarter of the lattice take one sweep per
+        // process: at most about one value per site, as a scratch lattice.
+        for (window, shift) in [((1 << 16) - 1, 0), (1 << 15, 0), (1, 1 << 15), (20_000, -3)] {
+            let g = Geometry::new(1 << 16, window, shift);
+            let bytes = buffer_bytes(&g, Effects::ALL, 1, None);
+            assert!(bytes <= 8 * ((1 << 16) + 2 * 1024 + 64), "R {window} S {shift}: {bytes} bytes");
+        }
+        // Every thread count's layout is within the bound (the carry depends
+        // on how chunks round to blocks).
+        let g = Geometry::new(664_576, 1, 0);
+        let bound = buffer_bytes(&g, Effects::ALL, 1023, None);
+        assert!((1..=80).all(|t| buffer_bytes(&g, Effects::ALL, 1023, Some(t)) <= bound));
     }
 
     /// Erosion that moves the grains itself (with the carry between chunks)
