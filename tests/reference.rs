@@ -148,4 +148,37 @@ proptest! {
             prop_assert_eq!(&fast.state, &slow);
         }
     }
+
+    /// The in-place synchronous step on lattices of several blocks (up to
+    /// 40 chunks, with a short last chunk), windows and shifts that reach
+    /// across blocks, and 1 to 8 threads (up to 32 blocks).
+    #[test]
+    fn the_synchronous_step_matches_the_literal_rules_across_blocks(
+        sites in 4096usize..40_000,
+        window in prop_oneof![1u64..40, 40u64..400],
+        shift in prop_oneof![-60i64..60, -6000i64..6000],
+        threads in 1usize..=8,
+        hop in prop_oneof![1u64..4, 1020u64..1030],
+        effects in (any::<bool>(), any::<bool>(), any::<bool>()),
+        per_grain in any::<bool>(),
+        seed in any::<u64>(),
+    ) {
+        let k = KernelSpec {
+            seed, sites,
+            model: ModelParams::Bfs(BfsParams { window, shift, beta_erosion: 0.8, beta_deposition: 1.2, defect: Default::default() }),
+            order: Order::Synchronous,
+            sampler: if per_grain { Sampler::PerGrain } else { Sampler::Binomial },
+            effects: Effects { deposition: effects.0, erosion: effects.1, transport: effects.2 },
+            hop,
+            avalanche: None,
+        };
+        let init = ripples::init::build(&ripples::init::Profile::Uniform { lo: 0, hi: 12 }, 2, sites, seed);
+        let mut fast = Simulation::from_state(init.clone(), &k, pool(threads).unwrap());
+        let mut slow = init;
+        for _ in 0..3 {
+            fast.step();
+            reference_step(&k, &mut slow);
+            prop_assert_eq!(&fast.state, &slow);
+        }
+    }
 }
