@@ -143,10 +143,12 @@ fn select(names: &[String]) -> anyhow::Result<Vec<Case>> {
 }
 
 /// Median and minimum over `samples` runs of enough steps to take about
-/// 0.1 s each, after a warm-up of the same length. The cases' samples are
-/// taken in turn (case 1, case 2, …, case 1, …), so a busy spell of a
-/// shared machine slows every case alike and the ratios between cases
-/// stay meaningful.
+/// 0.1 s each (counted in a first run). Every sample starts again from the
+/// fixture, so each one times the same steps: a case whose bed keeps
+/// changing (a window other than the fixture's) is not timed on a bed that
+/// drifts from sample to sample. The cases' samples are taken in turn
+/// (case 1, case 2, …, case 1, …), so a busy spell of a shared machine
+/// slows every case alike and the ratios between cases stay meaningful.
 pub fn time(cases: &[Case], fixture: &ripples::lattice::State, samples: u64) -> anyhow::Result<Vec<Timing>> {
     let mut works = Vec::new();
     for c in cases {
@@ -157,19 +159,20 @@ pub fn time(cases: &[Case], fixture: &ripples::lattice::State, samples: u64) -> 
             bench::measured_steps(&mut work, 1);
             steps += 1;
         }
-        works.push((work, steps, Vec::new()));
+        works.push((steps, Vec::new()));
     }
     for _ in 0..samples {
-        for (work, steps, per) in works.iter_mut() {
+        for (c, (steps, per)) in cases.iter().zip(works.iter_mut()) {
+            let mut work = c.work(fixture)?;
             let t = Instant::now();
-            bench::measured_steps(work, *steps);
+            bench::measured_steps(&mut work, *steps);
             per.push(t.elapsed().as_secs_f64() / *steps as f64);
         }
     }
     Ok(cases
         .iter()
         .zip(works)
-        .map(|(c, (_, steps, mut per))| {
+        .map(|(c, (steps, mut per))| {
             per.sort_by(f64::total_cmp);
             let median = per[per.len() / 2];
             let n = c.site_updates_per_step() as f64;
