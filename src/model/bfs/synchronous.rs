@@ -430,7 +430,8 @@ fn start_view<'a>(ring: &'a [u64], ahead: &'a [u64], h: &'a [u64], start: usize)
 impl<D: Deposit> Synchronous<D> {
     /// Deposition and erosion in one sweep per block: deposition of chunk
     /// `j` (filling the post-deposition ring), then erosion of chunk
-    /// `j − lead`, whose windows reach at most `fwd ≤ lead` chunks ahead.
+    /// `j − lead`, whose windows reach `fwd` sites (at most `lead` chunks)
+    /// past it.
     fn pipelined(&mut self, s: &mut State) {
         let (k, layout, t) = (&self.k, &self.layout, s.step);
         let (r, lead, base) = (layout.reach, layout.reach.lead(), layout.reach.post_base());
@@ -466,9 +467,9 @@ impl<D: Deposit> Synchronous<D> {
         blocks(self.pool.is_some(), layout, &mut self.lags, &mut s.h, &mut s.n, block);
     }
 
-    /// One process as its own sweep (one effect on, or `R ≥ N`): each
-    /// chunk's start-of-sweep heights are copied aside and the process
-    /// writes the lattice.
+    /// One process as its own sweep (one effect on, `R ≥ N`, or a reach
+    /// over a quarter of the lattice): each chunk's start-of-sweep heights
+    /// are copied aside and the process writes the lattice.
     fn sweep(&mut self, s: &mut State, erosion: bool) {
         let (k, layout, t) = (&self.k, &self.layout, s.step);
         let r = layout.reach;
