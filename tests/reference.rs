@@ -149,13 +149,14 @@ proptest! {
         }
     }
 
-    /// The in-place synchronous step on lattices of several blocks (up to
-    /// 40 chunks, with a short last chunk), windows and shifts that reach
-    /// across blocks, and 1 to 8 threads (up to 32 blocks).
+    /// The in-place synchronous step on lattices of several blocks (32 to
+    /// 70 chunks, with a short last chunk: a parallel sweep takes 16 chunks
+    /// per thread at least), windows and shifts that reach across blocks,
+    /// and 1 to 8 threads (up to 16 blocks).
     #[test]
     fn the_synchronous_step_matches_the_literal_rules_across_blocks(
-        sites in 4096usize..40_000,
-        window in prop_oneof![1u64..40, 40u64..400],
+        sites in 32_768usize..70_000,
+        window in prop_oneof![1u64..40, 40u64..200],
         shift in prop_oneof![-60i64..60, -6000i64..6000],
         threads in 1usize..=8,
         hop in prop_oneof![1u64..4, 1020u64..1030],

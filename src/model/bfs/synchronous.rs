@@ -38,6 +38,13 @@ use std::sync::Arc;
 /// so a disturbed core holds the sweep up by at most a quarter of its share).
 const MAX_BLOCKS: usize = 64;
 
+/// Fewest chunks per thread for a parallel sweep. Handing a step to the
+/// pool's threads costs tens of microseconds on this project's machine
+/// (best of five, 1 → 2 threads: N = 8192 1.00×, 16384 0.93×, 32768
+/// 1.1–1.25×; the bundled scenes' 1024 sites ran twice as slow), so smaller
+/// lattices are swept by the calling thread alone.
+const MIN_CHUNKS_PER_THREAD: usize = 16;
+
 /// Where the windows of a chunk's sites lie, relative to the chunk: site
 /// `i` reads the `rem` positions from `i + a` (unwrapped), so a chunk reads
 /// `back` sites before its first site and `fwd` past its last. Of the two
@@ -78,9 +85,10 @@ impl Reach {
 }
 
 /// How a sweep cuts the lattice: `chunks` chunks per block (the last block
-/// may be shorter). One thread takes the whole lattice as one block;
-/// several take up to four blocks each, fewer when the delay lines' copies
-/// would exceed half the lattice.
+/// may be shorter). One thread, or a lattice of fewer than
+/// `MIN_CHUNKS_PER_THREAD` chunks per thread, takes the whole lattice as one
+/// block; several threads take up to four blocks each, fewer when the delay
+/// lines' copies would exceed half the lattice.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Layout {
     reach: Reach,
@@ -92,9 +100,15 @@ struct Layout {
 
 impl Layout {
     fn new(geo: &Geometry, effects: Effects, threads: usize) -> Layout {
+        Layout::with_min_chunks(geo, effects, threads, MIN_CHUNKS_PER_THREAD)
+    }
+
+    /// The layout with at least `min_chunks` chunks per thread (tests take
+    /// 1, to sweep small lattices in many blocks).
+    fn with_min_chunks(geo: &Geometry, effects: Effects, threads: usize, min_chunks: usize) -> Layout {
         let reach = Reach::of(geo);
         let all = geo.sites.div_ceil(CHUNK);
-        let want = if threads <= 1 { 1 } else { (4 * threads).min(MAX_BLOCKS) };
+        let want = if threads <= 1 || all < min_chunks * threads { 1 } else { (4 * threads).min(MAX_BLOCKS) };
         let copies = 2 * (reach.back + reach.fwd) + 1;
         let blocks = want.min(all).min((geo.sites / (2 * copies)).max(1));
         let chunks = all.div_ceil(blocks);
@@ -172,10 +186,11 @@ pub fn buffer_bytes(geo: &Geometry, effects: Effects, hop: usize, threads: Optio
 
 pub struct Synchronous<D> {
     k: Kernel,
-    /// `None` for a one-thread pool: the sweeps then run inline, because
-    /// handing each to a single pool thread and waiting for it only adds
-    /// context switches (measured: about 40 % of an ensemble's time went to
-    /// them). The chunks and their draws are the same.
+    /// `None` for one block (one thread, or a small lattice): the sweeps
+    /// then run inline, because handing them to a pool thread and waiting
+    /// for it only adds context switches (measured: about 40 % of an
+    /// ensemble's time went to them). The chunks and their draws are the
+    /// same.
     pool: Option<Arc<rayon::ThreadPool>>,
     layout: Layout,
     lags: Vec<Lag>,
@@ -194,12 +209,15 @@ fn fuses_transport(geo: &Geometry, effects: Effects, hop: usize) -> bool {
 
 impl<D: Deposit> Synchronous<D> {
     pub fn new(k: Kernel, pool: Arc<rayon::ThreadPool>) -> Self {
-        let threads = pool.current_num_threads();
-        let layout = Layout::new(&k.geo, k.effects, threads);
+        let layout = Layout::new(&k.geo, k.effects, pool.current_num_threads());
+        Synchronous::with_layout(k, pool, layout)
+    }
+
+    fn with_layout(k: Kernel, pool: Arc<rayon::ThreadPool>, layout: Layout) -> Self {
         let fused = fuses_transport(&k.geo, k.effects, k.hop);
         let carry_hop = if fused { k.hop } else { 0 };
         let lags = (0..layout.blocks).map(|_| Lag::new(&layout, k.geo.sites, carry_hop)).collect();
-        let pool = (threads > 1).then_some(pool);
+        let pool = (layout.blocks > 1).then_some(pool);
         Synchronous { k, pool, layout, lags, fused, _d: PhantomData }
     }
 }
@@ -618,8 +636,11 @@ mod tests {
                         states.push(next);
                     }
                     for threads in [1, 2, 8] {
-                        let mut st =
-                            Synchronous::<BinomialDeposit>::new(k.clone(), crate::engine::pool(threads).unwrap());
+                        // One chunk per thread suffices here, so that small
+                        // lattices are swept in many blocks too.
+                        let layout = Layout::with_min_chunks(&k.geo, effects, threads, 1);
+                        let pool = crate::engine::pool(threads).unwrap();
+                        let mut st = Synchronous::<BinomialDeposit>::with_layout(k.clone(), pool, layout);
                         let r = Reach::of(&k.geo);
                         let narrow = 4 * (r.back + r.fwd) <= sites;
                         assert_eq!(st.layout.pipelined, effects == Effects::ALL && window < sites as u64 && narrow);
@@ -642,14 +663,16 @@ mod tests {
     }
 
     /// The delay line's buffers do not grow with the lattice: the same
-    /// bytes at N = 2^16 and 2^20 (apart from the transport carry, `hop`
-    /// counts per chunk), and a few KiB for the bench fixture's window.
+    /// bytes at N = 2^16 and 2^20 for a thread count (apart from the
+    /// transport carry, `hop` counts per chunk), and a few KiB per block for
+    /// the bench fixture's window.
     #[test]
     fn buffers_are_fixed_in_the_lattice_size() {
         let geo = |n| Geometry::new(n, 32, 8);
         let plain = Effects { transport: false, ..Effects::ALL };
-        for threads in [Some(1), Some(2), None] {
-            assert_eq!(buffer_bytes(&geo(1 << 16), plain, 1, threads), buffer_bytes(&geo(1 << 20), plain, 1, threads));
+        for threads in [1, 2] {
+            let small = buffer_bytes(&geo(1 << 16), plain, 1, Some(threads));
+            assert_eq!(small, buffer_bytes(&geo(1 << 20), plain, 1, Some(threads)), "{threads} threads");
         }
         assert_eq!(Reach::of(&geo(1 << 16)), Reach { a: -24, back: 24, fwd: 7 });
         // Rings of 24 and 3 · 1024 (deposition a chunk ahead), 7 sites past
@@ -657,7 +680,13 @@ mod tests {
         let one = 8 * (24 + 7 + 3 * 1024 + 7 + 1024);
         assert_eq!(buffer_bytes(&geo(1 << 16), plain, 1, Some(1)), one);
         assert_eq!(buffer_bytes(&geo(1 << 16), Effects::ALL, 1, Some(1)), one + 8 * 64);
-        assert_eq!(buffer_bytes(&geo(1 << 16), plain, 1, None), 64 * one);
+        assert_eq!(buffer_bytes(&geo(1 << 16), plain, 1, Some(2)), 8 * one);
+        // Any thread count: 64 blocks at most (2^16 has 64 chunks, so 4
+        // threads at most with 16 chunks each: 16 blocks).
+        assert_eq!(buffer_bytes(&geo(1 << 20), plain, 1, None), 64 * one);
+        assert_eq!(buffer_bytes(&geo(1 << 16), plain, 1, None), 16 * one);
+        // Small lattices are one block, swept inline.
+        assert_eq!(buffer_bytes(&geo(16 << 10), plain, 1, Some(2)), one);
         // Windows reaching over a quarter of the lattice take one sweep per
         // process: at most about one value per site, as a scratch lattice.
         for (window, shift) in [((1 << 16) - 1, 0), (1 << 15, 0), (1, 1 << 15), (20_000, -3)] {
