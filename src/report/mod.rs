@@ -511,21 +511,19 @@ pub fn ensemble_memory(scene: &Loaded, replicas: u64, at_once: u64) -> Memory {
 fn kernel_bytes(scene: &Loaded) -> u64 {
     use crate::model::ModelParams::Bfs;
     use crate::update::Order;
-    let n = scene.run.kernel.sites as u64;
-    let kernel = match (scene.run.kernel.model, scene.run.kernel.order) {
+    let k = &scene.run.kernel;
+    let n = k.sites as u64;
+    let geo = |p: &crate::model::bfs::BfsParams| crate::model::bfs::Geometry::new(n as usize, p.window, p.shift);
+    let kernel = match (k.model, k.order) {
         // The delay lines, window sums and transport carry, for the most
         // blocks any thread count gives.
         (Bfs(p), Order::Synchronous) => {
-            let k = &scene.run.kernel;
-            let geo = crate::model::bfs::Geometry::new(n as usize, p.window, p.shift);
-            crate::model::bfs::synchronous_buffer_bytes(&geo, k.effects, (k.hop % n) as usize, None)
+            crate::model::bfs::synchronous_buffer_bytes(&geo(&p), k.effects, (k.hop % n) as usize, None)
         }
         (Bfs(_), Order::Ascending | Order::Descending) => 16 * n.min(crate::rng::CHUNK as u64),
         // Draws, the permutation and, for wide windows, the Fenwick tree.
         (Bfs(p), Order::Random) => {
-            let tree = crate::model::bfs::random_order_uses_tree(&crate::model::bfs::Geometry::new(
-                n as usize, p.window, p.shift,
-            ));
+            let tree = crate::model::bfs::random_order_uses_tree(&geo(&p));
             16 * n + 4 * n + if tree { 8 * (n + 1) } else { 0 }
         }
         // Nishimori–Ouchi: the draws, plus sends and targets (synchronous)
@@ -535,10 +533,10 @@ fn kernel_bytes(scene: &Loaded) -> u64 {
         (_, Order::Random) => 12 * n,
     };
     // The avalanche queue (u32 per site) and its flags.
-    let kernel = kernel + scene.run.kernel.avalanche.map_or(0, |_| 5 * n);
+    let kernel = kernel + k.avalanche.map_or(0, |_| 5 * n);
     // BFS's two acceptance tables.
     kernel
-        + match scene.run.kernel.model {
+        + match k.model {
             Bfs(p) => {
                 crate::metropolis::AcceptTable::bytes_for_window(p.window)
                     + crate::metropolis::ThresholdTable::bytes_for_window(p.window)

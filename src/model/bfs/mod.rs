@@ -381,11 +381,12 @@ pub fn stepper(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::rng::unit;
 
-    fn direct_sum(h: &[u64], i: usize, window: u64, shift: i64) -> u64 {
+    /// The window sum of site `i` from the definition, one site at a time.
+    pub(crate) fn direct_sum(h: &[u64], i: usize, window: u64, shift: i64) -> u64 {
         let n = h.len() as i128;
         (0..window as i128)
             .map(|k| h[(i as i128 - shift as i128 - (window / 2) as i128 + k).rem_euclid(n) as usize])

@@ -141,30 +141,26 @@ struct Lag {
     post_ahead: Vec<u64>,
     /// The window sums of the chunk at hand.
     sums: Vec<u64>,
-    /// When erosion moves the grains itself ([`fuses_transport`]): each of
+    /// When erosion moves the grains itself ([`carry_hop`] > 0): each of
     /// the block's chunks' last `hop` flowing counts, which belong to the
     /// next chunk. Empty otherwise.
     carry: Vec<u64>,
 }
 
 impl Lag {
-    fn new(layout: &Layout, sites: usize, hop: usize) -> Lag {
+    /// The lengths of `ring`, `ahead`, `post`, `post_ahead`, `sums` and
+    /// `carry`, in that order (what [`Lag::new`] allocates and
+    /// [`buffer_bytes`] counts).
+    fn lens(layout: &Layout, sites: usize, carry_hop: usize) -> [usize; 6] {
         let r = layout.reach;
         let chunk = CHUNK.min(sites);
-        Lag {
-            ring: vec![0; r.back],
-            ahead: vec![0; r.fwd],
-            post: vec![0; if layout.pipelined { r.post_len() } else { chunk }],
-            post_ahead: vec![0; if layout.pipelined { r.fwd } else { 0 }],
-            sums: vec![0; chunk],
-            carry: vec![0; hop * layout.chunks],
-        }
+        let (post, post_ahead) = if layout.pipelined { (r.post_len(), r.fwd) } else { (chunk, 0) };
+        [r.back, r.fwd, post, post_ahead, chunk, carry_hop * layout.chunks]
     }
 
-    fn bytes(layout: &Layout, sites: usize, hop: usize) -> u64 {
-        let r = layout.reach;
-        let post = if layout.pipelined { r.post_len() + r.fwd } else { CHUNK.min(sites) };
-        8 * (r.back + r.fwd + post + CHUNK.min(sites) + hop * layout.chunks) as u64
+    fn new(layout: &Layout, sites: usize, carry_hop: usize) -> Lag {
+        let [ring, ahead, post, post_ahead, sums, carry] = Lag::lens(layout, sites, carry_hop).map(|l| vec![0; l]);
+        Lag { ring, ahead, post, post_ahead, sums, carry }
     }
 }
 
@@ -173,10 +169,9 @@ impl Lag {
 /// `R + 2|S|` and the number of blocks, not with `N`, apart from the
 /// transport carry (`hop` counts per chunk, when erosion moves the grains).
 pub fn buffer_bytes(geo: &Geometry, effects: Effects, hop: usize, threads: Option<usize>) -> u64 {
-    let carry_hop = if fuses_transport(geo, effects, hop) { hop } else { 0 };
     let bytes = |threads| {
         let l = Layout::new(geo, effects, threads);
-        l.blocks as u64 * Lag::bytes(&l, geo.sites, carry_hop)
+        8 * (l.blocks * Lag::lens(&l, geo.sites, carry_hop(geo, effects, hop)).iter().sum::<usize>()) as u64
     };
     // Rounding the chunks to whole blocks makes the carry depend on the
     // layout, so take every layout there is (one per thread count up to
@@ -194,17 +189,19 @@ pub struct Synchronous<D> {
     pool: Option<Arc<rayon::ThreadPool>>,
     layout: Layout,
     lags: Vec<Lag>,
-    /// Whether erosion moves the grains as it writes them.
-    fused: bool,
+    /// The hop when erosion moves the grains as it writes them ([`carry_hop`]),
+    /// 0 otherwise.
+    carry_hop: usize,
     _d: PhantomData<D>,
 }
 
-/// Whether the erosion pass applies transport as it writes: `0 < hop` and
-/// shorter than every chunk, so each chunk's grains land in itself or in
-/// the next chunk's first `hop` sites. Otherwise transport is its own step.
-fn fuses_transport(geo: &Geometry, effects: Effects, hop: usize) -> bool {
+/// The hop when the erosion pass applies transport as it writes (`0 < hop`
+/// and shorter than every chunk, so each chunk's grains land in itself or
+/// in the next chunk's first `hop` sites); 0 when transport is its own step.
+fn carry_hop(geo: &Geometry, effects: Effects, hop: usize) -> usize {
     let last = geo.sites - (geo.sites - 1) / CHUNK * CHUNK;
-    effects.erosion && effects.transport && hop != 0 && hop < last.min(CHUNK)
+    let fused = effects.erosion && effects.transport && hop != 0 && hop < last.min(CHUNK);
+    if fused { hop } else { 0 }
 }
 
 impl<D: Deposit> Synchronous<D> {
@@ -214,11 +211,10 @@ impl<D: Deposit> Synchronous<D> {
     }
 
     fn with_layout(k: Kernel, pool: Arc<rayon::ThreadPool>, layout: Layout) -> Self {
-        let fused = fuses_transport(&k.geo, k.effects, k.hop);
-        let carry_hop = if fused { k.hop } else { 0 };
+        let carry_hop = carry_hop(&k.geo, k.effects, k.hop);
         let lags = (0..layout.blocks).map(|_| Lag::new(&layout, k.geo.sites, carry_hop)).collect();
         let pool = (layout.blocks > 1).then_some(pool);
-        Synchronous { k, pool, layout, lags, fused, _d: PhantomData }
+        Synchronous { k, pool, layout, lags, carry_hop, _d: PhantomData }
     }
 }
 
@@ -451,7 +447,7 @@ impl<D: Deposit> Synchronous<D> {
     /// `j − lead`, whose windows reach `fwd` sites (at most `lead` chunks)
     /// past it.
     fn pipelined(&mut self, s: &mut State) {
-        let (k, layout, t) = (&self.k, &self.layout, s.step);
+        let (k, layout, t, hop) = (&self.k, &self.layout, s.step, self.carry_hop);
         let (r, lead, base) = (layout.reach, layout.reach.lead(), layout.reach.post_base());
         prepare::<D>(self.pool.is_some(), k, t, layout, &s.h, &s.n, &mut self.lags);
         let block = |b: usize, h: &mut [u64], n: &mut [u64], lag: &mut Lag| {
@@ -475,7 +471,6 @@ impl<D: Deposit> Synchronous<D> {
                     let view = View { ring: &lag.post, base, done, mid: &[], end: h.len(), ahead: &lag.post_ahead };
                     window_sums(k, r, &view, start, 0, &mut lag.sums[..len]);
                     let at = (start + base) % cap;
-                    let hop = lag.carry.len() / layout.chunks;
                     let slot = &mut lag.carry[e * hop..(e + 1) * hop];
                     let (sums, post) = (&lag.sums[..len], &lag.post[at..at + len]);
                     erode_chunk(k, t, c0 + e, sums, post, &mut h[start..start + len], &mut n[start..start + len], slot);
@@ -489,7 +484,7 @@ impl<D: Deposit> Synchronous<D> {
     /// over a quarter of the lattice): each chunk's start-of-sweep heights
     /// are copied aside and the process writes the lattice.
     fn sweep(&mut self, s: &mut State, erosion: bool) {
-        let (k, layout, t) = (&self.k, &self.layout, s.step);
+        let (k, layout, t, hop) = (&self.k, &self.layout, s.step, self.carry_hop);
         let r = layout.reach;
         // The heights' sum, only when a window wraps the whole lattice.
         let total = if k.geo.cycles > 0 { s.h.iter().sum() } else { 0 };
@@ -504,7 +499,6 @@ impl<D: Deposit> Synchronous<D> {
                 let (c, sums, h, n) =
                     (b * layout.chunks + j, &lag.sums[..len], &mut h[start..start + len], &mut n[start..start + len]);
                 if erosion {
-                    let hop = lag.carry.len() / layout.chunks;
                     erode_chunk(k, t, c, sums, from, h, n, &mut lag.carry[j * hop..(j + 1) * hop]);
                 } else {
                     deposit_chunk::<D>(k, t, c, sums, from, n, h);
@@ -541,8 +535,8 @@ impl<D: Deposit> Stepper for Synchronous<D> {
                     self.sweep(s, true);
                 }
             }
-            if self.fused {
-                land_carry(&self.lags, self.layout.chunks, self.k.hop, &mut s.n);
+            if self.carry_hop > 0 {
+                land_carry(&self.lags, self.layout.chunks, self.carry_hop, &mut s.n);
             } else {
                 self.k.transport(&mut s.n);
             }
@@ -563,15 +557,9 @@ impl<D: Deposit> Stepper for Synchronous<D> {
 mod tests {
     use super::*;
     use crate::init::{Profile, build};
+    use crate::model::bfs::tests::direct_sum;
     use crate::model::bfs::{BfsParams, BinomialDeposit};
     use crate::update::Effects;
-
-    fn direct_sum(h: &[u64], i: usize, window: u64, shift: i64) -> u64 {
-        let n = h.len() as i128;
-        (0..window as i128)
-            .map(|k| h[(i as i128 - shift as i128 - (window / 2) as i128 + k).rem_euclid(n) as usize])
-            .sum()
-    }
 
     /// The paper's synchronous step, literally: every window summed
     /// directly on copies of the heights.
@@ -685,6 +673,29 @@ mod tests {
         // threads at most with 16 chunks each: 16 blocks).
         assert_eq!(buffer_bytes(&geo(1 << 20), plain, 1, None), 64 * one);
         assert_eq!(buffer_bytes(&geo(1 << 16), plain, 1, None), 16 * one);
+        // The count is what a stepper built on that many threads holds.
+        for (window, threads, effects) in
+            [(32, 1, Effects::ALL), (32, 2, Effects::ALL), (1024, 2, plain), (7, 3, Effects::ALL)]
+        {
+            let p = BfsParams { window, shift: 8, beta_erosion: 1.0, beta_deposition: 1.0, defect: Default::default() };
+            let k = Kernel::new(1, 1 << 16, &p, effects, 1);
+            let st = Synchronous::<BinomialDeposit>::new(k.clone(), crate::engine::pool(threads).unwrap());
+            let held: usize = st
+                .lags
+                .iter()
+                .map(|l| {
+                    [&l.ring, &l.ahead, &l.post, &l.post_ahead, &l.sums, &l.carry]
+                        .iter()
+                        .map(|v| v.len())
+                        .sum::<usize>()
+                })
+                .sum();
+            assert_eq!(
+                8 * held as u64,
+                buffer_bytes(&k.geo, effects, 1, Some(threads)),
+                "R {window}, {threads} threads"
+            );
+        }
         // Small lattices are one block, swept inline.
         assert_eq!(buffer_bytes(&geo(16 << 10), plain, 1, Some(2)), one);
         // Windows reaching over a quarter of the lattice take one sweep per
@@ -704,7 +715,8 @@ mod tests {
     /// Erosion that moves the grains itself (with the carry between chunks)
     /// gives the states of erosion followed by a separate transport, for
     /// hops up to and around the chunk length and lattices with a short
-    /// last chunk, on 1 and 2 threads.
+    /// last chunk, in one block and in a block per chunk on 2 threads (the
+    /// carry crossing blocks).
     #[test]
     fn fused_transport_is_the_separate_transport() {
         let p = BfsParams { window: 12, shift: 3, beta_erosion: 0.7, beta_deposition: 1.1, defect: Default::default() };
@@ -717,12 +729,14 @@ mod tests {
                 for threads in [1, 2] {
                     let k = Kernel::new(9, sites, &p, Effects::ALL, hop as u64);
                     let pool = crate::engine::pool(threads).unwrap();
-                    let mut fused = Synchronous::<BinomialDeposit>::new(k.clone(), pool.clone());
-                    let mut plain = Synchronous::<BinomialDeposit>::new(k, pool);
+                    let layout = Layout::with_min_chunks(&k.geo, k.effects, threads, 1);
+                    assert_eq!(layout.blocks, if threads == 1 { 1 } else { sites.div_ceil(CHUNK) });
+                    let mut fused = Synchronous::<BinomialDeposit>::with_layout(k.clone(), pool.clone(), layout);
+                    let mut plain = Synchronous::<BinomialDeposit>::with_layout(k, pool, layout);
                     let expect_fused = hop % sites != 0 && hop % sites < last.min(CHUNK);
-                    assert_eq!(fused.fused, expect_fused, "N {sites} hop {hop}");
+                    assert_eq!(fused.carry_hop, if expect_fused { hop % sites } else { 0 }, "N {sites} hop {hop}");
                     assert_eq!(fused.lags.iter().any(|l| !l.carry.is_empty()), expect_fused);
-                    plain.fused = false;
+                    plain.carry_hop = 0;
                     plain.lags.iter_mut().for_each(|l| l.carry.clear());
                     let mut a = build(&Profile::Uniform { lo: 2, hi: 9 }, 3, sites, 4);
                     let mut b = a.clone();
