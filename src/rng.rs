@@ -85,3 +85,137 @@ pub fn fill(seed: u64, step: u64, chunk: u64, lane: Lane, out: &mut [u64]) {
         *x = g.next_u64();
     }
 }
+
+/// PCG's XSL-RR output of a 128-bit state (what `Pcg64Mcg` returns for the
+/// state it has just reached); [`Draws`] needs it for states it computes
+/// itself. Checked draw for draw against the generator in the tests.
+#[inline]
+fn output(state: u128) -> u64 {
+    let rot = (state >> 122) as u32;
+    (((state >> 64) as u64) ^ state as u64).rotate_right(rot)
+}
+
+/// `Pcg64Mcg`'s multiplier (the crate keeps it private; the tests check
+/// that a generator started from state 1 reaches it in one draw).
+const MULTIPLIER: u128 = 0x2360_ed05_1fc6_5da4_4385_df64_9fcc_f645;
+
+/// `M^(j+1)` for `j < CHUNK`: built at compile time, so no kernel
+/// allocates or initialises it.
+static POWERS: [u128; CHUNK] = {
+    let mut p = [0u128; CHUNK];
+    let (mut m, mut j) = (MULTIPLIER, 0);
+    while j < CHUNK {
+        p[j] = m;
+        m = m.wrapping_mul(MULTIPLIER);
+        j += 1;
+    }
+    p
+};
+
+/// Random access to the draws of one stream `(seed, step, chunk, lane)`:
+/// the generator is a multiplicative LCG, so draw `j` is the output of
+/// `s·M^(j+1)`, with `s` the stream's state before its first draw. A draw
+/// costs one 128-bit multiply (by a power from a 16 KiB table), what
+/// drawing in order costs, so a kernel can take only the draws its sites
+/// use, at their positions, and skip the rest (values unchanged: every
+/// site keeps its own draw).
+#[derive(Clone, Copy)]
+pub struct Positions {
+    start: u128,
+}
+
+impl Positions {
+    #[inline]
+    pub fn new(seed: u64, step: u64, chunk: u64, lane: Lane) -> Positions {
+        Positions { start: stream(seed, step, chunk, lane).state() }
+    }
+
+    /// Draw `j` of the stream, `j < CHUNK`.
+    #[inline]
+    pub fn at(&self, j: usize) -> u64 {
+        output(self.start.wrapping_mul(POWERS[j]))
+    }
+}
+
+/// One step's deposition and erosion draws of every site, by site: the
+/// sequential orders visit sites one at a time (the random order in any
+/// order) and take a draw only where a process can act. Two states per
+/// chunk instead of 16 bytes per site.
+pub struct Draws {
+    /// Per chunk: the states its deposition and erosion streams start from.
+    starts: Vec<[u128; 2]>,
+}
+
+impl Draws {
+    pub fn new(sites: usize) -> Draws {
+        Draws { starts: vec![[0; 2]; sites.div_ceil(CHUNK)] }
+    }
+
+    /// Point at the draws of step `step`.
+    pub fn at_step(&mut self, seed: u64, step: u64) {
+        for (c, s) in self.starts.iter_mut().enumerate() {
+            let lane = |l| stream(seed, step, c as u64, l).state();
+            *s = [lane(Lane::Deposition), lane(Lane::Erosion)];
+        }
+    }
+
+    #[inline]
+    fn draw(&self, i: usize, lane: usize) -> u64 {
+        Positions { start: self.starts[i / CHUNK][lane] }.at(i % CHUNK)
+    }
+
+    /// The deposition draw of site `i`.
+    #[inline]
+    pub fn deposition(&self, i: usize) -> u64 {
+        self.draw(i, 0)
+    }
+
+    /// The erosion draw of site `i`.
+    #[inline]
+    pub fn erosion(&self, i: usize) -> u64 {
+        self.draw(i, 1)
+    }
+
+    /// Bytes held (for memory estimates, without building it).
+    pub fn bytes(sites: usize) -> u64 {
+        (sites.div_ceil(CHUNK) * 32) as u64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_multiplier_is_the_generators() {
+        let mut g = Pcg64Mcg::new(1);
+        g.next_u64();
+        assert_eq!(g.state(), MULTIPLIER);
+    }
+
+    /// Random access gives the streams' own draws, at every position of
+    /// every chunk, including a short last chunk, and for another step.
+    #[test]
+    fn positional_draws_are_the_streams_draws() {
+        let sites = 3 * CHUNK + 17;
+        let mut d = Draws::new(sites);
+        for (seed, step) in [(0u64, 0u64), (1, 1500), (u64::MAX, 7)] {
+            d.at_step(seed, step);
+            for c in 0..sites.div_ceil(CHUNK) {
+                let len = CHUNK.min(sites - c * CHUNK);
+                let (mut dep, mut ero) = (vec![0; len], vec![0; len]);
+                fill(seed, step, c as u64, Lane::Deposition, &mut dep);
+                fill(seed, step, c as u64, Lane::Erosion, &mut ero);
+                for j in 0..len {
+                    assert_eq!(
+                        (d.deposition(c * CHUNK + j), d.erosion(c * CHUNK + j)),
+                        (dep[j], ero[j]),
+                        "seed {seed} step {step} chunk {c} site {j}"
+                    );
+                }
+            }
+        }
+        assert_eq!(Draws::bytes(sites), 4 * 32);
+        assert_eq!(d.starts.len() * std::mem::size_of::<[u128; 2]>(), 4 * 32);
+    }
+}

@@ -520,11 +520,13 @@ fn kernel_bytes(scene: &Loaded) -> u64 {
         (Bfs(p), Order::Synchronous) => {
             crate::model::bfs::synchronous_buffer_bytes(&geo(&p), k.effects, (k.hop % n) as usize, None)
         }
-        (Bfs(_), Order::Ascending | Order::Descending) => 16 * n.min(crate::rng::CHUNK as u64),
-        // Draws, the permutation and, for wide windows, the Fenwick tree.
+        // The draws' streams (two per chunk, and the powers' table).
+        (Bfs(_), Order::Ascending | Order::Descending) => crate::rng::Draws::bytes(n as usize),
+        // The draws' streams, the permutation and, for wide windows, the
+        // Fenwick tree.
         (Bfs(p), Order::Random) => {
             let tree = crate::model::bfs::random_order_uses_tree(&geo(&p));
-            16 * n + 4 * n + if tree { 8 * (n + 1) } else { 0 }
+            crate::rng::Draws::bytes(n as usize) + 4 * n + if tree { 8 * (n + 1) } else { 0 }
         }
         // Nishimori–Ouchi: the draws, plus sends and targets (synchronous)
         // or the permutation (random).

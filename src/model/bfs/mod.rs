@@ -198,26 +198,32 @@ impl Rule {
         self.dep.get(self.k_dep(h, sum))
     }
 
-    /// Whether a site of height `h > 0` erodes one grain, from its draw.
+    /// Whether a site erodes one grain, from its draw; a bare site (`h = 0`)
+    /// erodes none and takes no draw (see [`Deposit`]).
     #[inline]
-    pub fn erodes(&self, h: u64, sum: u64, draw: u64) -> bool {
-        h > 0 && self.ero.accepts(self.k_er(h, sum), draw)
+    pub fn erodes(&self, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> bool {
+        h > 0 && self.ero.accepts(self.k_er(h, sum), draw())
     }
 }
 
 /// Number of the `n` flowing grains of a site that deposit, from its draw.
 /// A trait so each sampler is a separate monomorphised kernel.
+///
+/// The draw is a closure, called only when `n > 0`: no grains deposit
+/// none whatever the draw, so a site without flowing grains takes no draw
+/// (the kernels compute draws by position, so skipping one changes no
+/// value; on the bench fixture about two sites in three have none).
 pub trait Deposit: Send + Sync + 'static {
     /// The sampler's body, for the synchronous pass's tight loop, where
     /// inlining its common path pays (implementations mark it
     /// `#[inline(always)]`; callgrind on the bench fixture: 122 → 99
     /// instructions per site-update).
-    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64;
+    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> u64;
 
     /// The same as an ordinary call, for the sequential visit, where
     /// inlining the sampler costs (ascending 100 → 135).
     #[inline]
-    fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+    fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> u64 {
         Self::deposits_inline(rule, n, h, sum, draw)
     }
 }
@@ -228,12 +234,12 @@ pub struct Grain16Deposit;
 
 impl Deposit for BinomialDeposit {
     #[inline(always)]
-    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-        // No flowing grains, no lookup (the result is 0 whatever `P`).
+    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> u64 {
+        // No flowing grains, no lookup and no draw.
         if n == 0 {
             return 0;
         }
-        binomial::sample(n, rule.p_dep(h, sum), draw)
+        binomial::sample(n, rule.p_dep(h, sum), draw())
     }
 }
 
@@ -243,13 +249,14 @@ pub const GRAIN16_MAX: u64 = 4;
 
 impl Deposit for Grain16Deposit {
     #[inline(always)]
-    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
+    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> u64 {
         if n == 0 {
             return 0;
         }
         if n > GRAIN16_MAX {
             return BinomialDeposit::deposits_inline(rule, n, h, sum, draw);
         }
+        let draw = draw();
         // Grain j deposits when slice j of the draw, u_j·2^-16, is below
         // P, i.e. u_j < P·2^16 (exact in floats: u_j and the power-of-two
         // scaling are exact), so P acts as if rounded up to the 2^-16 grid.
@@ -263,8 +270,11 @@ impl Deposit for Grain16Deposit {
 }
 
 impl Deposit for PerGrainDeposit {
-    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: u64) -> u64 {
-        per_grain(rule, n, rule.k_dep(h, sum), draw)
+    fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> u64 {
+        if n == 0 {
+            return 0;
+        }
+        per_grain(rule, n, rule.k_dep(h, sum), draw())
     }
 }
 
@@ -273,10 +283,8 @@ impl Deposit for PerGrainDeposit {
 /// not change the state, so the failures before each deposit are drawn at
 /// once (geometric), and runs of deposits whose probability is exactly 1 in
 /// floating point are taken in one go: the cost is O(deposits with p < 1).
+/// `n > 0`.
 fn per_grain(rule: &Rule, n: u64, k0: i64, draw: u64) -> u64 {
-    if n == 0 {
-        return 0;
-    }
     if rule.dep_step == 0 {
         // The probability cannot change: this is exactly a binomial.
         return binomial::sample(n, rule.dep.get(k0), draw);
@@ -441,7 +449,7 @@ pub(crate) mod tests {
         let reps = 20_000;
         let (mut fast, mut slow) = (Vec::new(), Vec::new());
         for _ in 0..reps {
-            fast.push(PerGrainDeposit::deposits(&rule, n, h, sum, g.next_u64()) as f64);
+            fast.push(PerGrainDeposit::deposits(&rule, n, h, sum, || g.next_u64()) as f64);
             let (mut hh, mut ss, mut d) = (h, sum, 0u64);
             for _ in 0..n {
                 if unit(g.next_u64()) < rule.p_dep(hh, ss).p {
@@ -482,7 +490,7 @@ pub(crate) mod tests {
             for n in 1..=GRAIN16_MAX {
                 let reps = 40_000;
                 let d: Vec<f64> =
-                    (0..reps).map(|_| Grain16Deposit::deposits(&rule, n, h, sum, g.next_u64()) as f64).collect();
+                    (0..reps).map(|_| Grain16Deposit::deposits(&rule, n, h, sum, || g.next_u64()) as f64).collect();
                 let mean = d.iter().sum::<f64>() / reps as f64;
                 let var = d.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / (reps - 1) as f64;
                 let (want, want_var) = (n as f64 * rounded, n as f64 * rounded * (1.0 - rounded));
@@ -498,18 +506,52 @@ pub(crate) mod tests {
                 for _ in 0..100 {
                     let d = g.next_u64();
                     assert_eq!(
-                        Grain16Deposit::deposits(&rule, n, h, sum, d),
-                        BinomialDeposit::deposits(&rule, n, h, sum, d)
+                        Grain16Deposit::deposits(&rule, n, h, sum, || d),
+                        BinomialDeposit::deposits(&rule, n, h, sum, || d)
                     );
                 }
             }
         }
-        assert_eq!(Grain16Deposit::deposits(&rule, 0, 3, 14, u64::MAX), 0);
+        assert_eq!(Grain16Deposit::deposits(&rule, 0, 3, 14, || u64::MAX), 0);
         // Certain deposition (k ≤ 0) and a probability below the grid.
-        assert_eq!(Grain16Deposit::deposits(&rule, 4, 0, 20, u64::MAX), 4);
+        assert_eq!(Grain16Deposit::deposits(&rule, 4, 0, 20, || u64::MAX), 4);
         assert!(rule.p_dep(5, 0).p < 1.0 / 65536.0);
-        assert_eq!(Grain16Deposit::deposits(&rule, 4, 5, 0, 0), 4, "u = 0 accepts any P > 0");
-        assert_eq!(Grain16Deposit::deposits(&rule, 4, 5, 0, 0x0001_0001_0001_0001), 0);
+        assert_eq!(Grain16Deposit::deposits(&rule, 4, 5, 0, || 0), 4, "u = 0 accepts any P > 0");
+        assert_eq!(Grain16Deposit::deposits(&rule, 4, 5, 0, || 0x0001_0001_0001_0001), 0);
+    }
+
+    /// The kernels compute draws by position and skip those no rule reads:
+    /// a sampler must not draw for a site without flowing grains, nor the
+    /// erosion test for a bare site (and must draw otherwise).
+    #[test]
+    fn sites_that_cannot_act_take_no_draw() {
+        let p = BfsParams { window: 4, shift: 1, beta_erosion: 1.0, beta_deposition: 1.0, defect: Default::default() };
+        let rule = Rule::new(&p, &Geometry::new(50, 4, 1));
+        let never = || -> u64 { panic!("a draw was taken") };
+        let taken = std::cell::Cell::new(0);
+        let draw = || {
+            taken.set(taken.get() + 1);
+            u64::MAX / 3
+        };
+        // Certain, impossible and uncertain outcomes of both processes.
+        for (h, sum) in [(0u64, 0u64), (3, 2), (1, 40), (2, 9)] {
+            assert_eq!(BinomialDeposit::deposits(&rule, 0, h, sum, never), 0);
+            assert_eq!(PerGrainDeposit::deposits(&rule, 0, h, sum, never), 0);
+            assert_eq!(Grain16Deposit::deposits(&rule, 0, h, sum, never), 0);
+            assert!(!rule.erodes(0, sum, never));
+            for n in [1, 3, 40] {
+                taken.set(0);
+                BinomialDeposit::deposits(&rule, n, h, sum, draw);
+                Grain16Deposit::deposits(&rule, n, h, sum, draw);
+                PerGrainDeposit::deposits(&rule, n, h, sum, draw);
+                assert_eq!(taken.get(), 3, "one draw per sampler, n {n} h {h} Σ {sum}");
+            }
+            if h > 0 {
+                taken.set(0);
+                rule.erodes(h, sum, draw);
+                assert_eq!(taken.get(), 1, "erosion of h {h} Σ {sum} takes its draw");
+            }
+        }
     }
 
     #[test]

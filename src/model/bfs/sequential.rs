@@ -10,7 +10,7 @@ use super::{Deposit, Kernel, Slider};
 use crate::fenwick::Fenwick;
 use crate::lattice::State;
 use crate::model::Stepper;
-use crate::rng::{CHUNK, Lane, fill, stream};
+use crate::rng::{Draws, Lane, stream};
 use crate::update::Order;
 use rand::seq::SliceRandom;
 use std::marker::PhantomData;
@@ -30,9 +30,9 @@ pub fn random_order_uses_tree(geo: &super::Geometry) -> bool {
 pub struct Sequential<D, const DEP: bool, const ERO: bool> {
     k: Kernel,
     order: Order,
-    /// Draws of the chunk being swept (the whole lattice for `random`).
-    dep: Vec<u64>,
-    ero: Vec<u64>,
+    /// Every site's draws, taken only where a process can act.
+    draws: Draws,
+    /// The random order's visit permutation.
     perm: Vec<u32>,
     tree: Option<Fenwick>,
     _d: PhantomData<D>,
@@ -51,13 +51,11 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
     fn new(k: Kernel, order: Order) -> Self {
         let n = k.geo.sites;
         let random = order == Order::Random;
-        let buf = if random { n } else { CHUNK.min(n) };
         let tree = random && random_order_uses_tree(&k.geo);
         Sequential {
             k,
             order,
-            dep: vec![0; buf],
-            ero: vec![0; buf],
+            draws: Draws::new(n),
             perm: if random { vec![0; n] } else { Vec::new() },
             tree: tree.then(|| Fenwick::with_len(n)),
             _d: PhantomData,
@@ -66,17 +64,25 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
 
     /// Deposit then erode at site `i`; returns the change of `h_i`. `sum` is
     /// the site's current window sum and is kept current through the visit.
+    /// Draws are taken only where a process can act (see [`Deposit`]).
     #[inline]
-    fn visit(k: &Kernel, s: &mut State, i: usize, sum: &mut u64, dd: u64, de: u64) -> i64 {
+    fn visit(
+        k: &Kernel,
+        s: &mut State,
+        i: usize,
+        sum: &mut u64,
+        dep: impl FnOnce() -> u64,
+        ero: impl FnOnce() -> u64,
+    ) -> i64 {
         let mut delta = 0i64;
         if DEP {
-            let d = D::deposits(&k.rule, s.n[i], s.h[i], *sum, dd);
+            let d = D::deposits(&k.rule, s.n[i], s.h[i], *sum, dep);
             s.h[i] += d;
             s.n[i] -= d;
             *sum += k.rule.self_count * d;
             delta += d as i64;
         }
-        if ERO && k.rule.erodes(s.h[i], *sum, de) {
+        if ERO && k.rule.erodes(s.h[i], *sum, ero) {
             s.h[i] -= 1;
             s.n[i] += 1;
             *sum -= k.rule.self_count;
@@ -85,53 +91,32 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
         delta
     }
 
-    fn chunk_draws(&mut self, t: u64, c: usize, len: usize) {
-        fill(self.k.seed, t, c as u64, Lane::Deposition, &mut self.dep[..len]);
-        fill(self.k.seed, t, c as u64, Lane::Erosion, &mut self.ero[..len]);
-    }
-
     fn ascending(&mut self, s: &mut State) {
-        let (n, t) = (self.k.geo.sites, s.step);
         let total = if self.k.geo.cycles > 0 { s.resting() } else { 0 };
-        let mut w = Slider::at(&self.k.geo, &s.h, 0, total);
-        for c in 0..n.div_ceil(CHUNK) {
-            let first = c * CHUNK;
-            let len = CHUNK.min(n - first);
-            self.chunk_draws(t, c, len);
-            for j in 0..len {
-                Self::visit(&self.k, s, first + j, &mut w.sum, self.dep[j], self.ero[j]);
-                w.forward(&s.h);
-            }
+        let (k, d) = (&self.k, &self.draws);
+        let mut w = Slider::at(&k.geo, &s.h, 0, total);
+        for i in 0..k.geo.sites {
+            Self::visit(k, s, i, &mut w.sum, || d.deposition(i), || d.erosion(i));
+            w.forward(&s.h);
         }
     }
 
     fn descending(&mut self, s: &mut State) {
-        let (n, t) = (self.k.geo.sites, s.step);
         let total = if self.k.geo.cycles > 0 { s.resting() } else { 0 };
-        let mut w = Slider::at(&self.k.geo, &s.h, n - 1, total);
-        for c in (0..n.div_ceil(CHUNK)).rev() {
-            let first = c * CHUNK;
-            let len = CHUNK.min(n - first);
-            self.chunk_draws(t, c, len);
-            for j in (0..len).rev() {
-                Self::visit(&self.k, s, first + j, &mut w.sum, self.dep[j], self.ero[j]);
-                w.backward(&s.h);
-            }
+        let (k, d) = (&self.k, &self.draws);
+        let mut w = Slider::at(&k.geo, &s.h, k.geo.sites - 1, total);
+        for i in (0..k.geo.sites).rev() {
+            Self::visit(k, s, i, &mut w.sum, || d.deposition(i), || d.erosion(i));
+            w.backward(&s.h);
         }
     }
 
     fn random(&mut self, s: &mut State) {
-        let (n, t) = (self.k.geo.sites, s.step);
-        for c in 0..n.div_ceil(CHUNK) {
-            let first = c * CHUNK;
-            let len = CHUNK.min(n - first);
-            fill(self.k.seed, t, c as u64, Lane::Deposition, &mut self.dep[first..first + len]);
-            fill(self.k.seed, t, c as u64, Lane::Erosion, &mut self.ero[first..first + len]);
-        }
+        let draws = &self.draws;
         for (i, p) in self.perm.iter_mut().enumerate() {
             *p = i as u32;
         }
-        self.perm.shuffle(&mut stream(self.k.seed, t, 0, Lane::Permutation));
+        self.perm.shuffle(&mut stream(self.k.seed, s.step, 0, Lane::Permutation));
         let mut total = s.resting();
         let geo = self.k.geo;
         match self.tree.as_mut() {
@@ -142,7 +127,7 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
                 for &i in &self.perm {
                     let i = i as usize;
                     let mut sum = geo.sum_at(&s.h, geo.start(i), total);
-                    let delta = Self::visit(&self.k, s, i, &mut sum, self.dep[i], self.ero[i]);
+                    let delta = Self::visit(&self.k, s, i, &mut sum, || draws.deposition(i), || draws.erosion(i));
                     total = total.wrapping_add(delta as u64);
                 }
             }
@@ -151,7 +136,7 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
                 for &i in &self.perm {
                     let i = i as usize;
                     let mut sum = geo.cycles * total + tree.wrapping_sum(geo.start(i), geo.rem);
-                    let delta = Self::visit(&self.k, s, i, &mut sum, self.dep[i], self.ero[i]);
+                    let delta = Self::visit(&self.k, s, i, &mut sum, || draws.deposition(i), || draws.erosion(i));
                     if delta != 0 {
                         tree.add(i, delta);
                         total = total.wrapping_add(delta as u64);
@@ -165,6 +150,7 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
 impl<D: Deposit, const DEP: bool, const ERO: bool> Stepper for Sequential<D, DEP, ERO> {
     fn step(&mut self, s: &mut State) {
         if DEP || ERO {
+            self.draws.at_step(self.k.seed, s.step);
             match self.order {
                 Order::Ascending => self.ascending(s),
                 Order::Descending => self.descending(s),

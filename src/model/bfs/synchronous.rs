@@ -27,9 +27,8 @@
 use super::{Deposit, Geometry, Kernel, Slider};
 use crate::lattice::State;
 use crate::model::Stepper;
-use crate::rng::{CHUNK, Lane, stream};
+use crate::rng::{CHUNK, Lane, Positions};
 use crate::update::Effects;
-use rand::Rng;
 use rayon::prelude::*;
 use std::marker::PhantomData;
 use std::sync::Arc;
@@ -252,11 +251,10 @@ fn post_deposition<D: Deposit>(
         let off = p % CHUNK;
         let m = (out.len() - done).min(CHUNK - off).min(sites - p).min(sums.len());
         Slider::at(&k.geo, h, p, 0).fill(h, &mut sums[..m]);
-        let mut g = stream(k.seed, t, (p / CHUNK) as u64, Lane::Deposition);
-        g.advance(off as u128);
+        let g = Positions::new(k.seed, t, (p / CHUNK) as u64, Lane::Deposition);
         for (j, (o, &sum)) in out[done..done + m].iter_mut().zip(&sums[..m]).enumerate() {
             let i = p + j;
-            *o = h[i] + D::deposits(&k.rule, n[i], h[i], sum, g.next_u64());
+            *o = h[i] + D::deposits(&k.rule, n[i], h[i], sum, || g.at(off + j));
         }
         done += m;
         p = (p + m) % sites;
@@ -373,9 +371,10 @@ fn remember(ring: &mut [u64], start: usize, chunk: &[u64]) {
 /// `sums`): takes each site's deposits from `n` and writes `h + d` to `post`.
 #[inline]
 fn deposit_chunk<D: Deposit>(k: &Kernel, t: u64, c: usize, sums: &[u64], h: &[u64], n: &mut [u64], post: &mut [u64]) {
-    let mut g = stream(k.seed, t, c as u64, Lane::Deposition);
-    for (((n, p), &h), &sum) in n.iter_mut().zip(post.iter_mut()).zip(h).zip(sums) {
-        let dep = D::deposits_inline(&k.rule, *n, h, sum, g.next_u64());
+    // Draws by position, taken only by sites that use them.
+    let g = Positions::new(k.seed, t, c as u64, Lane::Deposition);
+    for (j, (((n, p), &h), &sum)) in n.iter_mut().zip(post.iter_mut()).zip(h).zip(sums).enumerate() {
+        let dep = D::deposits_inline(&k.rule, *n, h, sum, || g.at(j));
         *n -= dep;
         *p = h + dep;
     }
@@ -398,9 +397,9 @@ fn erode_chunk(
     n: &mut [u64],
     slot: &mut [u64],
 ) {
-    let mut g = stream(k.seed, t, c as u64, Lane::Erosion);
-    for (((h, n), &f), &sum) in h.iter_mut().zip(n.iter_mut()).zip(post).zip(sums) {
-        let e = k.rule.erodes(f, sum, g.next_u64()) as u64;
+    let g = Positions::new(k.seed, t, c as u64, Lane::Erosion);
+    for (j, (((h, n), &f), &sum)) in h.iter_mut().zip(n.iter_mut()).zip(post).zip(sums).enumerate() {
+        let e = k.rule.erodes(f, sum, || g.at(j)) as u64;
         *h = f - e;
         *n += e;
         // An `exp` per site (about 50 instructions, ≈ 30 %), result
@@ -576,7 +575,7 @@ mod tests {
         if k.effects.deposition {
             let h0 = s.h.clone();
             for i in 0..sites {
-                let d = BinomialDeposit::deposits(&k.rule, s.n[i], h0[i], direct_sum(&h0, i, window, shift), dep[i]);
+                let d = BinomialDeposit::deposits(&k.rule, s.n[i], h0[i], direct_sum(&h0, i, window, shift), || dep[i]);
                 s.n[i] -= d;
                 s.h[i] += d;
             }
@@ -584,7 +583,7 @@ mod tests {
         if k.effects.erosion {
             let h1 = s.h.clone();
             for i in 0..sites {
-                let e = k.rule.erodes(h1[i], direct_sum(&h1, i, window, shift), ero[i]) as u64;
+                let e = k.rule.erodes(h1[i], direct_sum(&h1, i, window, shift), || ero[i]) as u64;
                 s.h[i] -= e;
                 s.n[i] += e;
             }
