@@ -126,6 +126,9 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
             None => {
                 for &i in &self.perm {
                     let i = i as usize;
+                    if idle(s, i) {
+                        continue;
+                    }
                     let mut sum = geo.sum_at(&s.h, geo.start(i), total);
                     let delta = Self::visit(&self.k, s, i, &mut sum, || draws.deposition(i), || draws.erosion(i));
                     total = total.wrapping_add(delta as u64);
@@ -135,6 +138,9 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
                 tree.rebuild(&s.h);
                 for &i in &self.perm {
                     let i = i as usize;
+                    if idle(s, i) {
+                        continue;
+                    }
                     let mut sum = geo.cycles * total + tree.wrapping_sum(geo.start(i), geo.rem);
                     let delta = Self::visit(&self.k, s, i, &mut sum, || draws.deposition(i), || draws.erosion(i));
                     if delta != 0 {
@@ -145,6 +151,14 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
             }
         }
     }
+}
+
+/// A bare site without flowing grains: neither process can act, so the
+/// random order skips its window sum (the sliding sums of the other orders
+/// cost less than the test).
+#[inline]
+fn idle(s: &State, i: usize) -> bool {
+    s.h[i] == 0 && s.n[i] == 0
 }
 
 impl<D: Deposit, const DEP: bool, const ERO: bool> Stepper for Sequential<D, DEP, ERO> {
