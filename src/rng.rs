@@ -5,8 +5,11 @@
 //! count, the visit order or on which sites happen to need a draw, so the
 //! synchronous and sequential variants see the same numbers at each site
 //! (common random numbers) and a parallel kernel is thread-independent by
-//! construction. Changing anything in this file changes the values of every
-//! scene: it is a value-breaking change (see CHANGELOG.md).
+//! construction. Changing the layout (how streams are derived, the lanes,
+//! the chunk size, which position a site's draw is taken from, the uniform
+//! conversions) changes the values of every scene: it is a value-breaking
+//! change (see CHANGELOG.md). How a draw is computed (in order or by
+//! position) is not, as long as it is the same number.
 
 use rand::Rng;
 use rand_pcg::Pcg64Mcg;
@@ -142,26 +145,26 @@ impl Positions {
 /// order) and take a draw only where a process can act. Two states per
 /// chunk instead of 16 bytes per site.
 pub struct Draws {
-    /// Per chunk: the states its deposition and erosion streams start from.
-    starts: Vec<[u128; 2]>,
+    /// Per chunk: its deposition and erosion streams.
+    chunks: Vec<[Positions; 2]>,
 }
 
 impl Draws {
     pub fn new(sites: usize) -> Draws {
-        Draws { starts: vec![[0; 2]; sites.div_ceil(CHUNK)] }
+        Draws { chunks: vec![[Positions { start: 0 }; 2]; sites.div_ceil(CHUNK)] }
     }
 
     /// Point at the draws of step `step`.
     pub fn at_step(&mut self, seed: u64, step: u64) {
-        for (c, s) in self.starts.iter_mut().enumerate() {
-            let lane = |l| stream(seed, step, c as u64, l).state();
+        for (c, s) in self.chunks.iter_mut().enumerate() {
+            let lane = |l| Positions::new(seed, step, c as u64, l);
             *s = [lane(Lane::Deposition), lane(Lane::Erosion)];
         }
     }
 
     #[inline]
     fn draw(&self, i: usize, lane: usize) -> u64 {
-        Positions { start: self.starts[i / CHUNK][lane] }.at(i % CHUNK)
+        self.chunks[i / CHUNK][lane].at(i % CHUNK)
     }
 
     /// The deposition draw of site `i`.
@@ -216,6 +219,6 @@ mod tests {
             }
         }
         assert_eq!(Draws::bytes(sites), 4 * 32);
-        assert_eq!(d.starts.len() * std::mem::size_of::<[u128; 2]>(), 4 * 32);
+        assert_eq!(d.chunks.len() * std::mem::size_of::<[Positions; 2]>(), 4 * 32);
     }
 }

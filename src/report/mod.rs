@@ -520,7 +520,8 @@ fn kernel_bytes(scene: &Loaded) -> u64 {
         (Bfs(p), Order::Synchronous) => {
             crate::model::bfs::synchronous_buffer_bytes(&geo(&p), k.effects, (k.hop % n) as usize, None)
         }
-        // The draws' streams (two per chunk, and the powers' table).
+        // The draws' streams (two states per chunk; the powers' table is a
+        // static).
         (Bfs(_), Order::Ascending | Order::Descending) => crate::rng::Draws::bytes(n as usize),
         // The draws' streams, the permutation and, for wide windows, the
         // Fenwick tree.

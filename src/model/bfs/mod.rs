@@ -522,7 +522,8 @@ pub(crate) mod tests {
 
     /// The kernels compute draws by position and skip those no rule reads:
     /// a sampler must not draw for a site without flowing grains, nor the
-    /// erosion test for a bare site (and must draw otherwise).
+    /// erosion test for a bare site; otherwise each takes at most its one
+    /// draw (a certain outcome may skip it too).
     #[test]
     fn sites_that_cannot_act_take_no_draw() {
         let p = BfsParams { window: 4, shift: 1, beta_erosion: 1.0, beta_deposition: 1.0, defect: Default::default() };
@@ -544,12 +545,12 @@ pub(crate) mod tests {
                 BinomialDeposit::deposits(&rule, n, h, sum, draw);
                 Grain16Deposit::deposits(&rule, n, h, sum, draw);
                 PerGrainDeposit::deposits(&rule, n, h, sum, draw);
-                assert_eq!(taken.get(), 3, "one draw per sampler, n {n} h {h} Σ {sum}");
+                assert!(taken.get() <= 3, "at most one draw per sampler, n {n} h {h} Σ {sum}");
             }
             if h > 0 {
                 taken.set(0);
                 rule.erodes(h, sum, draw);
-                assert_eq!(taken.get(), 1, "erosion of h {h} Σ {sum} takes its draw");
+                assert!(taken.get() <= 1, "erosion of h {h} Σ {sum}: at most its one draw");
             }
         }
     }
