@@ -19,15 +19,17 @@ use rand::Rng;
 /// cost is about `mean + 1` iterations.
 const INVERSION_MEAN: f64 = 10.0;
 
-/// Number of successes in `n` trials of probability `a.p`, from one draw.
+/// Number of successes in `n` trials of probability `a.p`, from one draw,
+/// taken only when the outcome is random (not for `n = 0`, `p = 0`, `p = 1`).
 #[inline]
-pub fn sample(n: u64, a: Accept, draw: u64) -> u64 {
+pub fn sample(n: u64, a: Accept, draw: impl FnOnce() -> u64) -> u64 {
     if n == 0 || a.p == 0.0 {
         return 0;
     }
     if a.q == 0.0 {
         return n;
     }
+    let draw = draw();
     // Sample the rarer outcome; both p and q are accurate (see Accept).
     let (s, flip) = if a.p <= 0.5 { (a.p, false) } else { (a.q, true) };
     let k = if (n as f64) * s < INVERSION_MEAN { inversion(n, s, unit(draw)) } else { btrs(n, s, draw) };
@@ -151,7 +153,7 @@ mod tests {
         let mut g = crate::rng::stream(7, 0, 0, crate::rng::Lane::Deposition);
         let (mut s1, mut s2) = (0.0, 0.0);
         for _ in 0..reps {
-            let k = sample(n, a, g.next_u64()) as f64;
+            let k = sample(n, a, || g.next_u64()) as f64;
             s1 += k;
             s2 += k * k;
         }
@@ -220,8 +222,8 @@ mod tests {
 
     #[test]
     fn certain_and_impossible_outcomes_are_exact() {
-        assert_eq!(sample(1 << 40, Accept::CERTAIN, 123), 1 << 40);
-        assert_eq!(sample(1 << 40, Accept { p: 0.0, q: 1.0 }, 123), 0);
-        assert_eq!(sample(0, Accept { p: 0.5, q: 0.5 }, 123), 0);
+        assert_eq!(sample(1 << 40, Accept::CERTAIN, || unreachable!()), 1 << 40);
+        assert_eq!(sample(1 << 40, Accept { p: 0.0, q: 1.0 }, || unreachable!()), 0);
+        assert_eq!(sample(0, Accept { p: 0.5, q: 0.5 }, || unreachable!()), 0);
     }
 }

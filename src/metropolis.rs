@@ -126,15 +126,15 @@ impl ThresholdTable {
         Parity::<u64>::bytes(len_for_window(window))
     }
 
-    /// Whether a draw accepts the move of numerator `k`.
+    /// Whether a draw accepts the move of numerator `k`. A certain move
+    /// (`k ≤ 0`) or an impossible one (threshold 0) takes no draw.
     #[inline]
-    pub fn accepts(&self, k: i64, draw: u64) -> bool {
-        let t = if k <= 0 {
-            1u64 << 53
-        } else {
-            self.table.get(k).unwrap_or_else(|| threshold(Accept::of(k, self.beta_over_r).p))
-        };
-        draw >> 11 < t
+    pub fn accepts(&self, k: i64, draw: impl FnOnce() -> u64) -> bool {
+        if k <= 0 {
+            return true;
+        }
+        let t = self.table.get(k).unwrap_or_else(|| threshold(Accept::of(k, self.beta_over_r).p));
+        t != 0 && draw() >> 11 < t
     }
 
     /// The acceptance itself (diagnostics).
@@ -161,7 +161,7 @@ mod tests {
                     for draw in
                         [0, 1 << 11, u64::MAX, 0x8000_0000_0000_0000, (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)]
                     {
-                        assert_eq!(e.accepts(k, draw), unit(draw) < a.p, "threshold k {k} b {b} draw {draw}");
+                        assert_eq!(e.accepts(k, || draw), unit(draw) < a.p, "threshold k {k} b {b} draw {draw}");
                     }
                 }
             }

@@ -208,7 +208,7 @@ fn binomial_with_1e12_trials_has_the_right_mean_and_variance() {
     for p in [1e-11, 1e-9, 0.3, 0.5, 0.97] {
         let a = Accept { p, q: 1.0 - p };
         let mut g = ripples::rng::stream(5, 0, 0, ripples::rng::Lane::Deposition);
-        let xs: Vec<f64> = (0..m).map(|_| ripples::binomial::sample(n, a, g.next_u64()) as f64).collect();
+        let xs: Vec<f64> = (0..m).map(|_| ripples::binomial::sample(n, a, || g.next_u64()) as f64).collect();
         let mean = xs.iter().sum::<f64>() / m as f64;
         let var = xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (m - 1) as f64;
         let (mu, sigma2) = (n as f64 * p, n as f64 * p * (1.0 - p));

@@ -43,7 +43,7 @@ fn deposits(p: &BfsParams, rule: Option<&Rule>, h: &[u64], n: u64, i: usize, dra
     match rule {
         None => {
             let k = 2 * r * h[i] as i64 - 2 * sum + r;
-            binomial::sample(n, Accept::of(k, p.beta_deposition / p.window as f64), draw)
+            binomial::sample(n, Accept::of(k, p.beta_deposition / p.window as f64), || draw)
         }
         Some(rule) => PerGrainDeposit::deposits(rule, n, h[i], sum as u64, || draw),
     }

@@ -26,9 +26,10 @@ fn stream_derivation_is_stable() {
 #[test]
 fn binomial_sampler_is_stable_on_both_branches() {
     let mut d = stream(1, 0, 0, Lane::Deposition);
-    let small: Vec<u64> = (0..4).map(|_| binomial::sample(20, Accept { p: 0.3, q: 0.7 }, d.next_u64())).collect();
-    let large: Vec<u64> =
-        (0..4).map(|_| binomial::sample(1_000_000_000_000, Accept { p: 1e-6, q: 1.0 - 1e-6 }, d.next_u64())).collect();
+    let small: Vec<u64> = (0..4).map(|_| binomial::sample(20, Accept { p: 0.3, q: 0.7 }, || d.next_u64())).collect();
+    let large: Vec<u64> = (0..4)
+        .map(|_| binomial::sample(1_000_000_000_000, Accept { p: 1e-6, q: 1.0 - 1e-6 }, || d.next_u64()))
+        .collect();
     assert_eq!(small, [4, 7, 6, 6]);
     assert_eq!(large, [1000260, 999354, 1000105, 1001318]);
 }

@@ -199,20 +199,22 @@ impl Rule {
     }
 
     /// Whether a site erodes one grain, from its draw; a bare site (`h = 0`)
-    /// erodes none and takes no draw (see [`Deposit`]).
+    /// erodes none, and it and a certain or impossible erosion take no draw
+    /// (see [`Deposit`]).
     #[inline]
     pub fn erodes(&self, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> bool {
-        h > 0 && self.ero.accepts(self.k_er(h, sum), draw())
+        h > 0 && self.ero.accepts(self.k_er(h, sum), draw)
     }
 }
 
 /// Number of the `n` flowing grains of a site that deposit, from its draw.
 /// A trait so each sampler is a separate monomorphised kernel.
 ///
-/// The draw is a closure, called only when `n > 0`: no grains deposit
-/// none whatever the draw, so a site without flowing grains takes no draw
-/// (the kernels compute draws by position, so skipping one changes no
-/// value; on the bench fixture about two sites in three have none).
+/// The draw is a closure, called only when the outcome is random: never
+/// for `n = 0` (no grains deposit none whatever the draw; on the bench
+/// fixture about two sites in three have none), and by the exact samplers
+/// not for a certain or impossible deposit either. The kernels compute
+/// draws by position, so skipping one changes no value.
 pub trait Deposit: Send + Sync + 'static {
     /// The sampler's body, for the synchronous pass's tight loop, where
     /// inlining its common path pays (implementations mark it
@@ -239,7 +241,7 @@ impl Deposit for BinomialDeposit {
         if n == 0 {
             return 0;
         }
-        binomial::sample(n, rule.p_dep(h, sum), draw())
+        binomial::sample(n, rule.p_dep(h, sum), draw)
     }
 }
 
@@ -256,11 +258,15 @@ impl Deposit for Grain16Deposit {
         if n > GRAIN16_MAX {
             return BinomialDeposit::deposits_inline(rule, n, h, sum, draw);
         }
-        let draw = draw();
         // Grain j deposits when slice j of the draw, u_j·2^-16, is below
         // P, i.e. u_j < P·2^16 (exact in floats: u_j and the power-of-two
         // scaling are exact), so P acts as if rounded up to the 2^-16 grid.
-        let x = rule.p_dep(h, sum).p * 65536.0;
+        // P = 1 deposits every grain and P = 0 none, whatever the draw.
+        let p = rule.p_dep(h, sum).p;
+        if p == 1.0 || p == 0.0 {
+            return if p == 1.0 { n } else { 0 };
+        }
+        let (draw, x) = (draw(), p * 65536.0);
         let mut d = 0;
         for j in 0..n {
             d += ((((draw >> (16 * j)) & 0xffff) as f64) < x) as u64;
@@ -287,7 +293,7 @@ impl Deposit for PerGrainDeposit {
 fn per_grain(rule: &Rule, n: u64, k0: i64, draw: u64) -> u64 {
     if rule.dep_step == 0 {
         // The probability cannot change: this is exactly a binomial.
-        return binomial::sample(n, rule.dep.get(k0), draw);
+        return binomial::sample(n, rule.dep.get(k0), || draw);
     }
     let b = &rule.dep;
     let step = rule.dep_step;
@@ -522,8 +528,8 @@ pub(crate) mod tests {
 
     /// The kernels compute draws by position and skip those no rule reads:
     /// a sampler must not draw for a site without flowing grains, nor the
-    /// erosion test for a bare site; otherwise each takes at most its one
-    /// draw (a certain outcome may skip it too).
+    /// erosion test for a bare site, nor either for a certain outcome;
+    /// otherwise each takes at most its one draw.
     #[test]
     fn sites_that_cannot_act_take_no_draw() {
         let p = BfsParams { window: 4, shift: 1, beta_erosion: 1.0, beta_deposition: 1.0, defect: Default::default() };
@@ -553,6 +559,12 @@ pub(crate) mod tests {
                 assert!(taken.get() <= 1, "erosion of h {h} Σ {sum}: at most its one draw");
             }
         }
+        // Certain outcomes take no draw either (the exact samplers and the
+        // erosion test; the per-grain sampler seeds its substream first).
+        assert!(rule.k_dep(1, 40) <= 0 && rule.k_er(3, 2) <= 0);
+        assert_eq!(BinomialDeposit::deposits(&rule, 7, 1, 40, never), 7);
+        assert_eq!(Grain16Deposit::deposits(&rule, 3, 1, 40, never), 3);
+        assert!(rule.erodes(3, 2, never));
     }
 
     #[test]
