@@ -263,8 +263,11 @@ impl Deposit for Grain16Deposit {
         // scaling are exact), so P acts as if rounded up to the 2^-16 grid.
         // P = 1 deposits every grain and P = 0 none, whatever the draw.
         let p = rule.p_dep(h, sum).p;
-        if p == 1.0 || p == 0.0 {
-            return if p == 1.0 { n } else { 0 };
+        if p == 1.0 {
+            return n;
+        }
+        if p == 0.0 {
+            return 0;
         }
         let (draw, x) = (draw(), p * 65536.0);
         let mut d = 0;
@@ -528,36 +531,20 @@ pub(crate) mod tests {
 
     /// The kernels compute draws by position and skip those no rule reads:
     /// a sampler must not draw for a site without flowing grains, nor the
-    /// erosion test for a bare site, nor either for a certain outcome;
-    /// otherwise each takes at most its one draw.
+    /// erosion test for a bare site, nor either for a certain outcome. (At
+    /// most one draw per site and process needs no test: the draw is an
+    /// `FnOnce`.)
     #[test]
     fn sites_that_cannot_act_take_no_draw() {
         let p = BfsParams { window: 4, shift: 1, beta_erosion: 1.0, beta_deposition: 1.0, defect: Default::default() };
         let rule = Rule::new(&p, &Geometry::new(50, 4, 1));
         let never = || -> u64 { panic!("a draw was taken") };
-        let taken = std::cell::Cell::new(0);
-        let draw = || {
-            taken.set(taken.get() + 1);
-            u64::MAX / 3
-        };
         // Certain, impossible and uncertain outcomes of both processes.
         for (h, sum) in [(0u64, 0u64), (3, 2), (1, 40), (2, 9)] {
             assert_eq!(BinomialDeposit::deposits(&rule, 0, h, sum, never), 0);
             assert_eq!(PerGrainDeposit::deposits(&rule, 0, h, sum, never), 0);
             assert_eq!(Grain16Deposit::deposits(&rule, 0, h, sum, never), 0);
             assert!(!rule.erodes(0, sum, never));
-            for n in [1, 3, 40] {
-                taken.set(0);
-                BinomialDeposit::deposits(&rule, n, h, sum, draw);
-                Grain16Deposit::deposits(&rule, n, h, sum, draw);
-                PerGrainDeposit::deposits(&rule, n, h, sum, draw);
-                assert!(taken.get() <= 3, "at most one draw per sampler, n {n} h {h} Σ {sum}");
-            }
-            if h > 0 {
-                taken.set(0);
-                rule.erodes(h, sum, draw);
-                assert!(taken.get() <= 1, "erosion of h {h} Σ {sum}: at most its one draw");
-            }
         }
         // Certain outcomes take no draw either (the exact samplers and the
         // erosion test; the per-grain sampler seeds its substream first).
