@@ -910,6 +910,65 @@ fn bench_scene_case_does_the_bare_kernels_work_and_the_ensemble_is_thread_indepe
     assert!(o.stdout.lines().nth(2).unwrap().contains(&format!("\t{}\t", 64 * 65536)), "{}", o.describe());
 }
 
+/// A target's verdict rests on the rounds, not on one lucky sample: the
+/// JSON keeps every sample in the order taken, a ratio's median is the
+/// median of its round-by-round ratios and lies in its interval, the
+/// verdict is the interval's side of the limit, and with too few samples
+/// for an interval the verdict is "undetermined", not a guess.
+#[test]
+fn bench_targets_rest_on_round_by_round_ratios_with_an_interval() {
+    let dir = tempfile::tempdir().unwrap();
+    for (samples, interval) in [(6usize, true), (3, false)] {
+        let json = dir.path().join(format!("bench-{samples}.json"));
+        let n = samples.to_string();
+        let o =
+            ripples(&["bench", "--cases", "synchronous,ascending", "--samples", &n, "--json", json.to_str().unwrap()]);
+        assert_eq!(o.code, Some(0), "{}", o.describe());
+        assert!(o.stdout.contains("ascending / synchronous"), "{}", o.describe());
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        let per = |case: usize| -> Vec<f64> {
+            v["cases"][case]["samples_ns_per_site_update"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect()
+        };
+        let (sync, asc) = (per(0), per(1));
+        assert_eq!((sync.len(), asc.len()), (samples, samples));
+        let targets = v["targets"].as_array().unwrap();
+        assert_eq!(targets.len(), 2, "{v}");
+        let t = &targets[1];
+        assert_eq!(t["name"], "ascending / synchronous");
+        if !interval {
+            assert!(t["paired"].is_null() && t["no_interval"].as_str().unwrap().contains("cannot give"), "{t}");
+            assert_eq!(t["verdict"], "undetermined");
+            continue;
+        }
+        let mut ratios: Vec<f64> = asc.iter().zip(&sync).map(|(a, s)| a / s).collect();
+        ratios.sort_by(f64::total_cmp);
+        let median = 0.5 * (ratios[2] + ratios[3]);
+        let (value, lo, hi) = (
+            t["paired"]["value"].as_f64().unwrap(),
+            t["paired"]["lo"].as_f64().unwrap(),
+            t["paired"]["hi"].as_f64().unwrap(),
+        );
+        // Within rounding: serde_json's default parser may miss the last bit.
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b;
+        assert!(close(value, median), "median {value}, from the rounds {median}");
+        // Six values at 95 %: the interval is [min, max].
+        assert!(close(lo, ratios[0]) && close(hi, ratios[5]), "{t}: rounds {ratios:?}");
+        let want = if hi <= 1.5 {
+            "met"
+        } else if lo > 1.5 {
+            "not met"
+        } else {
+            "undetermined"
+        };
+        assert_eq!(t["verdict"], want, "{t}");
+    }
+}
+
 #[test]
 fn bench_refuses_an_unknown_case_and_a_wrong_fixture() {
     let o = ripples(&["bench", "--cases", "synchronous,warp", "--count-steps", "1"]);

@@ -5,6 +5,7 @@
 use super::InputError;
 use clap::Args;
 use ripples::bench::{self, CASES, Case};
+use ripples::stats::Estimate;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -43,6 +44,7 @@ struct Report {
     cores: usize,
     fixture: String,
     cases: Vec<Timing>,
+    targets: Vec<Target>,
 }
 
 #[derive(Serialize)]
@@ -57,6 +59,9 @@ pub struct Timing {
     pub ns_per_site_update: f64,
     pub ns_per_site_update_min: f64,
     ms_per_step: f64,
+    /// Every sample, in the order taken (sample `i` of every case comes
+    /// from round `i`, so cases can be compared round by round).
+    samples_ns_per_site_update: Vec<f64>,
 }
 
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
@@ -107,7 +112,8 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             t.case, t.site_updates_per_step, t.threads, t.ns_per_site_update, t.ns_per_site_update_min, t.ms_per_step
         );
     }
-    print_ratios(&timings);
+    let targets = targets(&timings);
+    print_targets(&targets);
     if let Some(path) = &a.json {
         let r = Report {
             ripples_version: ripples::VERSION,
@@ -121,6 +127,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
                 bench::FIXTURE_SEED
             ),
             cases: timings,
+            targets,
         };
         ripples::report::write_atomic(path, serde_json::to_string_pretty(&r)?.as_bytes())?;
     }
@@ -172,7 +179,8 @@ pub fn time(cases: &[Case], fixture: &ripples::lattice::State, samples: u64) -> 
     Ok(cases
         .iter()
         .zip(works)
-        .map(|(c, (steps, mut per))| {
+        .map(|(c, (steps, taken))| {
+            let mut per = taken.clone();
             per.sort_by(f64::total_cmp);
             let median = per[per.len() / 2];
             let n = c.site_updates_per_step() as f64;
@@ -185,39 +193,112 @@ pub fn time(cases: &[Case], fixture: &ripples::lattice::State, samples: u64) -> 
                 ns_per_site_update: median * 1e9 / n,
                 ns_per_site_update_min: per[0] * 1e9 / n,
                 ms_per_step: median * 1e3,
+                samples_ns_per_site_update: taken.iter().map(|t| t * 1e9 / n).collect(),
             }
         })
         .collect())
 }
 
-/// The issue-4 targets as ratios measured in this one run.
-/// From the best samples: on a shared machine the fastest of several
-/// interleaved samples is the least disturbed estimate of each case's cost
-/// (the medians are in the table and the JSON).
-fn print_ratios(t: &[Timing]) {
-    let get = |name: &str| t.iter().find(|x| x.case == name).map(|x| x.ns_per_site_update_min);
-    let Some(sync) = get("synchronous") else { return };
-    println!();
-    println!("ratios from the best sample of each case (ns per site-update):");
-    println!("synchronous, 1 thread: {sync:.2} ns per site-update (target ≤ 3)");
-    for o in ["ascending", "descending", "random"] {
-        if let Some(x) = get(o) {
-            println!("{o:<11} / synchronous: {:.2}× (target ≤ 1.5×)", x / sync);
-        }
+/// One issue-4 target as this run measured it.
+#[derive(Serialize)]
+struct Target {
+    name: &'static str,
+    /// From the best sample of each case: on a shared machine the fastest
+    /// of several interleaved samples is the least disturbed estimate.
+    best: f64,
+    /// The median over rounds of the per-round value (cases of one round
+    /// ran back to back, so they shared the machine's state), with its
+    /// order-statistic interval: what the verdict rests on.
+    paired: Option<Estimate>,
+    /// Why there is no interval (too few samples).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    no_interval: Option<String>,
+    limit: f64,
+    /// `value ≤ limit` (else `value ≥ limit`).
+    at_most: bool,
+    /// `met` or `not met` when the interval lies on one side of the limit,
+    /// `undetermined` when it holds the limit (or there is no interval).
+    verdict: &'static str,
+}
+
+/// The targets whose cases this run timed. Each is a function of one
+/// round's samples: a time, a ratio of two cases, or the spread of three.
+fn targets(t: &[Timing]) -> Vec<Target> {
+    let get = |name: &str| t.iter().find(|x| x.case == name);
+    let ratio = |name: &'static str, over: &str, under: &str, limit: f64, at_most: bool| {
+        let (a, b) = (get(over)?, get(under)?);
+        let per: Vec<f64> =
+            a.samples_ns_per_site_update.iter().zip(&b.samples_ns_per_site_update).map(|(x, y)| x / y).collect();
+        Some(target(name, a.ns_per_site_update_min / b.ns_per_site_update_min, &per, limit, at_most))
+    };
+    let mut out = Vec::new();
+    if let Some(s) = get("synchronous") {
+        let name = "synchronous, 1 thread: ns per site-update";
+        out.push(target(name, s.ns_per_site_update_min, &s.samples_ns_per_site_update, 3.0, true));
     }
-    let rs: Vec<f64> = ["synchronous/R=2", "synchronous", "synchronous/R=1024"].iter().filter_map(|n| get(n)).collect();
+    out.extend(ratio("ascending / synchronous", "ascending", "synchronous", 1.5, true));
+    out.extend(ratio("descending / synchronous", "descending", "synchronous", 1.5, true));
+    out.extend(ratio("random / synchronous", "random", "synchronous", 1.5, true));
+    let rs: Vec<&Timing> =
+        ["synchronous/R=2", "synchronous", "synchronous/R=1024"].iter().filter_map(|n| get(n)).collect();
     if rs.len() == 3 {
-        let (lo, hi) = rs.iter().fold((f64::MAX, 0f64), |(lo, hi), &x| (lo.min(x), hi.max(x)));
-        println!("R = 2 … 1024: largest / smallest {:.2} (target ≤ 1.15)", hi / lo);
+        let spread = |xs: &mut dyn Iterator<Item = f64>| {
+            let (lo, hi) = xs.fold((f64::MAX, 0f64), |(lo, hi), x| (lo.min(x), hi.max(x)));
+            hi / lo
+        };
+        let best = spread(&mut rs.iter().map(|x| x.ns_per_site_update_min));
+        let rounds = rs[0].samples_ns_per_site_update.len();
+        let per: Vec<f64> =
+            (0..rounds).map(|i| spread(&mut rs.iter().map(|x| x.samples_ns_per_site_update[i]))).collect();
+        out.push(target("R = 2 … 1024: largest / smallest", best, &per, 1.15, true));
     }
-    if let (Some(one), Some(two)) = (get("synchronous/N=2^20/1-thread"), get("synchronous/N=2^20/2-threads")) {
-        println!("N = 2^20, 2 threads / 1 thread throughput: {:.2}× (target ≥ 1.8×)", one / two);
+    let one_two = "synchronous/N=2^20/1-thread";
+    out.extend(ratio("N = 2^20, 2 threads / 1 thread throughput", one_two, "synchronous/N=2^20/2-threads", 1.8, false));
+    out.extend(ratio(
+        "64 replicas, 2 threads / 1 thread throughput",
+        "ensemble/64/1-thread",
+        "ensemble/64/2-threads",
+        1.9,
+        false,
+    ));
+    out.extend(ratio(
+        "scene with only the three processes / bare kernel",
+        "scene/effects-only",
+        "synchronous",
+        1.03,
+        true,
+    ));
+    out
+}
+
+fn target(name: &'static str, best: f64, per_round: &[f64], limit: f64, at_most: bool) -> Target {
+    let (paired, no_interval) = match ripples::stats::median_ci(per_round, ripples::stats::DEFAULT_LEVEL) {
+        Ok(e) => (Some(e), None),
+        Err(u) => (None, Some(u.reason)),
+    };
+    let verdict = match &paired {
+        Some(e) if (at_most && e.hi <= limit) || (!at_most && e.lo >= limit) => "met",
+        Some(e) if (at_most && e.lo > limit) || (!at_most && e.hi < limit) => "not met",
+        _ => "undetermined",
+    };
+    Target { name, best, paired, no_interval, limit, at_most, verdict }
+}
+
+fn print_targets(targets: &[Target]) {
+    if targets.is_empty() {
+        return;
     }
-    if let (Some(one), Some(two)) = (get("ensemble/64/1-thread"), get("ensemble/64/2-threads")) {
-        println!("64 replicas, 2 threads / 1 thread throughput: {:.2}× (target ≥ 1.9×)", one / two);
-    }
-    if let Some(x) = get("scene/effects-only") {
-        println!("scene with only the three processes / bare kernel: {:.3}× (target ≤ 1.03×)", x / sync);
+    println!();
+    println!(
+        "issue-4 targets: the best samples, and the median over rounds with its 95 % interval (the verdict's basis)"
+    );
+    for t in targets {
+        let paired = match (&t.paired, &t.no_interval) {
+            (Some(e), _) => format!("{:.2} [{:.2}, {:.2}]", e.value, e.lo, e.hi),
+            (None, why) => format!("no interval ({})", why.as_deref().unwrap_or("")),
+        };
+        let op = if t.at_most { "≤" } else { "≥" };
+        println!("{:<50} best {:>6.2}  median {paired}  target {op} {}: {}", t.name, t.best, t.limit, t.verdict);
     }
 }
 
@@ -245,4 +326,29 @@ pub fn cpu_model() -> String {
                 .map(|x| x.1.trim().to_owned())
         })
         .unwrap_or_else(|| "unknown".into())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::target;
+
+    /// The verdict is the side of the limit the whole interval lies on, for
+    /// both kinds of target; an interval holding the limit, or none at all,
+    /// is undetermined.
+    #[test]
+    fn a_verdict_needs_the_whole_interval_on_one_side() {
+        let rounds = |lo: f64| -> Vec<f64> { (0..7).map(|i| lo + 0.1 * i as f64).collect() }; // [lo, lo + 0.6]
+        let v = |r: &[f64], limit: f64, at_most: bool| target("t", r[0], r, limit, at_most).verdict;
+        assert_eq!(v(&rounds(1.0), 2.0, true), "met");
+        assert_eq!(v(&rounds(2.1), 2.0, true), "not met");
+        assert_eq!(v(&rounds(1.5), 2.0, true), "undetermined");
+        assert_eq!(v(&rounds(2.0), 1.9, false), "met");
+        assert_eq!(v(&rounds(1.0), 1.9, false), "not met");
+        assert_eq!(v(&rounds(1.5), 1.9, false), "undetermined");
+        // Five rounds give no 95 % interval, however clear they look.
+        assert_eq!(v(&rounds(1.0)[..5], 9.0, true), "undetermined");
+        let t = target("t", 1.0, &rounds(1.0), 2.0, true);
+        let e = t.paired.unwrap();
+        assert_eq!((e.lo, e.value, e.hi), (1.0, 1.3, 1.6));
+    }
 }

@@ -111,14 +111,107 @@ pub(crate) fn check_failures(resamples: usize, failed: usize, what: &str) -> Out
     Ok(())
 }
 
+/// The median of `xs` (type 7, as [`super::quantile`]) with the
+/// distribution-free order-statistic interval `[x_(k), x_(n+1-k)]`, `k` the
+/// largest rank with `2·P(B < k) ≤ 1 − level` for `B ~ Binomial(n, ½)`.
+///
+/// Assumes independent values with a common continuous distribution and
+/// nothing about its shape (timings on a shared machine: skewed, with a
+/// long tail of disturbed samples). The interval covers the median with
+/// probability `1 − 2·P(B < k) ≥ level`, conservative because `k` is an
+/// integer (96.5 % for 15 values at 95 %). Undetermined for a non-finite
+/// value or too few values for any interval at `level` (6 at 95 %: with
+/// fewer, even `[min, max]` covers less).
+pub fn median_ci(xs: &[f64], level: f64) -> Outcome<Estimate> {
+    check_level(level)?;
+    check_sample("xs", xs, 1)?;
+    let Some(k) = median_rank(xs.len(), level) else {
+        return Err(Undetermined::new(format!(
+            "{} value(s) cannot give a {}% interval for the median: even [min, max] covers less",
+            xs.len(),
+            level * 100.0
+        )));
+    };
+    let mut sorted = xs.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let n = sorted.len();
+    Ok(Estimate { value: super::quantile_sorted(&sorted, 0.5), lo: sorted[k - 1], hi: sorted[n - k], level })
+}
+
+/// The rank `k ≥ 1` of [`median_ci`]'s lower end for `n` values, if any.
+fn median_rank(n: usize, level: f64) -> Option<usize> {
+    let (nf, alpha) = (n as f64, 1.0 - level);
+    // P(B = i) from logarithms (exact enough for any n; no overflow).
+    let pmf = |i: usize| {
+        let i = i as f64;
+        libm::exp(
+            dist::ln_gamma(nf + 1.0)
+                - dist::ln_gamma(i + 1.0)
+                - dist::ln_gamma(nf - i + 1.0)
+                - nf * core::f64::consts::LN_2,
+        )
+    };
+    // tail = P(B < k), grown while the interval of rank k + 1 still holds.
+    let (mut k, mut tail) = (0, 0.0);
+    while k < n / 2 && 2.0 * (tail + pmf(k)) <= alpha {
+        tail += pmf(k);
+        k += 1;
+    }
+    (k >= 1).then_some(k)
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::testutil::{assert_undetermined, normals, seeded};
     use super::super::{mean, quantile};
     use super::*;
+    use rand::Rng;
 
     fn median(xs: &[f64]) -> f64 {
         quantile(xs, 0.5).unwrap()
+    }
+
+    #[test]
+    fn median_ci_ranks_are_the_binomial_ones() {
+        // n = 15 at 95 %: P(B ≤ 3) = 576/32768 = 0.0176 (coverage 96.5 %),
+        // P(B ≤ 4) = 0.0592 is too much, so [x_(4), x_(12)].
+        assert_eq!(median_rank(15, 0.95), Some(4));
+        // n = 6: 2·2^-6 = 0.031 ≤ 0.05, so [min, max]; n = 5: 0.0625 > 0.05.
+        assert_eq!(median_rank(6, 0.95), Some(1));
+        assert_eq!(median_rank(5, 0.95), None);
+        let xs: Vec<f64> = (1..=15).rev().map(f64::from).collect();
+        let e = median_ci(&xs, 0.95).unwrap();
+        assert_eq!((e.value, e.lo, e.hi), (8.0, 4.0, 12.0));
+        assert_undetermined(median_ci(&[1.0, 2.0, 3.0, 4.0, 5.0], 0.95), "cannot give");
+        assert_undetermined(median_ci(&[1.0, f64::NAN, 3.0, 4.0, 5.0, 6.0], 0.95), "finite");
+    }
+
+    /// Calibration (seed 61): over 4000 samples of 15 values from a skewed
+    /// distribution (the exponential, median ln 2), the interval must cover
+    /// the median in 96.48 % ± 0.87 % (3 standard errors) of them, as the
+    /// binomial says: it covers 96.53 %. An interval one rank narrower on
+    /// each side (the planted defect; 88.15 % by the binomial) covers
+    /// 88.8 % and fails the same check.
+    #[test]
+    fn median_ci_covers_as_stated_and_a_narrower_interval_does_not() {
+        let mut g = seeded(61);
+        let (reps, n) = (4000, 15);
+        let (mut hit, mut hit_narrow) = (0, 0);
+        for _ in 0..reps {
+            let xs: Vec<f64> = (0..n).map(|_| -libm::log(crate::rng::unit_open0(g.next_u64()))).collect();
+            let e = median_ci(&xs, 0.95).unwrap();
+            hit += e.contains(core::f64::consts::LN_2) as usize;
+            let mut s = xs.clone();
+            s.sort_by(f64::total_cmp);
+            hit_narrow += (s[4] <= core::f64::consts::LN_2 && core::f64::consts::LN_2 <= s[n - 5]) as usize;
+        }
+        let covered = |hits: usize, p: f64| {
+            let se = (p * (1.0 - p) / reps as f64).sqrt();
+            (hits as f64 / reps as f64 - p).abs() <= 3.0 * se
+        };
+        let stated = 1.0 - 2.0 * 576.0 / 32768.0;
+        assert!(covered(hit, stated), "coverage {} against {stated}", hit as f64 / reps as f64);
+        assert!(!covered(hit_narrow, stated), "the narrower interval covered {}", hit_narrow as f64 / reps as f64);
     }
 
     #[test]

@@ -20,7 +20,7 @@
 //!
 //! Map:
 //! - [`dist`]: normal, Student-t, chi-squared and beta distribution functions.
-//! - intervals: [`mean_ci`], [`bootstrap_ci`], [`quantile`].
+//! - intervals: [`mean_ci`], [`median_ci`], [`bootstrap_ci`], [`quantile`].
 //! - comparisons: [`paired_difference`], [`variance_reduction`], [`welch`].
 //! - fits: [`linear_fit`], [`power_law_fit`], [`log_fit`],
 //!   [`compare_coarsening`], [`saturation_fit`], [`saturation_fit_ensemble`].
@@ -44,7 +44,7 @@ pub use counts::{
     GeometricFit, GoodnessOfFit, Histogram, geometric_goodness_of_fit, geometric_length, geometric_length_counts,
     histogram, wilson,
 };
-pub use interval::{MAX_FAILED_FRACTION, bootstrap_ci, mean_ci, min_resamples};
+pub use interval::{MAX_FAILED_FRACTION, bootstrap_ci, mean_ci, median_ci, min_resamples};
 pub use rank::{ranks, spearman, spearman_rho};
 pub use regression::{
     CoarseningComparison, CoarseningLaw, LinearFit, LogFit, PowerLawFit, compare_coarsening, linear_fit, log_fit,
