@@ -145,43 +145,45 @@ impl Positions {
 /// order) and take a draw only where a process can act. Two states per
 /// chunk instead of 16 bytes per site.
 pub struct Draws {
-    /// Per chunk: its deposition and erosion streams.
-    chunks: Vec<[Positions; 2]>,
+    chunks: Vec<ChunkDraws>,
+}
+
+/// A chunk's two streams.
+#[derive(Clone, Copy)]
+struct ChunkDraws {
+    deposition: Positions,
+    erosion: Positions,
 }
 
 impl Draws {
     pub fn new(sites: usize) -> Draws {
-        Draws { chunks: vec![[Positions { start: 0 }; 2]; sites.div_ceil(CHUNK)] }
+        let unset = Positions { start: 0 };
+        Draws { chunks: vec![ChunkDraws { deposition: unset, erosion: unset }; sites.div_ceil(CHUNK)] }
     }
 
     /// Point at the draws of step `step`.
     pub fn at_step(&mut self, seed: u64, step: u64) {
         for (c, s) in self.chunks.iter_mut().enumerate() {
             let lane = |l| Positions::new(seed, step, c as u64, l);
-            *s = [lane(Lane::Deposition), lane(Lane::Erosion)];
+            *s = ChunkDraws { deposition: lane(Lane::Deposition), erosion: lane(Lane::Erosion) };
         }
-    }
-
-    #[inline]
-    fn draw(&self, i: usize, lane: usize) -> u64 {
-        self.chunks[i / CHUNK][lane].at(i % CHUNK)
     }
 
     /// The deposition draw of site `i`.
     #[inline]
     pub fn deposition(&self, i: usize) -> u64 {
-        self.draw(i, 0)
+        self.chunks[i / CHUNK].deposition.at(i % CHUNK)
     }
 
     /// The erosion draw of site `i`.
     #[inline]
     pub fn erosion(&self, i: usize) -> u64 {
-        self.draw(i, 1)
+        self.chunks[i / CHUNK].erosion.at(i % CHUNK)
     }
 
     /// Bytes held (for memory estimates, without building it).
     pub fn bytes(sites: usize) -> u64 {
-        (sites.div_ceil(CHUNK) * 32) as u64
+        (sites.div_ceil(CHUNK) * std::mem::size_of::<ChunkDraws>()) as u64
     }
 }
 

@@ -6,6 +6,7 @@ use clap::Args;
 use indicatif::ProgressBar;
 use ripples::cost::{self, PrecisionRow};
 use ripples::report::plot::{Chart, Series, line_chart};
+use ripples::stats::Estimate;
 use ripples::update::Order;
 use std::fmt::Write;
 use std::path::PathBuf;
@@ -100,9 +101,8 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
         "{:<10} {:<13} {:<28} {:<30} {:>9}",
         "precision", "observable", "exact [95% CI]", "approx − exact [95% CI]", "speed-up"
     );
-    let show = |e: &Result<ripples::stats::Estimate, String>, signed: bool| match e {
-        Ok(e) if signed => format!("{:+.4} [{:+.4}, {:+.4}]", e.value, e.lo, e.hi),
-        Ok(e) => format!("{:.4} [{:.4}, {:.4}]", e.value, e.lo, e.hi),
+    let show = |e: &Result<Estimate, String>, signed: bool| match e {
+        Ok(e) => interval(e, signed),
         Err(why) => format!("undetermined ({why})"),
     };
     for r in &fidelity {
@@ -134,13 +134,9 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
     let diff = |o: usize, q: usize| -> String {
         match &c.cells[o][q].versus_reference {
             None => "reference".into(),
-            Some((Ok(d), _)) => format!(
-                "{:+.4} [{:+.4}, {:+.4}]{}",
-                d.difference.value,
-                d.difference.lo,
-                d.difference.hi,
-                if d.p_value < 0.05 { " *" } else { "" }
-            ),
+            Some((Ok(d), _)) => {
+                format!("{}{}", interval(&d.difference, true), if d.p_value < 0.05 { " *" } else { "" })
+            }
             Some((Err(why), _)) => format!("undetermined ({why})"),
         }
     };
@@ -158,28 +154,28 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
     if let Some(dir) = &a.out {
         let mut csv = String::from("observable,replicas,steps,site_updates,estimate,lo,hi,seconds\n");
         for r in &rows {
-            let (v, lo, hi) = r.estimate.as_ref().map_or((String::new(), String::new(), String::new()), |e| {
-                (e.value.to_string(), e.lo.to_string(), e.hi.to_string())
-            });
             let _ = writeln!(
                 csv,
-                "{},{},{},{},{v},{lo},{hi},{}",
-                r.observable, r.replicas, r.steps, r.site_updates, r.seconds
+                "{},{},{},{},{},{}",
+                r.observable,
+                r.replicas,
+                r.steps,
+                r.site_updates,
+                csv_cells(r.estimate.as_ref().ok()),
+                r.seconds
             );
         }
         let mut orders =
             String::from("order,ns_per_site_update,sigma_diff,sigma_lo,sigma_hi,h_max_diff,h_max_lo,h_max_hi\n");
         for (o, order) in c.orders.iter().enumerate() {
             let cell = |q: usize| match &c.cells[o][q].versus_reference {
-                Some((Ok(d), _)) => format!("{},{},{}", d.difference.value, d.difference.lo, d.difference.hi),
-                _ => ",,".into(),
+                Some((Ok(d), _)) => csv_cells(Some(&d.difference)),
+                _ => csv_cells(None),
             };
             let _ = writeln!(orders, "{},{},{},{}", order.name(), c.ns_per_site_update[o], cell(sigma), cell(hmax));
         }
         let mut fid = String::from("precision,observable,exact,exact_lo,exact_hi,bias,bias_lo,bias_hi,speedup\n");
-        let cells = |e: &Result<ripples::stats::Estimate, String>| {
-            e.as_ref().map_or(",,".to_string(), |e| format!("{},{},{}", e.value, e.lo, e.hi))
-        };
+        let cells = |e: &Result<Estimate, String>| csv_cells(e.as_ref().ok());
         for r in &fidelity {
             let _ = writeln!(
                 fid,
@@ -198,6 +194,20 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
         println!("\nwrote {} into {}", FILES.join(", "), dir.display());
     }
     Ok(())
+}
+
+/// `value [lo, hi]` to four decimals (with signs, for differences).
+fn interval(e: &Estimate, signed: bool) -> String {
+    if signed {
+        format!("{:+.4} [{:+.4}, {:+.4}]", e.value, e.lo, e.hi)
+    } else {
+        format!("{:.4} [{:.4}, {:.4}]", e.value, e.lo, e.hi)
+    }
+}
+
+/// `value,lo,hi` as CSV cells, empty when there is no estimate.
+fn csv_cells(e: Option<&Estimate>) -> String {
+    e.map_or(",,".into(), |e| format!("{},{},{}", e.value, e.lo, e.hi))
 }
 
 /// Relative half-width against wall time, one line per observable and
