@@ -941,18 +941,16 @@ fn bench_targets_rest_on_round_by_round_ratios_with_an_interval() {
         let t = &targets[1];
         assert_eq!(t["name"], "ascending / synchronous");
         if !interval {
-            assert!(t["paired"].is_null() && t["no_interval"].as_str().unwrap().contains("cannot give"), "{t}");
+            assert!(t["interval"].is_null() && t["why_no_interval"].as_str().unwrap().contains("cannot give"), "{t}");
+            assert!(t["median"].as_f64().unwrap() > 0.0, "the median is reported without an interval: {t}");
             assert_eq!(t["verdict"], "undetermined");
             continue;
         }
         let mut ratios: Vec<f64> = asc.iter().zip(&sync).map(|(a, s)| a / s).collect();
         ratios.sort_by(f64::total_cmp);
         let median = 0.5 * (ratios[2] + ratios[3]);
-        let (value, lo, hi) = (
-            t["paired"]["value"].as_f64().unwrap(),
-            t["paired"]["lo"].as_f64().unwrap(),
-            t["paired"]["hi"].as_f64().unwrap(),
-        );
+        let (value, lo, hi) =
+            (t["median"].as_f64().unwrap(), t["interval"][0].as_f64().unwrap(), t["interval"][1].as_f64().unwrap());
         // Within rounding: serde_json's default parser may miss the last bit.
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b;
         assert!(close(value, median), "median {value}, from the rounds {median}");

@@ -5,7 +5,6 @@
 use super::InputError;
 use clap::Args;
 use ripples::bench::{self, CASES, Case};
-use ripples::stats::Estimate;
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -31,7 +30,8 @@ pub struct BenchArgs {
     /// `ripples::bench::measured_steps`, for an instruction counter).
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
     count_steps: Option<u64>,
-    /// Timed samples per case; the table shows their median.
+    /// Timed samples per case; the table shows their median (the targets'
+    /// intervals need at least 6).
     #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u64).range(3..=1000))]
     samples: u64,
 }
@@ -176,27 +176,27 @@ pub fn time(cases: &[Case], fixture: &ripples::lattice::State, samples: u64) -> 
             per.push(t.elapsed().as_secs_f64() / *steps as f64);
         }
     }
-    Ok(cases
-        .iter()
-        .zip(works)
-        .map(|(c, (steps, taken))| {
-            let mut per = taken.clone();
-            per.sort_by(f64::total_cmp);
-            let median = per[per.len() / 2];
-            let n = c.site_updates_per_step() as f64;
-            Timing {
-                case: c.name,
-                site_updates_per_step: c.site_updates_per_step(),
-                threads: c.threads,
-                steps_per_sample: steps,
-                samples,
-                ns_per_site_update: median * 1e9 / n,
-                ns_per_site_update_min: per[0] * 1e9 / n,
-                ms_per_step: median * 1e3,
-                samples_ns_per_site_update: taken.iter().map(|t| t * 1e9 / n).collect(),
-            }
-        })
-        .collect())
+    Ok(cases.iter().zip(works).map(|(c, (steps, taken))| timing(c, steps, &taken)).collect())
+}
+
+/// A case's row from its samples (seconds per step, in the order taken):
+/// the median (type 7, as the targets' medians) and the best, and every
+/// sample in ns per site-update, still in round order.
+fn timing(c: &Case, steps: u64, taken: &[f64]) -> Timing {
+    let n = c.site_updates_per_step() as f64;
+    let median = ripples::stats::quantile(taken, 0.5).unwrap_or(f64::NAN);
+    let best = taken.iter().copied().fold(f64::INFINITY, f64::min);
+    Timing {
+        case: c.name,
+        site_updates_per_step: c.site_updates_per_step(),
+        threads: c.threads,
+        steps_per_sample: steps,
+        samples: taken.len() as u64,
+        ns_per_site_update: median * 1e9 / n,
+        ns_per_site_update_min: best * 1e9 / n,
+        ms_per_step: median * 1e3,
+        samples_ns_per_site_update: taken.iter().map(|t| t * 1e9 / n).collect(),
+    }
 }
 
 /// One issue-4 target as this run measured it.
@@ -206,13 +206,17 @@ struct Target {
     /// From the best sample of each case: on a shared machine the fastest
     /// of several interleaved samples is the least disturbed estimate.
     best: f64,
-    /// The median over rounds of the per-round value (cases of one round
-    /// ran back to back, so they shared the machine's state), with its
-    /// order-statistic interval: what the verdict rests on.
-    paired: Option<Estimate>,
-    /// Why there is no interval (too few samples).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    no_interval: Option<String>,
+    /// The median over rounds of the per-round value (the cases of a round
+    /// ran back to back, so they shared the machine's state).
+    median: f64,
+    /// The median's order-statistic interval at `level` (`[lo, hi]`), what
+    /// the verdict rests on. Rounds drift together when the machine's load
+    /// changes, so its coverage is nominal; and eight targets at 95 % each
+    /// are not 95 % jointly.
+    interval: Option<[f64; 2]>,
+    level: f64,
+    /// Why there is no interval (too few rounds, or a non-finite sample).
+    why_no_interval: Option<String>,
     limit: f64,
     /// `value ≤ limit` (else `value ≥ limit`).
     at_most: bool,
@@ -272,33 +276,37 @@ fn targets(t: &[Timing]) -> Vec<Target> {
 }
 
 fn target(name: &'static str, best: f64, per_round: &[f64], limit: f64, at_most: bool) -> Target {
-    let (paired, no_interval) = match ripples::stats::median_ci(per_round, ripples::stats::DEFAULT_LEVEL) {
-        Ok(e) => (Some(e), None),
+    let level = ripples::stats::DEFAULT_LEVEL;
+    let median = ripples::stats::quantile(per_round, 0.5).unwrap_or(f64::NAN);
+    let (interval, why_no_interval) = match ripples::stats::median_ci(per_round, level) {
+        Ok(e) => (Some([e.lo, e.hi]), None),
         Err(u) => (None, Some(u.reason)),
     };
-    let verdict = match &paired {
-        Some(e) if (at_most && e.hi <= limit) || (!at_most && e.lo >= limit) => "met",
-        Some(e) if (at_most && e.lo > limit) || (!at_most && e.hi < limit) => "not met",
+    let verdict = match interval {
+        Some([lo, hi]) if (at_most && hi <= limit) || (!at_most && lo >= limit) => "met",
+        Some([lo, hi]) if (at_most && lo > limit) || (!at_most && hi < limit) => "not met",
         _ => "undetermined",
     };
-    Target { name, best, paired, no_interval, limit, at_most, verdict }
+    Target { name, best, median, interval, level, why_no_interval, limit, at_most, verdict }
 }
 
 fn print_targets(targets: &[Target]) {
-    if targets.is_empty() {
-        return;
-    }
+    let Some(first) = targets.first() else { return };
     println!();
     println!(
-        "issue-4 targets: the best samples, and the median over rounds with its 95 % interval (the verdict's basis)"
+        "issue-4 targets: the median over rounds with its {} % interval (the verdict's basis), and the best samples",
+        first.level * 100.0
     );
     for t in targets {
-        let paired = match (&t.paired, &t.no_interval) {
-            (Some(e), _) => format!("{:.2} [{:.2}, {:.2}]", e.value, e.lo, e.hi),
-            (None, why) => format!("no interval ({})", why.as_deref().unwrap_or("")),
+        let interval = match (&t.interval, &t.why_no_interval) {
+            (Some([lo, hi]), _) => format!("[{lo:.3}, {hi:.3}]"),
+            (None, why) => format!("(no interval: {})", why.as_deref().unwrap_or("")),
         };
         let op = if t.at_most { "≤" } else { "≥" };
-        println!("{:<50} best {:>6.2}  median {paired}  target {op} {}: {}", t.name, t.best, t.limit, t.verdict);
+        println!(
+            "{:<50} median {:.3} {interval}  best {:.3}  target {op} {}: {}",
+            t.name, t.median, t.best, t.limit, t.verdict
+        );
     }
 }
 
@@ -330,7 +338,7 @@ pub fn cpu_model() -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::target;
+    use super::{Timing, target, targets, timing};
 
     /// The verdict is the side of the limit the whole interval lies on, for
     /// both kinds of target; an interval holding the limit, or none at all,
@@ -345,10 +353,66 @@ mod tests {
         assert_eq!(v(&rounds(2.0), 1.9, false), "met");
         assert_eq!(v(&rounds(1.0), 1.9, false), "not met");
         assert_eq!(v(&rounds(1.5), 1.9, false), "undetermined");
-        // Five rounds give no 95 % interval, however clear they look.
-        assert_eq!(v(&rounds(1.0)[..5], 9.0, true), "undetermined");
+        // Five rounds give no 95 % interval, however clear they look; the
+        // median is still reported.
+        let t = target("t", 1.0, &rounds(1.0)[..5], 9.0, true);
+        assert_eq!((t.verdict, t.interval, t.median), ("undetermined", None, 1.2));
         let t = target("t", 1.0, &rounds(1.0), 2.0, true);
-        let e = t.paired.unwrap();
-        assert_eq!((e.lo, e.value, e.hi), (1.0, 1.3, 1.6));
+        assert_eq!((t.interval, t.median), (Some([1.0, 1.6]), 1.3));
+    }
+
+    fn case(name: &'static str, ns: &[f64]) -> Timing {
+        // One site-update per step, so seconds are ns / 1e9.
+        let taken: Vec<f64> = ns.iter().map(|x| x * 1e-9).collect();
+        let mut t = timing(&ripples::bench::find(name).expect("a case"), 1, &taken);
+        t.samples_ns_per_site_update = ns.to_vec(); // exactly, for the arithmetic below
+        t
+    }
+
+    /// A row keeps its samples in the order taken, beside its median and best.
+    #[test]
+    fn a_row_keeps_its_samples_in_round_order() {
+        let c = ripples::bench::find("synchronous").unwrap();
+        let n = c.site_updates_per_step() as f64;
+        let t = timing(&c, 4, &[3.0 * n * 1e-9, 1.0 * n * 1e-9, 2.0 * n * 1e-9, 9.0 * n * 1e-9]);
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
+        assert!(close(t.ns_per_site_update, 2.5) && close(t.ns_per_site_update_min, 1.0), "median and best");
+        let order: Vec<f64> = t.samples_ns_per_site_update.iter().map(|x| x.round()).collect();
+        assert_eq!(order, [3.0, 1.0, 2.0, 9.0]);
+    }
+
+    /// Ratios pair the cases round by round (not their sorted samples),
+    /// the spread is largest over smallest, and the thread targets divide
+    /// the one-thread time by the two-thread time.
+    #[test]
+    fn targets_pair_rounds_and_point_the_right_way() {
+        let sync = case("synchronous", &[1.0, 2.0, 4.0, 1.0, 3.0, 9.0, 8.0]);
+        let asc = case("ascending", &[1.0, 4.0, 2.0, 8.0, 3.0, 9.0, 5.0]);
+        let t = targets(&[sync, asc]);
+        // Round by round 1, 2, 0.5, 8, 1, 1, 0.625: median 1 in [0.5, 8];
+        // sorted samples would give 1.25.
+        let a = t.iter().find(|x| x.name == "ascending / synchronous").unwrap();
+        assert_eq!((a.median, a.interval), (1.0, Some([0.5, 8.0])));
+
+        let r = |x: f64| [x, x * 1.01, x * 0.99, x, x * 1.02, x, x * 0.98];
+        let spread = targets(&[
+            case("synchronous/R=2", &r(5.0)),
+            case("synchronous", &r(7.0)),
+            case("synchronous/R=1024", &r(8.0)),
+        ]);
+        let s = &spread[1];
+        assert_eq!(s.name, "R = 2 … 1024: largest / smallest");
+        assert!((s.median - 1.6).abs() < 1e-12 && s.verdict == "not met", "spread {} {}", s.median, s.verdict);
+
+        let one = case("synchronous/N=2^20/1-thread", &r(7.0));
+        let two = case("synchronous/N=2^20/2-threads", &r(3.5));
+        let th = targets(&[one, two]);
+        assert_eq!(th.len(), 1);
+        assert!(
+            th[0].median > 1.9 && th[0].median < 2.1 && th[0].verdict == "met",
+            "{} {}",
+            th[0].median,
+            th[0].verdict
+        );
     }
 }

@@ -71,7 +71,7 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
     for r in &rows {
         let (e, hw, rel) = match &r.estimate {
             Ok(e) => (
-                format!("{:.4} [{:.4}, {:.4}]", e.value, e.lo, e.hi),
+                interval(e),
                 format!("{:.4}", e.half_width()),
                 // Relative to an estimate whose interval contains 0 says nothing.
                 if e.excludes_zero() {
@@ -80,7 +80,7 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
                     "(CI ∋ 0)".into()
                 },
             ),
-            Err(why) => (format!("undetermined ({why})"), String::new(), String::new()),
+            Err(why) => (undetermined(why), String::new(), String::new()),
         };
         println!(
             "{:<13} {:>8} {:>6} {:>13.2e} {:<28} {:>10} {:>8} {:>8.2}",
@@ -102,8 +102,9 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
         "precision", "observable", "exact [95% CI]", "approx − exact [95% CI]", "speed-up"
     );
     let show = |e: &Result<Estimate, String>, signed: bool| match e {
-        Ok(e) => interval(e, signed),
-        Err(why) => format!("undetermined ({why})"),
+        Ok(e) if signed => signed_interval(e),
+        Ok(e) => interval(e),
+        Err(why) => undetermined(why),
     };
     for r in &fidelity {
         println!(
@@ -135,9 +136,9 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
         match &c.cells[o][q].versus_reference {
             None => "reference".into(),
             Some((Ok(d), _)) => {
-                format!("{}{}", interval(&d.difference, true), if d.p_value < 0.05 { " *" } else { "" })
+                format!("{}{}", signed_interval(&d.difference), if d.p_value < 0.05 { " *" } else { "" })
             }
-            Some((Err(why), _)) => format!("undetermined ({why})"),
+            Some((Err(why), _)) => undetermined(why),
         }
     };
     for (o, order) in c.orders.iter().enumerate() {
@@ -196,13 +197,18 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `value [lo, hi]` to four decimals (with signs, for differences).
-fn interval(e: &Estimate, signed: bool) -> String {
-    if signed {
-        format!("{:+.4} [{:+.4}, {:+.4}]", e.value, e.lo, e.hi)
-    } else {
-        format!("{:.4} [{:.4}, {:.4}]", e.value, e.lo, e.hi)
-    }
+/// `value [lo, hi]` to four decimals.
+fn interval(e: &Estimate) -> String {
+    format!("{:.4} [{:.4}, {:.4}]", e.value, e.lo, e.hi)
+}
+
+/// The same with signs, for differences.
+fn signed_interval(e: &Estimate) -> String {
+    format!("{:+.4} [{:+.4}, {:+.4}]", e.value, e.lo, e.hi)
+}
+
+fn undetermined(why: &str) -> String {
+    format!("undetermined ({why})")
 }
 
 /// `value,lo,hi` as CSV cells, empty when there is no estimate.

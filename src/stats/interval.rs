@@ -119,9 +119,11 @@ pub(crate) fn check_failures(resamples: usize, failed: usize, what: &str) -> Out
 /// nothing about its shape (timings on a shared machine: skewed, with a
 /// long tail of disturbed samples). The interval covers the median with
 /// probability `1 − 2·P(B < k) ≥ level`, conservative because `k` is an
-/// integer (96.5 % for 15 values at 95 %). Undetermined for a non-finite
-/// value or too few values for any interval at `level` (6 at 95 %: with
-/// fewer, even `[min, max]` covers less).
+/// integer (96.5 % for 15 values at 95 %). Values that drift together
+/// (timings on a machine whose load changes) make that coverage nominal.
+/// O(n) for the ranks plus the sort. Undetermined for a non-finite value or
+/// too few values for any interval at `level` (6 at 95 %: with fewer, even
+/// `[min, max]` covers less).
 pub fn median_ci(xs: &[f64], level: f64) -> Outcome<Estimate> {
     check_level(level)?;
     check_sample("xs", xs, 1)?;
@@ -151,10 +153,18 @@ fn median_rank(n: usize, level: f64) -> Option<usize> {
                 - nf * core::f64::consts::LN_2,
         )
     };
-    // tail = P(B < k), grown while the interval of rank k + 1 still holds.
+    // tail = P(B < k), grown while the interval of rank k + 1 still holds;
+    // the relative slack keeps an exact boundary (n = 6 at level 1 − 2^-5)
+    // on the side the rule puts it, whatever the rounding of the logarithms.
+    // `k < n/2` never binds in exact arithmetic (the tail would pass ½
+    // first); it keeps rounding from producing an empty interval.
     let (mut k, mut tail) = (0, 0.0);
-    while k < n / 2 && 2.0 * (tail + pmf(k)) <= alpha {
-        tail += pmf(k);
+    while k < n / 2 {
+        let next = tail + pmf(k);
+        if 2.0 * next > alpha * (1.0 + 1e-12) {
+            break;
+        }
+        tail = next;
         k += 1;
     }
     (k >= 1).then_some(k)
@@ -173,12 +183,17 @@ mod tests {
 
     #[test]
     fn median_ci_ranks_are_the_binomial_ones() {
-        // n = 15 at 95 %: P(B ≤ 3) = 576/32768 = 0.0176 (coverage 96.5 %),
-        // P(B ≤ 4) = 0.0592 is too much, so [x_(4), x_(12)].
+        // n = 15 at 95 %: 2·P(B ≤ 3) = 2·576/32768 = 0.035 ≤ 0.05 (coverage
+        // 96.5 %), 2·P(B ≤ 4) = 0.118 is too much, so [x_(4), x_(12)].
         assert_eq!(median_rank(15, 0.95), Some(4));
         // n = 6: 2·2^-6 = 0.031 ≤ 0.05, so [min, max]; n = 5: 0.0625 > 0.05.
         assert_eq!(median_rank(6, 0.95), Some(1));
         assert_eq!(median_rank(5, 0.95), None);
+        // The exact boundary 2·P(B < 1) = 2^-5 for n = 6 belongs to the rule.
+        assert_eq!(median_rank(6, 1.0 - 1.0 / 32.0), Some(1));
+        // An even count: the median is the mean of the two middle values.
+        let e = median_ci(&[4.0, 1.0, 3.0, 2.0, 6.0, 5.0], 0.95).unwrap();
+        assert_eq!((e.value, e.lo, e.hi), (3.5, 1.0, 6.0));
         let xs: Vec<f64> = (1..=15).rev().map(f64::from).collect();
         let e = median_ci(&xs, 0.95).unwrap();
         assert_eq!((e.value, e.lo, e.hi), (8.0, 4.0, 12.0));

@@ -117,7 +117,7 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
             *p = i as u32;
         }
         self.perm.shuffle(&mut stream(self.k.seed, s.step, 0, Lane::Permutation));
-        let order = acting(&mut self.perm, s);
+        let order = drop_idle(&mut self.perm, s);
         let mut total = s.resting();
         let geo = self.k.geo;
         match self.tree.as_mut() {
@@ -149,15 +149,16 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
 }
 
 /// The visit order without the sites where neither process can act (bare,
-/// without flowing grains), compacted in place. A visit changes only its
-/// own site, so a site is idle at its visit exactly when it was idle at the
-/// start of the sweep, and its visit would have done nothing: dropping it
-/// changes no value. Done up front without a branch per site: in a random
-/// order whether the next site is idle is a coin flip for the branch
-/// predictor (64 % of the bench fixture's sites are idle). Against a test
-/// per visit: 18.0 → 17.3 ns per site-update on the fixture, interleaved
-/// A/B, for 3 % more instructions.
-fn acting<'a>(perm: &'a mut [u32], s: &State) -> &'a [u32] {
+/// without flowing grains), compacted in place to the front of `perm` (the
+/// tail keeps stale entries; `perm` is refilled every step). A visit
+/// changes only its own site, so a site is idle at its visit exactly when
+/// it was idle at the start of the sweep, and its visit would have done
+/// nothing: dropping it changes no value. Done up front without a branch
+/// per site: in a random order whether the next site is idle is a coin flip
+/// for the branch predictor (64 % of the bench fixture's sites are idle).
+/// Against a test per visit: 18.2 → 17.3 ns per site-update on the
+/// fixture, interleaved A/B, for 3 % more instructions.
+fn drop_idle<'a>(perm: &'a mut [u32], s: &State) -> &'a [u32] {
     let mut m = 0;
     for v in 0..perm.len() {
         let i = perm[v];
