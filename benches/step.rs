@@ -6,17 +6,29 @@
 //! Throughput is in site-updates per second (all replicas of an ensemble).
 //! `ripples bench` times the same cases without criterion; `ci/perf-check`
 //! counts their instructions.
+//!
+//! Every sample starts again from the fixture and times its steps from
+//! there (the setup is not timed), as `ripples bench` does: a case whose
+//! bed keeps changing (a window other than the fixture's) is then timed on
+//! the same bed by both, not on one that drifts through the whole run.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ripples::bench::{CASES, fixture, measured_steps};
+use std::time::Instant;
 
 fn step(c: &mut Criterion) {
     let fixture = fixture();
     let mut g = c.benchmark_group("step");
     for case in CASES {
         g.throughput(Throughput::Elements(case.site_updates_per_step() as u64));
-        let mut work = case.work(&fixture).expect("bench case");
-        g.bench_function(case.name, |b| b.iter(|| measured_steps(&mut work, 1)));
+        g.bench_function(case.name, |b| {
+            b.iter_custom(|steps| {
+                let mut work = case.work(&fixture).expect("bench case");
+                let t = Instant::now();
+                measured_steps(&mut work, steps);
+                t.elapsed()
+            })
+        });
     }
     g.finish();
 }
