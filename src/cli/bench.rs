@@ -246,14 +246,13 @@ fn targets(t: &[Timing]) -> Vec<Target> {
     let rs: Vec<&Timing> =
         ["synchronous/R=2", "synchronous", "synchronous/R=1024"].iter().filter_map(|n| get(n)).collect();
     if rs.len() == 3 {
-        let spread = |xs: &mut dyn Iterator<Item = f64>| {
-            let (lo, hi) = xs.fold((f64::MAX, 0f64), |(lo, hi), x| (lo.min(x), hi.max(x)));
-            hi / lo
+        let spread = |of: &dyn Fn(&Timing) -> f64| {
+            let xs = rs.iter().map(|t| of(t));
+            xs.clone().fold(0f64, f64::max) / xs.fold(f64::INFINITY, f64::min)
         };
-        let best = spread(&mut rs.iter().map(|x| x.ns_per_site_update_min));
+        let best = spread(&|t| t.ns_per_site_update_min);
         let rounds = rs[0].samples_ns_per_site_update.len();
-        let per: Vec<f64> =
-            (0..rounds).map(|i| spread(&mut rs.iter().map(|x| x.samples_ns_per_site_update[i]))).collect();
+        let per: Vec<f64> = (0..rounds).map(|i| spread(&|t| t.samples_ns_per_site_update[i])).collect();
         out.push(target("R = 2 … 1024: largest / smallest", best, &per, 1.15, true));
     }
     let one_two = "synchronous/N=2^20/1-thread";

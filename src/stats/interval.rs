@@ -121,7 +121,8 @@ pub(crate) fn check_failures(resamples: usize, failed: usize, what: &str) -> Out
 /// probability `1 − 2·P(B < k) ≥ level`, conservative because `k` is an
 /// integer (96.5 % for 15 values at 95 %). Values that drift together
 /// (timings on a machine whose load changes) make that coverage nominal.
-/// O(n) for the ranks plus the sort. Undetermined for a non-finite value or
+/// The rank costs O(log n) incomplete-beta evaluations, then one sort.
+/// Undetermined for a non-finite value or
 /// too few values for any interval at `level` (6 at 95 %: with fewer, even
 /// `[min, max]` covers less).
 pub fn median_ci(xs: &[f64], level: f64) -> Outcome<Estimate> {
@@ -140,34 +141,22 @@ pub fn median_ci(xs: &[f64], level: f64) -> Outcome<Estimate> {
     Ok(Estimate { value: super::quantile_sorted(&sorted, 0.5), lo: sorted[k - 1], hi: sorted[n - k], level })
 }
 
-/// The rank `k ≥ 1` of [`median_ci`]'s lower end for `n` values, if any.
+/// The rank `k ≥ 1` of [`median_ci`]'s lower end for `n` values, if any:
+/// the largest `k ≤ n/2` with `2·P(B < k) ≤ 1 − level`, found by bisection
+/// (`P(B < k) = P(B ≤ k − 1) = I_½(n − k + 1, k)` grows with `k`). The
+/// relative slack keeps an exact boundary (n = 6 at level 1 − 2^-5) on the
+/// side the rule puts it, whatever the rounding of the incomplete beta.
 fn median_rank(n: usize, level: f64) -> Option<usize> {
-    let (nf, alpha) = (n as f64, 1.0 - level);
-    // P(B = i) from logarithms (exact enough for any n; no overflow).
-    let pmf = |i: usize| {
-        let i = i as f64;
-        libm::exp(
-            dist::ln_gamma(nf + 1.0)
-                - dist::ln_gamma(i + 1.0)
-                - dist::ln_gamma(nf - i + 1.0)
-                - nf * core::f64::consts::LN_2,
-        )
-    };
-    // tail = P(B < k), grown while the interval of rank k + 1 still holds;
-    // the relative slack keeps an exact boundary (n = 6 at level 1 − 2^-5)
-    // on the side the rule puts it, whatever the rounding of the logarithms.
-    // `k < n/2` never binds in exact arithmetic (the tail would pass ½
-    // first); it keeps rounding from producing an empty interval.
-    let (mut k, mut tail) = (0, 0.0);
-    while k < n / 2 {
-        let next = tail + pmf(k);
-        if 2.0 * next > alpha * (1.0 + 1e-12) {
-            break;
-        }
-        tail = next;
-        k += 1;
+    let holds = |k: usize| 2.0 * dist::beta_inc((n - k + 1) as f64, k as f64, 0.5) <= (1.0 - level) * (1.0 + 1e-12);
+    if n < 2 || !holds(1) {
+        return None;
     }
-    (k >= 1).then_some(k)
+    let (mut lo, mut hi) = (1, n / 2);
+    while lo < hi {
+        let mid = (lo + hi).div_ceil(2);
+        if holds(mid) { lo = mid } else { hi = mid - 1 }
+    }
+    Some(lo)
 }
 
 #[cfg(test)]
