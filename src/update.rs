@@ -12,7 +12,9 @@ pub enum Order {
     Ascending,
     /// Sites `N−1, …, 0` (against the wind).
     Descending,
-    /// A fresh seeded permutation of the sites every step.
+    /// A fresh seeded, uniformly random order of the sites every step. BFS
+    /// shuffles only the sites where a process can act (listed in site
+    /// order), which gives the same distribution of visits.
     Random,
 }
 

@@ -84,7 +84,10 @@ fn reference_step(k: &KernelSpec, s: &mut State) {
             Order::Ascending => (0..n).collect(),
             Order::Descending => (0..n).rev().collect(),
             _ => {
-                let mut perm: Vec<u32> = (0..n as u32).collect();
+                // The sites where a process can act, in site order, then
+                // shuffled (idle sites' visits would do nothing).
+                let mut perm: Vec<u32> =
+                    (0..n as u32).filter(|&i| s.h[i as usize] > 0 || s.n[i as usize] > 0).collect();
                 perm.shuffle(&mut stream(k.seed, t, 0, Lane::Permutation));
                 perm.into_iter().map(|i| i as usize).collect()
             }
@@ -128,7 +131,10 @@ proptest! {
         order in order(),
         effects in (any::<bool>(), any::<bool>(), any::<bool>()),
         seed in any::<u64>(),
-        lo in 0u64..30,
+        // Beds with bare sites and no flowing grains: the sites the random
+        // order leaves out of its shuffle.
+        lo in prop_oneof![Just(0u64), 0u64..30],
+        flowing in 0u64..3,
         per_grain in any::<bool>(),
     ) {
         let k = KernelSpec {
@@ -139,7 +145,7 @@ proptest! {
             hop,
             avalanche: None,
         };
-        let init = ripples::init::build(&ripples::init::Profile::Uniform { lo, hi: lo + 6 }, 1, sites, seed);
+        let init = ripples::init::build(&ripples::init::Profile::Uniform { lo, hi: lo + 6 }, flowing, sites, seed);
         let mut fast = Simulation::from_state(init.clone(), &k, pool(2).unwrap());
         let mut slow = init;
         for _ in 0..6 {

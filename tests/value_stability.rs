@@ -67,3 +67,18 @@ fn short_runs_are_stable_for_every_order() {
         assert_eq!(ripples::lattice::digest_hex(s.digest()), digest, "order {order}");
     }
 }
+
+/// The random order on a bed with bare sites, where it shuffles only the
+/// sites that can act (the run above has none bare).
+#[test]
+fn the_random_order_is_stable_on_a_bed_with_bare_sites() {
+    let text = SCENE
+        .replace(
+            "initial: { kind: uniform, lo: 3, hi: 9, flowing: 2 }",
+            "initial: { kind: uniform, lo: 0, hi: 2, flowing: 0 }",
+        )
+        .replace("initial:", "update: { order: random }\ninitial:");
+    assert!(text.contains("lo: 0"));
+    let s = common::run(&common::from_text(&text).run, 2);
+    assert_eq!(ripples::lattice::digest_hex(s.digest()), "d60932a6bc017d26");
+}

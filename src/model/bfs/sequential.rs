@@ -32,7 +32,7 @@ pub struct Sequential<D, const DEP: bool, const ERO: bool> {
     order: Order,
     /// Every site's draws, taken only where a process can act.
     draws: Draws,
-    /// The random order's visit permutation.
+    /// The random order's visit order (its active sites, shuffled).
     perm: Vec<u32>,
     tree: Option<Fenwick>,
     _d: PhantomData<D>,
@@ -113,11 +113,9 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
 
     fn random(&mut self, s: &mut State) {
         let draws = &self.draws;
-        for (i, p) in self.perm.iter_mut().enumerate() {
-            *p = i as u32;
-        }
-        self.perm.shuffle(&mut stream(self.k.seed, s.step, 0, Lane::Permutation));
-        let order = drop_idle(&mut self.perm, s);
+        let order = active_sites(&mut self.perm, s);
+        order.shuffle(&mut stream(self.k.seed, s.step, 0, Lane::Permutation));
+        let order = &*order;
         let mut total = s.resting();
         let geo = self.k.geo;
         match self.tree.as_mut() {
@@ -148,24 +146,27 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
     }
 }
 
-/// The visit order without the sites where neither process can act (bare,
-/// without flowing grains), compacted in place to the front of `perm` (the
-/// tail keeps stale entries; `perm` is refilled every step). A visit
-/// changes only its own site, so a site is idle at its visit exactly when
-/// it was idle at the start of the sweep, and its visit would have done
-/// nothing: dropping it changes no value. Done up front without a branch
-/// per site: in a random order whether the next site is idle is a coin flip
-/// for the branch predictor (64 % of the bench fixture's sites are idle).
-/// Against a test per visit: 18.2 → 17.3 ns per site-update on the
-/// fixture, interleaved A/B, for 3 % more instructions.
-fn drop_idle<'a>(perm: &'a mut [u32], s: &State) -> &'a [u32] {
+/// The random order's sites: those where a process can act (with resting or
+/// flowing grains), in site order, at the front of `perm` (the tail keeps
+/// stale entries; `perm` is refilled every step); the caller shuffles them.
+///
+/// Why only these: a visit changes only its own site, so a site that is
+/// idle (bare, no flowing grains) at the start of the sweep is idle at its
+/// visit, and its visit does nothing. A uniformly random order of all sites,
+/// with the idle ones left out, is a uniformly random order of the others;
+/// shuffling only the others draws that order directly. On the bench
+/// fixture 63 % of the sites are idle: the shuffle of the whole lattice had
+/// cost 45 instructions per site, and dropping idle sites from it
+/// afterwards (random reads of `h` and `n`) 16 more (callgrind; 147.6 →
+/// 113.4 instructions per site-update). The selection is one sequential
+/// pass without a branch per site.
+fn active_sites<'a>(perm: &'a mut [u32], s: &State) -> &'a mut [u32] {
     let mut m = 0;
-    for v in 0..perm.len() {
-        let i = perm[v];
-        perm[m] = i;
-        m += ((s.h[i as usize] | s.n[i as usize]) != 0) as usize;
+    for (i, (h, n)) in s.h.iter().zip(&s.n).enumerate() {
+        perm[m] = i as u32;
+        m += ((h | n) != 0) as usize;
     }
-    &perm[..m]
+    &mut perm[..m]
 }
 
 impl<D: Deposit, const DEP: bool, const ERO: bool> Stepper for Sequential<D, DEP, ERO> {
