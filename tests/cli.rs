@@ -565,6 +565,31 @@ fn existing_non_empty_out_is_refused_unless_force() {
     assert_eq!(left, ["out"], "no out.partial, .out.tmp-* or .old folder may be left next to --out");
 }
 
+/// `--out DIR/.` is the folder `DIR`: the run finishes there (it used to
+/// run to the end and then fail to rename `DIR.partial`, stranding the
+/// result). `--out .` and `--out DIR/..` name no folder a run could create:
+/// refused before any work, with exit code 2 and nothing created.
+#[test]
+fn out_ending_in_dot_components_names_its_folder_or_is_refused() {
+    let root = tempfile::tempdir().unwrap();
+    let mut args = vec!["run", "ripple-evolution", "--out", "r1/."];
+    args.extend(QUICK);
+    ripples_in(root.path(), &args, DEFAULT_LIMIT).assert_success();
+    assert!(root.path().join("r1/final.csv").is_file());
+    let left: Vec<_> = std::fs::read_dir(root.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, ["r1"], "no r1.partial may be left");
+
+    for out in [".", "r1/..", "./"] {
+        let mut args = vec!["run", "ripple-evolution", "--out", out];
+        args.extend(QUICK);
+        let o = ripples_in(root.path(), &args, DEFAULT_LIMIT);
+        assert_eq!(o.code, Some(2), "{}", o.describe());
+        assert!(o.stderr.contains("names no folder"), "{}", o.describe());
+        let left: Vec<_> = std::fs::read_dir(root.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left, ["r1"], "a refused --out {out} created something");
+    }
+}
+
 #[test]
 fn existing_empty_out_is_used_without_force() {
     let root = tempfile::tempdir().unwrap();
@@ -786,6 +811,37 @@ fn run_replicas_refuses_zero_and_checkpoints_without_output() {
 // ---------------------------------------------------------------------------
 // compare and reproduce
 // ---------------------------------------------------------------------------
+
+/// `compare` and `reproduce` refuse what would exhaust memory before
+/// allocating it (they used to abort with SIGABRT, and `reproduce` left an
+/// empty `OUT.partial` that blocked the next run): `run`'s resource guard
+/// for each order compared, and the replica bound of `run --replicas`.
+#[test]
+fn compare_and_reproduce_refuse_runs_too_large_for_memory() {
+    let root = tempfile::tempdir().unwrap();
+    let huge = ["--set", "lattice.sites=2147483648", "--set", "steps=1", "--replicas", "2", "--threads", "1"];
+    for orders in [&["--orders", "synchronous"][..], &["--models", "bfs"]] {
+        let mut args = vec!["compare", "ripple-evolution"];
+        args.extend(orders);
+        args.extend(huge);
+        let o = ripples_in(root.path(), &args, DEFAULT_LIMIT);
+        assert_eq!(o.code, Some(2), "{}", o.describe());
+        assert!(
+            o.stderr.contains("the scene needs about") && o.stderr.contains("lower --replicas"),
+            "{}",
+            o.describe()
+        );
+    }
+    for args in [
+        &["compare", "ripple-evolution", "--replicas", "1000000000000"][..],
+        &["reproduce", "--only", "fig8-10", "--replicas", "1000000000000", "--out", "rep"],
+    ] {
+        let o = ripples_in(root.path(), args, DEFAULT_LIMIT);
+        assert_eq!(o.code, Some(2), "{}", o.describe());
+        assert!(o.stderr.contains("1000000000000 is not in 2..=1000000"), "{}", o.describe());
+    }
+    assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 0, "a refused command left something behind");
+}
 
 #[test]
 fn compare_models_prints_sigma_and_hmax_for_every_model() {

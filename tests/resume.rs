@@ -138,3 +138,72 @@ fn sigint_stops_an_ensemble_without_leaving_a_folder() {
     assert!(err.contains("nothing was written"), "{err}");
     assert!(!out.exists() && !dir.path().join("ensemble.partial").exists(), "a folder was left behind");
 }
+
+/// `resume` finishes a folder only when everything in it belongs to the
+/// run its checkpoint continues, and never replaces a folder it was not
+/// asked to: a checkpoint whose scene differs from the folder's
+/// `scene.yaml` (one copied from another run), a missing `scene.yaml`, a
+/// `profiles.csv` cut shorter than at the checkpoint (it would be padded
+/// with zero bytes), and a non-empty `DIR` (finishing would replace it) are
+/// all refused with exit code 2, leaving the files as they were.
+#[test]
+fn resume_refuses_a_folder_that_is_not_its_checkpoints_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("stopped");
+    let partial = dir.path().join("stopped.partial");
+    // Long enough never to finish before the SIGINT; a checkpoint every
+    // 50 steps is written within the first second.
+    let mut a = args(&out);
+    a[5] = "steps=100000000".into();
+    a[7] = "output.profiles_every=25".into();
+    a[9] = "50".into();
+    let child = Command::new(BIN).args(&a).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let t = Instant::now();
+    while !partial.join("checkpoint.bin").exists() && t.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", String::from_utf8_lossy(&o.stderr));
+
+    // A resume that is wrongly accepted would run for hours: it is stopped
+    // after 20 s and fails the test.
+    let refused = |why: &str| {
+        let mut child = Command::new(BIN)
+            .args(["resume", &out.display().to_string()])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let t = Instant::now();
+        while child.try_wait().unwrap().is_none() && t.elapsed() < Duration::from_secs(20) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let _ = child.kill();
+        let o = child.wait_with_output().unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "expected a refusal ({why}), got {:?}: {e}", o.status);
+        assert!(e.contains(why) && !e.contains("panicked"), "expected {why:?} in {e}");
+    };
+    let scene = partial.join("scene.yaml");
+    let text = std::fs::read(&scene).unwrap();
+    std::fs::write(&scene, String::from_utf8_lossy(&text).replace("seed: ", "seed: 9")).unwrap();
+    refused("belongs to another run");
+    std::fs::remove_file(&scene).unwrap();
+    refused("scene.yaml");
+    std::fs::write(&scene, &text).unwrap();
+
+    let profiles = partial.join("profiles.csv");
+    let rows = std::fs::read(&profiles).unwrap();
+    assert!(rows.len() > 10, "the run wrote no profile row before its checkpoint");
+    std::fs::write(&profiles, &rows[..10]).unwrap();
+    refused("shorter than");
+    assert_eq!(std::fs::read(&profiles).unwrap(), &rows[..10], "a refused resume does not touch profiles.csv");
+    std::fs::write(&profiles, &rows).unwrap();
+
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "keep me").unwrap();
+    refused("move it away");
+    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "keep me");
+    assert!(partial.join("checkpoint.bin").exists());
+}

@@ -22,7 +22,7 @@ pub struct CompareArgs {
     #[arg(long, requires = "models", value_parser = clap::value_parser!(u64).range(1..))]
     every: Option<u64>,
     /// Replicas per order (the same seeds in every order).
-    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u64).range(2..))]
+    #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u64).range(2..=1_000_000))]
     replicas: u64,
     /// Worker threads (replicas run in parallel) [default: all cores].
     #[arg(long)]
@@ -46,6 +46,7 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     }
     let orders = a.orders.iter().map(|o| order(o)).collect::<anyhow::Result<Vec<_>>>()?;
     let threads = super::run::threads(a.threads)?;
+    guard(&loaded, &orders, a.replicas, threads)?;
     let c = compare::compare(&loaded.run, &loaded.output.quantities, &orders, a.replicas as usize, threads);
     println!(
         "{} at step {}, {} replicas per order, common random numbers (replica r has the same seed in every order)",
@@ -82,6 +83,19 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The resource guard of `run --replicas`, for the scene under each order
+/// compared: refuse before allocating anything.
+fn guard(loaded: &scene::Loaded, orders: &[Order], replicas: u64, threads: usize) -> anyhow::Result<()> {
+    let at_once = replicas.min(threads as u64);
+    for &o in orders {
+        let mut variant = loaded.clone();
+        variant.run.kernel.order = o;
+        let need = ripples::report::ensemble_memory(&variant, replicas, at_once);
+        ripples::report::guard(need, 1, None, "lower --replicas or --threads, or the lattice")?;
+    }
+    Ok(())
+}
+
 fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
     use ripples::compare::models::{self, HMAX, KINDS, SIGMA};
     let mut kinds = Vec::new();
@@ -95,6 +109,9 @@ fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
         kinds.push(k);
     }
     let threads = super::run::threads(a.threads)?;
+    // The other kinds run on the same lattice; their buffers are of the
+    // same order as this scene's.
+    guard(loaded, &[loaded.run.kernel.order], a.replicas, threads)?;
     let steps = loaded.run.steps.max(1);
     let every = a.every.unwrap_or_else(|| steps.div_ceil(10));
     let runs = models::compare(&loaded.run, &kinds, a.replicas as usize, every, threads)

@@ -13,7 +13,7 @@ pub struct ReproduceArgs {
     #[arg(long)]
     force: bool,
     /// Replicas per curve of figs. 8 and 10.
-    #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u64).range(2..))]
+    #[arg(long, default_value_t = 6, value_parser = clap::value_parser!(u64).range(2..=1_000_000))]
     replicas: u64,
     /// Worker threads [default: all cores].
     #[arg(long)]

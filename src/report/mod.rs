@@ -38,6 +38,12 @@ pub enum Error {
     OutputExists { path: PathBuf },
     #[error("{path} exists and is not a folder")]
     OutputNotDir { path: PathBuf },
+    #[error("{path} names no folder of its own (it ends in `..`, is `.` or a root); give the run folder a name")]
+    OutputNoName { path: PathBuf },
+    #[error(
+        "{path} exists and is not empty, and finishing the interrupted run would replace it; move it away, then resume"
+    )]
+    ResumeTargetExists { path: PathBuf },
     #[error("{path}: names ending in .partial are reserved for interrupted runs; choose another --out")]
     OutputNamedPartial { path: PathBuf },
     #[error("cannot create {path}")]
@@ -68,6 +74,8 @@ impl Error {
             self,
             Error::OutputExists { .. }
                 | Error::OutputNotDir { .. }
+                | Error::OutputNoName { .. }
+                | Error::ResumeTargetExists { .. }
                 | Error::OutputNamedPartial { .. }
                 | Error::OutputUnusable { .. }
                 | Error::PartialExists { .. }
@@ -116,6 +124,7 @@ pub enum Outcome {
 /// renamed to `OUT` only when complete.
 pub fn execute(scene: &Loaded, opt: RunOptions) -> Result<Outcome, Error> {
     let dir = OutDir::create(opt.out, opt.force)?;
+    let target = dir.target().to_path_buf();
     let pool = engine::pool(opt.threads).map_err(|source| Error::Threads { threads: opt.threads, source })?;
     let sim = Simulation::new(&scene.run, pool);
     let spec = &scene.output;
@@ -136,7 +145,7 @@ pub fn execute(scene: &Loaded, opt: RunOptions) -> Result<Outcome, Error> {
         kernel: scene.run.kernel,
         sim,
         dir,
-        target: opt.out.to_path_buf(),
+        target,
     }
     .drive(opt.progress, opt.stop)
 }
@@ -148,11 +157,27 @@ pub fn resume(out: &Path, threads: usize, progress: &mut dyn FnMut(u64), stop: &
         Some(stem) => out.with_file_name(stem),
         None => out.to_path_buf(),
     };
-    let dir = OutDir::reopen(&target);
+    let dir = OutDir::reopen(&target)?;
+    let target = dir.target().to_path_buf();
     let path = dir.path().join(checkpoint::FILE);
     let bytes = std::fs::read(&path).map_err(|e| Error::Checkpoint { path: path.clone(), reason: e.to_string() })?;
     let ck = checkpoint::Checkpoint::decode(&bytes)
         .map_err(|e| Error::Checkpoint { path: path.clone(), reason: e.to_string() })?;
+    // The folder's files were written by the run the checkpoint continues
+    // only if its scene is the checkpoint's: a checkpoint copied from
+    // another run would finish a folder whose scene.yaml describes a
+    // different run.
+    let scene_file = dir.path().join("scene.yaml");
+    match std::fs::read(&scene_file) {
+        Ok(text) if text == ck.scene_yaml.as_bytes() => {}
+        Ok(_) => {
+            return Err(Error::Checkpoint {
+                path,
+                reason: format!("it belongs to another run: its scene differs from {}", scene_file.display()),
+            });
+        }
+        Err(e) => return Err(Error::Checkpoint { path, reason: format!("{}: {e}", scene_file.display()) }),
+    }
     let src = crate::scene::Source {
         origin: format!("{} (its scene)", path.display()),
         text: ck.scene_yaml.clone(),

@@ -24,11 +24,25 @@ pub fn partial_path(target: &Path) -> PathBuf {
     target.with_file_name(name)
 }
 
+/// `target` without `.` components (`out/.` is the folder `out`, and the
+/// partial folder and the final rename must name it so). A path whose last
+/// component is `..`, a root or `.` alone names no folder of its own that a
+/// run could create and rename into place: refused.
+pub fn folder_path(target: &Path) -> Result<PathBuf, Error> {
+    use std::path::Component;
+    let clean: PathBuf = target.components().filter(|c| !matches!(c, Component::CurDir)).collect();
+    match clean.components().next_back() {
+        Some(Component::Normal(_)) => Ok(clean),
+        _ => Err(Error::OutputNoName { path: target.to_path_buf() }),
+    }
+}
+
 impl OutDir {
     /// Start a fresh run folder. Refuses an existing non-empty target, or an
     /// interrupted run's partial folder, unless `force`.
     pub fn create(target: &Path, force: bool) -> Result<OutDir, Error> {
         Self::check_target(target, force)?;
+        let target = &folder_path(target)?;
         let partial = partial_path(target);
         if partial.exists() {
             std::fs::remove_dir_all(&partial).map_err(io(&partial))?;
@@ -37,16 +51,33 @@ impl OutDir {
         Ok(OutDir { partial, target: target.to_path_buf(), keep: false, done: false })
     }
 
-    /// Continue in the partial folder of an interrupted run.
-    pub fn reopen(target: &Path) -> OutDir {
-        OutDir { partial: partial_path(target), target: target.to_path_buf(), keep: true, done: false }
+    /// Continue in the partial folder of an interrupted run. Refuses a
+    /// target that is not an empty folder or absent: finishing replaces it,
+    /// and `resume` has no `--force`.
+    pub fn reopen(target: &Path) -> Result<OutDir, Error> {
+        let target = folder_path(target)?;
+        if let Ok(meta) = std::fs::symlink_metadata(&target) {
+            if !meta.is_dir() {
+                return Err(Error::OutputNotDir { path: target });
+            }
+            if std::fs::read_dir(&target).map_err(io(&target))?.next().is_some() {
+                return Err(Error::ResumeTargetExists { path: target });
+            }
+        }
+        Ok(OutDir { partial: partial_path(&target), target, keep: true, done: false })
+    }
+
+    /// The folder the run ends in.
+    pub fn target(&self) -> &Path {
+        &self.target
     }
 
     /// Fails early, before any work, when the target cannot be used.
     pub fn check_target(target: &Path, force: bool) -> Result<(), Error> {
+        let target = &folder_path(target)?;
         let name = target.file_name().map(|n| n.to_string_lossy().into_owned());
         match name {
-            None => return Err(Error::OutputNotDir { path: target.to_path_buf() }),
+            None => return Err(Error::OutputNoName { path: target.to_path_buf() }),
             Some(n) if n.ends_with(".partial") => return Err(Error::OutputNamedPartial { path: target.to_path_buf() }),
             Some(_) => {}
         }

@@ -75,6 +75,16 @@ impl Profiles {
     /// Reopen after a checkpoint, dropping anything written after it.
     pub fn resume(path: &Path, every: u64, len: u64) -> Result<Self, Error> {
         let f = std::fs::OpenOptions::new().write(true).open(path).map_err(io(path))?;
+        // Rows past the checkpoint are cut off; a file shorter than at the
+        // checkpoint lost rows the run cannot write again (`set_len` would
+        // pad it with zero bytes).
+        let found = f.metadata().map_err(io(path))?.len();
+        if found < len {
+            return Err(Error::Checkpoint {
+                path: path.to_path_buf(),
+                reason: format!("it is {found} bytes, shorter than the {len} it had at the checkpoint"),
+            });
+        }
         f.set_len(len).map_err(io(path))?;
         let mut out = BufWriter::new(f);
         std::io::Seek::seek(&mut out, std::io::SeekFrom::End(0)).map_err(io(path))?;
