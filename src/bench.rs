@@ -100,6 +100,13 @@ pub fn find(name: &str) -> Option<Case> {
     CASES.iter().copied().find(|c| c.name == name)
 }
 
+/// The most tiles and the widest BFS window of any case: the bounds a
+/// fixture's mass must satisfy for every case.
+pub fn largest_case() -> (usize, u64) {
+    let window = |c: &Case| if let Kind::Bfs { window, .. } = c.kind { window } else { 1 };
+    (CASES.iter().map(|c| c.tiles).max().unwrap_or(1), CASES.iter().map(window).max().unwrap_or(1))
+}
+
 fn bfs_kernel(sites: usize, order: Order, sampler: Sampler, window: u64) -> KernelSpec {
     KernelSpec {
         seed: FIXTURE_SEED,

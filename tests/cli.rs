@@ -517,6 +517,31 @@ fn the_resource_guard_refuses_before_allocating_with_the_estimate() {
     assert!(o.stderr.contains("512M"), "the allowed form is named: {}", o.describe());
 }
 
+/// `verify`'s output files are checked before the suite runs (they used to
+/// fail with exit code 1 after it, wasting the run): a missing folder, a
+/// folder given as the file, for `--rows`, `--junit` and `--calibrate
+/// --failures`. Exit code 2, nothing printed on stdout, nothing created.
+#[test]
+fn verify_refuses_unwritable_output_files_before_running() {
+    let root = tempfile::tempdir().unwrap();
+    let missing = root.path().join("no/such/j.xml");
+    for (flag, path, why) in [
+        ("--junit", s(&missing), "does not exist"),
+        ("--rows", s(root.path()), "is a folder"),
+        ("--failures", s(&missing), "does not exist"),
+    ] {
+        let mut args = vec!["verify", "--law", "deposition-length", flag, path];
+        if flag == "--failures" {
+            args.push("--calibrate");
+        }
+        let o = ripples_in(root.path(), &args, DEFAULT_LIMIT);
+        assert_eq!(o.code, Some(2), "{}", o.describe());
+        assert!(o.stderr.contains(why) && o.stderr.contains(path), "{}", o.describe());
+        assert!(o.stdout.is_empty(), "the suite ran before the refusal:\n{}", o.describe());
+    }
+    assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 0, "a refused verify left a file behind");
+}
+
 #[test]
 fn verify_law_list_with_a_part_naming_no_law_is_refused() {
     // A typo in one part of the list must not silently shrink the suite.
@@ -1034,6 +1059,28 @@ fn bench_refuses_an_unknown_case_and_a_wrong_fixture() {
     let o = ripples(&["bench", "--fixture", f.to_str().unwrap(), "--count-steps", "1"]);
     assert_eq!(o.code, Some(2), "{}", o.describe());
     assert!(o.stderr.contains("2 sites; the fixture has 65536"), "{}", o.describe());
+}
+
+/// A fixture too massive for the kernels' integers (heights of u64::MAX
+/// used to wrap to an all-zero bed and run with exit code 0), and a file
+/// without `final.csv`'s header, are refused like a scene would be.
+#[test]
+fn bench_refuses_a_fixture_over_the_mass_limit_or_without_its_header() {
+    let dir = tempfile::tempdir().unwrap();
+    let rows = |h: u64| (0..65536).map(|i| format!("{i},{h},1\n")).collect::<String>();
+    let heavy = dir.path().join("heavy.csv");
+    std::fs::write(&heavy, format!("site,height,flowing\n{}", rows(u64::MAX))).unwrap();
+    let headless = dir.path().join("headless.csv");
+    std::fs::write(&headless, format!("whatever,header\n{}", rows(3))).unwrap();
+    for (f, why) in [(&heavy, "above the limit"), (&headless, "expected the header `site,height,flowing`")] {
+        let o = ripples(&["bench", "--fixture", s(f), "--cases", "nishimori-ouchi", "--count-steps", "1"]);
+        assert_eq!(o.code, Some(2), "{}", o.describe());
+        assert!(o.stderr.contains(why), "{}", o.describe());
+    }
+    // The same rows under the right header run.
+    let fine = dir.path().join("fine.csv");
+    std::fs::write(&fine, format!("site,height,flowing\n{}", rows(3))).unwrap();
+    ripples(&["bench", "--fixture", s(&fine), "--cases", "synchronous", "--count-steps", "1"]).assert_success();
 }
 
 // ---------------------------------------------------------------------------

@@ -89,6 +89,22 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
                 ))
                 .into());
             }
+            // The scene loader's mass limit, for the largest case (the
+            // fixture tiled to the most sites, the widest window): beyond
+            // it the kernels' integers could wrap.
+            let mass: u128 = s.h.iter().chain(&s.n).map(|&x| x as u128).sum();
+            let (tiles, window) = bench::largest_case();
+            let limit = ripples::scene::mass_limit((bench::SITES * tiles) as u64, window);
+            if mass * tiles as u128 > limit {
+                return Err(InputError(format!(
+                    "{}: the fixture holds {mass} grains, {} when tiled for the largest case, above the limit \
+                     {limit} for window {window} on {} sites (window sums must stay below 2^63)",
+                    p.display(),
+                    mass * tiles as u128,
+                    bench::SITES * tiles
+                ))
+                .into());
+            }
             s
         }
         None => bench::fixture(),

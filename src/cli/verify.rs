@@ -68,6 +68,10 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
             }
         }
     }
+    // Output files are checked before the suite runs, not after.
+    for path in [&a.rows, &a.junit, &a.failures].into_iter().flatten() {
+        ripples::report::check_output_file(path)?;
+    }
     if a.calibrate {
         return calibrate(mode, threads, a.seeds, a.defect_seeds, a.law.as_deref(), a.failures.as_deref());
     }
@@ -99,10 +103,10 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
             rows: rows.iter().map(Into::into).collect(),
         };
         let text = serde_yaml::to_string(&record)?;
-        ripples::report::write_atomic(path, text.as_bytes()).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        ripples::report::write_atomic(path, text.as_bytes())?;
     }
     if let Some(path) = &a.junit {
-        std::fs::write(path, verify::junit(&rows, secs)).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        ripples::report::write_atomic(path, verify::junit(&rows, secs).as_bytes())?;
     }
     let failed = rows.iter().filter(|r| r.verdict == verify::Verdict::Fail).count();
     println!("{} rows, {} failed, {:.0} s, {threads} threads", rows.len(), failed, secs);

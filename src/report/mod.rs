@@ -48,6 +48,8 @@ pub enum Error {
     OutputNamedPartial { path: PathBuf },
     #[error("cannot create {path}")]
     OutputUnusable { path: PathBuf, source: std::io::Error },
+    #[error("cannot write {path}: {reason}")]
+    OutputFile { path: PathBuf, reason: String },
     #[error(
         "{path}.partial holds an interrupted run; continue it with `ripples resume {path}`, or pass --force to start over"
     )]
@@ -78,6 +80,7 @@ impl Error {
                 | Error::ResumeTargetExists { .. }
                 | Error::OutputNamedPartial { .. }
                 | Error::OutputUnusable { .. }
+                | Error::OutputFile { .. }
                 | Error::PartialExists { .. }
                 | Error::Checkpoint { .. }
                 | Error::Scene(_)
@@ -345,9 +348,15 @@ pub fn observables_hash(bytes: &[u8]) -> String {
     crate::lattice::digest_hex(xxhash_rust::xxh3::xxh3_64(bytes))
 }
 
+const FINAL_HEADER: &str = "site,height,flowing";
+
 /// The final state from `final.csv` (`site,height,flowing`), at `step`.
 pub fn read_final(path: &Path, step: u64) -> Result<State, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let header = text.lines().next().unwrap_or_default();
+    if header.trim_end() != FINAL_HEADER {
+        return Err(format!("{}:1: expected the header `{FINAL_HEADER}`, found {header:?}", path.display()));
+    }
     let (mut h, mut n) = (Vec::new(), Vec::new());
     for (k, line) in text.lines().enumerate().skip(1) {
         let mut f = line.split(',');
@@ -373,7 +382,8 @@ pub fn write_final(path: &Path, s: &State) -> Result<(), Error> {
 
 fn final_csv(s: &State) -> String {
     let mut out = String::with_capacity(16 * s.sites() + 32);
-    out.push_str("site,height,flowing\n");
+    out.push_str(FINAL_HEADER);
+    out.push('\n');
     for (i, (h, n)) in s.h.iter().zip(&s.n).enumerate() {
         use std::fmt::Write;
         let _ = writeln!(out, "{i},{h},{n}");
@@ -413,8 +423,39 @@ fn tracer_fit(t: &crate::tracers::Tracers, hop: u64) -> String {
 /// synced, then renamed over `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
-    write_file(&tmp, bytes)?;
-    std::fs::rename(&tmp, path).map_err(io(path))
+    let written = write_file(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path).map_err(io(path)));
+    // A failed write (a full disk) leaves neither the file nor its temporary,
+    // and the error names the file asked for.
+    written.map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        match e {
+            Error::Io { source, .. } => Error::Io { path: path.to_path_buf(), source },
+            e => e,
+        }
+    })
+}
+
+/// Fails early, before any work, when an output file cannot be written:
+/// its folder must exist, and the path must not be a folder. The folder is
+/// tried with a probe file (removed at once), so a read-only folder is
+/// found before a long run rather than after it.
+pub fn check_output_file(path: &Path) -> Result<(), Error> {
+    let unusable = |reason: String| Error::OutputFile { path: path.to_path_buf(), reason };
+    if path.is_dir() {
+        return Err(unusable("it is a folder".into()));
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        return Err(unusable(format!("its folder {} does not exist", parent.display())));
+    }
+    let probe = parent.join(format!(".ripples-probe-{}", std::process::id()));
+    match std::fs::File::create(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(e) => Err(unusable(format!("cannot write into {}: {e}", parent.display()))),
+    }
 }
 
 pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
@@ -594,4 +635,23 @@ fn observation_scratch(scene: &Loaded) -> u64 {
     });
     let spectral = quantities.contains(&Quantity::WavelengthSpectral);
     (if segmented { 16 * n } else { 0 }) + if spectral { 160 * n } else { 0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A write that fails (here the rename, over a non-empty folder) leaves
+    /// no temporary file, and the error names the file asked for.
+    #[test]
+    fn a_failed_atomic_write_leaves_no_temporary_and_names_its_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("out.csv");
+        std::fs::create_dir(&path).unwrap();
+        std::fs::write(path.join("inside"), "x").unwrap();
+        let e = write_atomic(&path, b"rows").unwrap_err();
+        assert!(matches!(&e, Error::Io { path: p, .. } if *p == path), "{e:?}");
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left, ["out.csv"], "the temporary file was left behind");
+    }
 }
