@@ -27,7 +27,8 @@ pub enum Lane {
     Erosion = 1,
     /// The initial condition (step and chunk 0).
     Initial = 2,
-    /// The visit permutation of the `random` order (chunk 0).
+    /// The `random` order's shuffle (chunk 0): BFS shuffles its sites with
+    /// grains, Nishimori–Ouchi all sites.
     Permutation = 3,
     /// Passive tracers: two draws per tracer per step.
     Tracer = 4,

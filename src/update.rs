@@ -13,8 +13,9 @@ pub enum Order {
     /// Sites `N−1, …, 0` (against the wind).
     Descending,
     /// A fresh seeded, uniformly random order of the sites every step. BFS
-    /// shuffles only the sites where a process can act (listed in site
-    /// order), which gives the same distribution of visits.
+    /// shuffles only the sites with resting or flowing grains (listed in
+    /// site order): a visit to any other site does nothing, so the
+    /// distribution of runs is the same.
     Random,
 }
 

@@ -155,6 +155,41 @@ proptest! {
         }
     }
 
+    /// The random order on beds with bare, grain-free sites and erosion on
+    /// (the only beds where the sites it shuffles differ from all sites):
+    /// every case exercises the selection, which the general test above
+    /// draws in about one case in forty.
+    #[test]
+    fn the_random_order_on_bare_beds_matches_the_literal_rules(
+        sites in prop_oneof![2usize..50, 1000usize..2600],
+        window in prop_oneof![1u64..8, 8u64..70, 65u64..3000],
+        shift in -100i64..100,
+        be in 0.1..3.0f64, bd in 0.0..3.0f64,
+        hop in 1u64..5,
+        deposition in any::<bool>(),
+        transport in any::<bool>(),
+        seed in any::<u64>(),
+        hi in 1u64..6,
+        per_grain in any::<bool>(),
+    ) {
+        let k = KernelSpec {
+            seed, sites,
+            model: ModelParams::Bfs(BfsParams { window, shift, beta_erosion: be, beta_deposition: bd, defect: Default::default() }),
+            order: Order::Random, sampler: if per_grain { Sampler::PerGrain } else { Sampler::Binomial },
+            effects: Effects { deposition, erosion: true, transport },
+            hop,
+            avalanche: None,
+        };
+        let init = ripples::init::build(&ripples::init::Profile::Uniform { lo: 0, hi }, 0, sites, seed);
+        let mut fast = Simulation::from_state(init.clone(), &k, pool(2).unwrap());
+        let mut slow = init;
+        for _ in 0..6 {
+            fast.step();
+            reference_step(&k, &mut slow);
+            prop_assert_eq!(&fast.state, &slow);
+        }
+    }
+
     /// The in-place synchronous step on lattices of several blocks (32 to
     /// 70 chunks, with a short last chunk: a parallel sweep takes 16 chunks
     /// per thread at least), windows and shifts that reach across blocks,
