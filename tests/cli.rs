@@ -641,6 +641,31 @@ fn scene_files() -> Vec<PathBuf> {
     v
 }
 
+/// A UTF-8 byte-order mark at the start of a scene or profile file is not
+/// content (it used to hide the first key: "missing required key `seed`",
+/// and the `height` header), and a device or pipe is read only up to the
+/// size limit (its metadata says 0 bytes: `/dev/zero` was read until memory
+/// ran out).
+#[test]
+fn byte_order_marks_are_skipped_and_devices_are_read_only_up_to_the_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = "name: bom\nseed: 1\nsteps: 5\nlattice: { sites: 4 }\n\
+                 model: { window: 1, shift: 0, beta_erosion: 1, beta_deposition: 1 }\n\
+                 initial: { kind: file, path: bed.csv }\n";
+    std::fs::write(dir.path().join("bom.yaml"), format!("\u{feff}{scene}")).unwrap();
+    std::fs::write(dir.path().join("bed.csv"), "\u{feff}height\n1\n2\n3\n4\n").unwrap();
+    let o = ripples(&["check", s(&dir.path().join("bom.yaml"))]);
+    o.assert_success();
+
+    let o = ripples(&["check", "/dev/zero"]);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("limited to"), "{}", o.describe());
+    std::fs::write(dir.path().join("dev.yaml"), scene.replace("bed.csv", "/dev/zero")).unwrap();
+    let o = ripples(&["check", s(&dir.path().join("dev.yaml"))]);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("too large for 4 sites"), "{}", o.describe());
+}
+
 #[test]
 fn check_accepts_every_scene_file() {
     for p in scene_files() {

@@ -43,22 +43,44 @@ impl Source {
         if meta.is_dir() {
             return Err(SceneError::new(&origin, None, "is a folder, not a scene file"));
         }
-        if meta.len() > MAX_SCENE_BYTES {
-            return Err(SceneError::new(
-                &origin,
-                None,
-                format!("the scene file is {} bytes; scene files are limited to {MAX_SCENE_BYTES} bytes", meta.len()),
-            ));
-        }
-        let bytes = std::fs::read(path)
-            .map_err(|e| SceneError::new(&origin, None, format!("cannot read the scene file: {e}")))?;
+        let bytes = read_at_most(path, MAX_SCENE_BYTES)
+            .map_err(|e| SceneError::new(&origin, None, format!("cannot read the scene file: {e}")))?
+            .map_err(|len| {
+                SceneError::new(
+                    &origin,
+                    None,
+                    format!("the scene file is {len} bytes or more; scene files are limited to {MAX_SCENE_BYTES} bytes"),
+                )
+            })?;
         let text = String::from_utf8(bytes).map_err(|e| {
             let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
             let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
             let col = good.len() - good.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1) + 1;
             SceneError::new(&origin, Some((line, col)), "the scene file is not valid UTF-8")
         })?;
-        Ok(Source { origin, text, dir: path.parent().map(Path::to_path_buf) })
+        Ok(Source { origin, text: without_bom(text), dir: path.parent().map(Path::to_path_buf) })
+    }
+}
+
+/// The file's bytes if it holds at most `limit` of them, else `Err(n)` with
+/// the `n > limit` bytes read. The limit is applied while reading, not from
+/// the file's metadata, which says 0 bytes for pipes and devices
+/// (`/dev/zero` would otherwise be read until memory runs out).
+pub(crate) fn read_at_most(path: &Path, limit: u64) -> std::io::Result<Result<Vec<u8>, u64>> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?.take(limit + 1).read_to_end(&mut bytes)?;
+    let n = bytes.len() as u64;
+    Ok(if n > limit { Err(n) } else { Ok(bytes) })
+}
+
+/// A text file's content without a leading UTF-8 byte-order mark, which
+/// some editors write and which is no part of YAML or CSV content (it used
+/// to hide the first key: "missing required key").
+pub(crate) fn without_bom(text: String) -> String {
+    match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_owned(),
+        None => text,
     }
 }
 

@@ -347,13 +347,19 @@ fn read_profile(cx: &Ctx, path: &str, sites: u64) -> Result<Vec<u64>, SceneError
         None => path.into(),
     };
     let shown = full.display().to_string();
-    let meta = std::fs::metadata(&full).map_err(|e| cx.err("initial.path", format!("cannot read {shown}: {e}")))?;
-    // 30 bytes a row is far more than a height needs.
-    if meta.len() > 30 * sites + 1024 {
-        return Err(cx.err("initial.path", format!("{shown} is {} bytes, too large for {sites} sites", meta.len())));
+    let cannot = |e: String| cx.err("initial.path", format!("cannot read {shown}: {e}"));
+    if full.is_dir() {
+        return Err(cx.err("initial.path", format!("{shown} is a folder, not a profile file")));
     }
-    let text =
-        std::fs::read_to_string(&full).map_err(|e| cx.err("initial.path", format!("cannot read {shown}: {e}")))?;
+    // 30 bytes a row is far more than a height needs.
+    let bytes = super::read_at_most(&full, 30 * sites + 1024)
+        .map_err(|e| cannot(e.to_string()))?
+        .map_err(|n| cx.err("initial.path", format!("{shown} is {n} bytes or more, too large for {sites} sites")))?;
+    let text = super::without_bom(String::from_utf8(bytes).map_err(|e| {
+        let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+        let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+        SceneError::new(&shown, Some((line, 1)), "the profile file is not valid UTF-8")
+    })?);
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
     let Some((_, header)) = lines.next() else {
         return Err(SceneError::new(&shown, None, "the profile file is empty"));
