@@ -666,6 +666,26 @@ fn byte_order_marks_are_skipped_and_devices_are_read_only_up_to_the_limit() {
     assert!(o.stderr.contains("too large for 4 sites"), "{}", o.describe());
 }
 
+/// stdout that cannot be written is not a panic (a full disk was: exit code
+/// 101 and a backtrace): a full disk is an error (exit code 1), and a pipe
+/// whose reader has gone (`ripples bench | head`) ends the process by
+/// SIGPIPE, quietly, as other command-line tools end.
+#[test]
+fn a_full_or_closed_stdout_is_not_a_panic() {
+    let o = Command::new(BIN).arg("scenes").stdout(File::create("/dev/full").unwrap()).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("cannot write to stdout") && !e.contains("panicked"), "{e}");
+
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = Command::new(BIN).arg("scenes").stdout(writer).stderr(Stdio::piped()).output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(o.status.signal(), Some(13), "{e}");
+    assert!(e.is_empty(), "{e}");
+}
+
 #[test]
 fn check_accepts_every_scene_file() {
     for p in scene_files() {

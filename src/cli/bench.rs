@@ -67,14 +67,14 @@ pub struct Timing {
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     if a.list {
         for c in CASES {
-            println!("{:<30} N = {:>7}, {} thread(s)", c.name, c.sites(), c.threads);
+            say!("{:<30} N = {:>7}, {} thread(s)", c.name, c.sites(), c.threads);
         }
         return Ok(());
     }
     let cases = select(&a.cases)?;
     if let Some(path) = &a.write_fixture {
         ripples::report::write_final(path, &bench::fixture())?;
-        println!("wrote the fixture ({} sites, {} steps) to {}", bench::SITES, bench::FIXTURE_STEPS, path.display());
+        say!("wrote the fixture ({} sites, {} steps) to {}", bench::SITES, bench::FIXTURE_STEPS, path.display());
         return Ok(());
     }
     let fixture = match &a.fixture {
@@ -113,23 +113,25 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         for c in &cases {
             let mut work = c.work(&fixture)?;
             bench::measured_steps(&mut work, k);
-            println!("{}\t{}\t{}", c.name, c.site_updates_per_step(), ripples::lattice::digest_hex(work.digest()));
+            say!("{}\t{}\t{}", c.name, c.site_updates_per_step(), ripples::lattice::digest_hex(work.digest()));
         }
         return Ok(());
     }
     let timings = time(&cases, &fixture, a.samples)?;
-    println!(
-        "{:<30} {:>8} {:>7} {:>10} {:>10} {:>10}",
-        "case", "updates", "threads", "ns median", "ns best", "ms/step"
-    );
+    say!("{:<30} {:>8} {:>7} {:>10} {:>10} {:>10}", "case", "updates", "threads", "ns median", "ns best", "ms/step");
     for t in &timings {
-        println!(
+        say!(
             "{:<30} {:>8} {:>7} {:>10.2} {:>10.2} {:>10.3}",
-            t.case, t.site_updates_per_step, t.threads, t.ns_per_site_update, t.ns_per_site_update_min, t.ms_per_step
+            t.case,
+            t.site_updates_per_step,
+            t.threads,
+            t.ns_per_site_update,
+            t.ns_per_site_update_min,
+            t.ms_per_step
         );
     }
     let targets = targets(&timings);
-    print_targets(&targets);
+    print_targets(&targets)?;
     if let Some(path) = &a.json {
         let r = Report {
             ripples_version: ripples::VERSION,
@@ -305,10 +307,10 @@ fn target(name: &'static str, best: f64, per_round: &[f64], limit: f64, at_most:
     Target { name, best, median, interval, level, why_no_interval, limit, at_most, verdict }
 }
 
-fn print_targets(targets: &[Target]) {
-    let Some(first) = targets.first() else { return };
-    println!();
-    println!(
+fn print_targets(targets: &[Target]) -> anyhow::Result<()> {
+    let Some(first) = targets.first() else { return Ok(()) };
+    say!();
+    say!(
         "issue-4 targets: the median over rounds with its {} % interval (the verdict's basis), and the best samples",
         first.level * 100.0
     );
@@ -318,11 +320,16 @@ fn print_targets(targets: &[Target]) {
             (None, why) => format!("(no interval: {})", why.as_deref().unwrap_or("")),
         };
         let op = if t.at_most { "≤" } else { "≥" };
-        println!(
+        say!(
             "{:<50} median {:.3} {interval}  best {:.3}  target {op} {}: {}",
-            t.name, t.median, t.best, t.limit, t.verdict
+            t.name,
+            t.median,
+            t.best,
+            t.limit,
+            t.verdict
         );
     }
+    Ok(())
 }
 
 fn commit() -> String {

@@ -48,12 +48,14 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     let threads = super::run::threads(a.threads)?;
     guard(&loaded, &orders, a.replicas, threads)?;
     let c = compare::compare(&loaded.run, &loaded.output.quantities, &orders, a.replicas as usize, threads);
-    println!(
+    say!(
         "{} at step {}, {} replicas per order, common random numbers (replica r has the same seed in every order)",
-        loaded.scene.name.0, loaded.run.steps, c.replicas
+        loaded.scene.name.0,
+        loaded.run.steps,
+        c.replicas
     );
     for (q, name) in c.observables.iter().enumerate() {
-        println!("\n{name}");
+        say!("\n{name}");
         for (o, order) in c.orders.iter().enumerate() {
             let cell = &c.cells[o][q];
             let mean = match &cell.mean {
@@ -73,12 +75,12 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
                 ),
                 Some((Err(why), _)) => format!("diff undetermined ({why})"),
             };
-            println!("  {:<12} {mean:<36} {diff}", order.name());
+            say!("  {:<12} {mean:<36} {diff}", order.name());
         }
     }
-    println!("\ncost per site-update (this machine, {threads} threads):");
+    say!("\ncost per site-update (this machine, {threads} threads):");
     for (o, ns) in c.orders.iter().zip(&c.ns_per_site_update) {
-        println!("  {:<12} {ns:.1} ns", o.name());
+        say!("  {:<12} {ns:.1} ns", o.name());
     }
     Ok(())
 }
@@ -116,7 +118,7 @@ fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
     let every = a.every.unwrap_or_else(|| steps.div_ceil(10));
     let runs = models::compare(&loaded.run, &kinds, a.replicas as usize, every, threads)
         .map_err(|e| InputError(format!("--models: {e}")))?;
-    println!(
+    say!(
         "{} ({} sites, {steps} steps, order {}), {} replicas per model with the same seeds; mean [95% CI]",
         loaded.scene.name.0,
         loaded.run.kernel.sites,
@@ -124,25 +126,25 @@ fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
         a.replicas
     );
     for r in &runs {
-        println!("  {:<16} {}", r.kind, r.params);
+        say!("  {:<16} {}", r.kind, r.params);
     }
     for (col, name) in [(SIGMA, "sigma (median x_s/x_l over ripples)"), (HMAX, "h_max (grains)")] {
-        println!("\n{name}");
-        print!("  {:>8}", "step");
+        say!("\n{name}");
+        say_part!("  {:>8}", "step");
         for r in &runs {
-            print!("  {:<30}", r.kind);
+            say_part!("  {:<30}", r.kind);
         }
-        println!();
+        say!();
         for (k, t) in runs[0].steps().iter().enumerate() {
-            print!("  {t:>8}");
+            say_part!("  {t:>8}");
             for r in &runs {
                 let cell = match r.at(k, col) {
                     Ok(e) => format!("{:.3} [{:.3}, {:.3}]", e.value, e.lo, e.hi),
                     Err(why) => format!("n/a ({why})"),
                 };
-                print!("  {cell:<30}");
+                say_part!("  {cell:<30}");
             }
-            println!();
+            say!();
         }
     }
     Ok(())

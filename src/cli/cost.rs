@@ -62,11 +62,18 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
 
     let cpu = super::bench::cpu_model();
-    println!("What accuracy costs, on this machine ({cpu}, {threads} threads); 95 % intervals over replicas");
-    println!("\n1. Statistical precision vs time");
-    println!(
+    say!("What accuracy costs, on this machine ({cpu}, {threads} threads); 95 % intervals over replicas");
+    say!("\n1. Statistical precision vs time");
+    say!(
         "{:<13} {:>8} {:>6} {:>13} {:<28} {:>10} {:>8} {:>8}",
-        "observable", "replicas", "steps", "site-updates", "estimate [95% CI]", "half-width", "relative", "wall s"
+        "observable",
+        "replicas",
+        "steps",
+        "site-updates",
+        "estimate [95% CI]",
+        "half-width",
+        "relative",
+        "wall s"
     );
     for r in &rows {
         let (e, hw, rel) = match &r.estimate {
@@ -82,24 +89,35 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
             ),
             Err(why) => (undetermined(why), String::new(), String::new()),
         };
-        println!(
+        say!(
             "{:<13} {:>8} {:>6} {:>13.2e} {:<28} {:>10} {:>8} {:>8.2}",
-            r.observable, r.replicas, r.steps, r.site_updates, e, hw, rel, r.seconds
+            r.observable,
+            r.replicas,
+            r.steps,
+            r.site_updates,
+            e,
+            hw,
+            rel,
+            r.seconds
         );
     }
     for o in cost::OBSERVABLES {
-        println!("  {}: {}", o.name, o.regime);
+        say!("  {}: {}", o.name, o.regime);
     }
-    println!("\n2. Kernel fidelity vs speed (opt-in approximations, scene key update.precision; default exact)");
+    say!("\n2. Kernel fidelity vs speed (opt-in approximations, scene key update.precision; default exact)");
     let exact_ns = kernels[0].1;
-    println!("  kernel alone, bench fixture (N=2^16 R=32 S=8, developed bed), 1 thread, ns per site-update:");
-    println!("  {:<10} {:>8.2}", "exact", exact_ns);
+    say!("  kernel alone, bench fixture (N=2^16 R=32 S=8, developed bed), 1 thread, ns per site-update:");
+    say!("  {:<10} {:>8.2}", "exact", exact_ns);
     for (name, ns) in &kernels[1..] {
-        println!("  {name:<10} {ns:>8.2}   speed-up {:.2}×", exact_ns / ns);
+        say!("  {name:<10} {ns:>8.2}   speed-up {:.2}×", exact_ns / ns);
     }
-    println!(
+    say!(
         "{:<10} {:<13} {:<28} {:<30} {:>9}",
-        "precision", "observable", "exact [95% CI]", "approx − exact [95% CI]", "speed-up"
+        "precision",
+        "observable",
+        "exact [95% CI]",
+        "approx − exact [95% CI]",
+        "speed-up"
     );
     let show = |e: &Result<Estimate, String>, signed: bool| match e {
         Ok(e) if signed => signed_interval(e),
@@ -107,7 +125,7 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
         Err(why) => undetermined(why),
     };
     for r in &fidelity {
-        println!(
+        say!(
             "{:<10} {:<13} {:<28} {:<30} {:>8.2}×",
             r.approximation,
             r.observable,
@@ -116,20 +134,21 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
             r.speedup
         );
     }
-    println!(
+    say!(
         "  {} replicas per variant on the long runs of table 1, paired by seed; speed-up: the ensembles' wall time\n  \
          (faster of two runs each). An interval containing 0 is no detectable bias at that precision.",
         cost::FIDELITY_REPLICAS
     );
     for a in cost::APPROXIMATIONS {
-        println!("  {}: {}", a.name, a.what);
+        say!("  {}: {}", a.name, a.what);
     }
-    println!("\n3. Update order: cost per step beside the size of its effect");
-    println!(
+    say!("\n3. Update order: cost per step beside the size of its effect");
+    say!(
         "  {} (steps 2000), {} replicas per order with common random numbers; differences to synchronous",
-        ORDER_SCENE, c.replicas
+        ORDER_SCENE,
+        c.replicas
     );
-    println!("{:<12} {:>16}   {:<34} {:<34}", "order", "ns/site-update", "sigma diff [95% CI]", "h_max diff [95% CI]");
+    say!("{:<12} {:>16}   {:<34} {:<34}", "order", "ns/site-update", "sigma diff [95% CI]", "h_max diff [95% CI]");
     let sigma = c.observables.iter().position(|n| n == "sigma").expect("compared");
     let hmax = c.observables.iter().position(|n| n == "h_max").expect("compared");
     let diff = |o: usize, q: usize| -> String {
@@ -142,15 +161,9 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
         }
     };
     for (o, order) in c.orders.iter().enumerate() {
-        println!(
-            "{:<12} {:>16.1}   {:<34} {:<34}",
-            order.name(),
-            c.ns_per_site_update[o],
-            diff(o, sigma),
-            diff(o, hmax)
-        );
+        say!("{:<12} {:>16.1}   {:<34} {:<34}", order.name(), c.ns_per_site_update[o], diff(o, sigma), diff(o, hmax));
     }
-    println!("  * the interval excludes 0 (p < 0.05)");
+    say!("  * the interval excludes 0 (p < 0.05)");
 
     if let Some(dir) = &a.out {
         let mut csv = String::from("observable,replicas,steps,site_updates,estimate,lo,hi,seconds\n");
@@ -192,7 +205,7 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
         ripples::report::write_atomic(&dir.join("fidelity.csv"), fid.as_bytes())?;
         ripples::report::write_atomic(&dir.join("orders.csv"), orders.as_bytes())?;
         line_chart(&dir.join("precision.png"), &chart(&rows), 900, 600)?;
-        println!("\nwrote {} into {}", FILES.join(", "), dir.display());
+        say!("\nwrote {} into {}", FILES.join(", "), dir.display());
     }
     Ok(())
 }

@@ -1,6 +1,23 @@
 //! Argument parsing, dispatch and exit codes: 0 success, 2 bad input
 //! (scene, `--set`, arguments, output folder), 1 any other failure.
 
+/// `println!` that returns a failed write (a full disk) instead of
+/// panicking. The enclosing function returns `anyhow::Result`.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::Stdout)?;
+    }};
+}
+
+/// `print!` in the manner of [`say!`].
+macro_rules! say_part {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::Stdout)?;
+    }};
+}
+
 mod bench;
 mod compare;
 mod cost;
@@ -51,6 +68,12 @@ enum Command {
     Cost(cost::CostArgs),
 }
 
+/// A write to stdout failed (exit code 1). A closed pipe never gets here:
+/// `main` restores SIGPIPE's default action, which ends the process quietly.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot write to stdout")]
+pub struct Stdout(#[source] pub std::io::Error);
+
 /// An error the user can fix by changing what they asked for (exit 2).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
@@ -69,10 +92,7 @@ pub fn main() -> ExitCode {
         Some(Command::Sweep(args)) => sweep::sweep(args),
         Some(Command::Bench(args)) => bench::bench(args),
         Some(Command::Cost(args)) => cost::cost(args),
-        Some(Command::Scenes) => {
-            list_scenes();
-            Ok(())
-        }
+        Some(Command::Scenes) => list_scenes(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -116,7 +136,7 @@ fn check(arg: &str, sets: &[String]) -> anyhow::Result<()> {
     let src = source(arg)?;
     let loaded = scene::load(&src, sets)?;
     let s = &loaded.scene;
-    println!(
+    say!(
         "ok: {} ({} sites, {} steps, order {}, seed {})",
         s.name.0,
         s.lattice.sites.0,
@@ -127,10 +147,11 @@ fn check(arg: &str, sets: &[String]) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn list_scenes() {
+fn list_scenes() -> anyhow::Result<()> {
     let width = ripples::bundled::ALL.iter().map(|b| b.name.len()).max().unwrap_or(0);
     for b in ripples::bundled::ALL {
         let mark = if b.name == ripples::bundled::DEFAULT { " (default)" } else { "" };
-        println!("{:width$}  {}{mark}", b.name, b.description());
+        say!("{:width$}  {}{mark}", b.name, b.description());
     }
+    Ok(())
 }

@@ -82,11 +82,11 @@ pub fn reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
         rows: Vec::new(),
     };
     ripples::report::write_atomic(&out.join(ripples::sweep::SUITE_RECORD), serde_yaml::to_string(&record)?.as_bytes())?;
-    println!("wrote {}", out.display());
+    say!("wrote {}", out.display());
     for f in figs {
         let files: Vec<String> =
             f.files.iter().map(|p| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect();
-        println!("  {:<6} {} ({})", f.name, f.caption, files.join(", "));
+        say!("  {:<6} {} ({})", f.name, f.caption, files.join(", "));
     }
     Ok(())
 }

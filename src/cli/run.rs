@@ -81,12 +81,14 @@ fn ensemble(loaded: &scene::Loaded, out: &Path, replicas: usize, threads: usize,
         r => r?,
     };
     bar.finish_and_clear();
-    println!("wrote {} (ensemble.csv, replicas.csv, scene.yaml)", s.out.display());
-    println!(
+    say!("wrote {} (ensemble.csv, replicas.csv, scene.yaml)", s.out.display());
+    say!(
         "{} replicas of {} steps on {} sites, {threads} thread(s)",
-        s.replicas, loaded.run.steps, loaded.run.kernel.sites
+        s.replicas,
+        loaded.run.steps,
+        loaded.run.kernel.sites
     );
-    println!("ensemble digest: {}", digest_hex(s.digest()));
+    say!("ensemble digest: {}", digest_hex(s.digest()));
     Ok(())
 }
 
@@ -185,10 +187,10 @@ fn report_outcome(outcome: Outcome) -> anyhow::Result<()> {
             let files: std::collections::BTreeSet<String> = std::fs::read_dir(&summary.out)?
                 .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
                 .collect();
-            println!("wrote {} ({})", summary.out.display(), files.into_iter().collect::<Vec<_>>().join(", "));
+            say!("wrote {} ({})", summary.out.display(), files.into_iter().collect::<Vec<_>>().join(", "));
             let s = &summary.state;
-            println!("{} steps on {} sites, mass {}, flowing {}", s.step, s.sites(), s.mass(), s.flowing());
-            println!("digest: {}", digest_hex(summary.digest));
+            say!("{} steps on {} sites, mass {}, flowing {}", s.step, s.sites(), s.mass(), s.flowing());
+            say!("digest: {}", digest_hex(summary.digest));
             Ok(())
         }
         Outcome::Interrupted { step, out } => {

@@ -67,8 +67,8 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             let slurm = Slurm { per_element: per_element as usize, max_running: max_running as usize };
             let dir = sweep::write(&plan, &out, &bin, slurm, force).map_err(wrap)?;
             let cells = plan.tasks.last().map_or(0, |t| t.cell + 1);
-            println!("planned {} tasks ({cells} cells) of sweep {} in {}", plan.tasks.len(), plan.name, dir.display());
-            print_hints(&dir);
+            say!("planned {} tasks ({cells} cells) of sweep {} in {}", plan.tasks.len(), plan.name, dir.display());
+            print_hints(&dir)?;
             Ok(())
         }
         SweepCommand::Run { dir, jobs, shard } => {
@@ -85,12 +85,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             }
             let r = sweep::run_local(&plan, &dir, jobs, shard, &|| bar.inc(1));
             bar.finish_and_clear();
-            println!(
-                "ran {}, skipped {} (already done), failed {}, {jobs} at a time",
-                r.ran,
-                r.skipped,
-                r.failed.len()
-            );
+            say!("ran {}, skipped {} (already done), failed {}, {jobs} at a time", r.ran, r.skipped, r.failed.len());
             for (id, why) in &r.failed {
                 eprintln!("  {id}: {why}");
             }
@@ -128,7 +123,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             for (name, body) in [("merged.csv", &m.tasks_csv), ("summary.csv", &m.summary_csv)] {
                 ripples::report::write_atomic(&dir.join(name), body.as_bytes())?;
             }
-            println!(
+            say!(
                 "merged {} of {} tasks into {}/merged.csv and summary.csv",
                 plan.tasks.len() - m.missing.len(),
                 plan.tasks.len(),
@@ -151,23 +146,24 @@ pub fn plan_suite(
     let plan = sweep::suite_plan(name, suite, tasks);
     let bin = std::env::current_exe()?.display().to_string();
     let dir = sweep::write(&plan, dir, &bin, Slurm { per_element: 1, max_running: 64 }, force).map_err(wrap)?;
-    println!("planned {} tasks of {name} in {}", plan.tasks.len(), dir.display());
-    print_hints(&dir);
+    say!("planned {} tasks of {name} in {}", plan.tasks.len(), dir.display());
+    print_hints(&dir)?;
     Ok(())
 }
 
 /// How to run a planned folder, as commands to paste.
-fn print_hints(dir: &std::path::Path) {
+fn print_hints(dir: &std::path::Path) -> anyhow::Result<()> {
     let q = |p: std::path::PathBuf| sweep::shell_quote(&p.display().to_string());
     let d = q(dir.to_path_buf());
-    println!("  here:          ripples sweep run {d}");
-    println!(
+    say!("  here:          ripples sweep run {d}");
+    say!(
         "  GNU parallel:  parallel -j 2 --joblog {} < {}",
         q(dir.join("logs/parallel.log")),
         q(dir.join("commands.txt"))
     );
-    println!("  Slurm:         sbatch {}", q(dir.join("slurm.sh")));
-    println!("  then:          ripples sweep merge {d}");
+    say!("  Slurm:         sbatch {}", q(dir.join("slurm.sh")));
+    say!("  then:          ripples sweep merge {d}");
+    Ok(())
 }
 
 /// The arguments of this process, without the value of `flag` (the output
@@ -232,7 +228,7 @@ fn run_suite(
     let skipped = results.iter().filter(|r| r.1 == Ok(false)).count();
     let failed: Vec<_> = results.iter().filter_map(|(id, r)| r.as_ref().err().map(|e| (id, e))).collect();
     bar.finish_and_clear();
-    println!("ran {ran}, skipped {skipped} (already done), failed {}, {jobs} at a time", failed.len());
+    say!("ran {ran}, skipped {skipped} (already done), failed {}, {jobs} at a time", failed.len());
     for (id, why) in &failed {
         eprintln!("  {id}: {why}");
     }
@@ -268,7 +264,7 @@ fn merge_suite(plan: &sweep::Plan, dir: &std::path::Path) -> anyhow::Result<()> 
                 .flat_map(|(_, r)| r.rows.iter())
                 .map(super::verify::row_from_record)
                 .collect::<anyhow::Result<_>>()?;
-            super::verify::print_table(&rows);
+            super::verify::print_table(&rows)?;
             let mut text = String::new();
             for r in &rows {
                 text.push_str(&format!(
@@ -283,7 +279,7 @@ fn merge_suite(plan: &sweep::Plan, dir: &std::path::Path) -> anyhow::Result<()> 
             ripples::report::write_atomic(&dir.join("verify.tsv"), text.as_bytes())?;
             ripples::report::write_atomic(&dir.join("junit.xml"), ripples::verify::junit(&rows, 0.0).as_bytes())?;
             let failed = rows.iter().filter(|r| r.verdict == ripples::verify::Verdict::Fail).count();
-            println!(
+            say!(
                 "{} rows from {} tasks, {failed} failed; wrote {}/verify.tsv and junit.xml",
                 rows.len(),
                 records.len(),
@@ -309,7 +305,7 @@ fn merge_suite(plan: &sweep::Plan, dir: &std::path::Path) -> anyhow::Result<()> 
             }
             let _ = std::fs::remove_dir_all(&figures);
             std::fs::rename(&partial, &figures)?;
-            println!("gathered {n} files of {} figure groups into {}", records.len(), figures.display());
+            say!("gathered {n} files of {} figure groups into {}", records.len(), figures.display());
             Ok(())
         }
     }

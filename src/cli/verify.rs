@@ -94,7 +94,7 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
         bar.inc(1)
     });
     bar.finish_and_clear();
-    print_table(&rows);
+    print_table(&rows)?;
     let secs = start.elapsed().as_secs_f64();
     if let Some(path) = &a.rows {
         let record = ripples::sweep::SuiteRecord {
@@ -109,16 +109,17 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
         ripples::report::write_atomic(path, verify::junit(&rows, secs).as_bytes())?;
     }
     let failed = rows.iter().filter(|r| r.verdict == verify::Verdict::Fail).count();
-    println!("{} rows, {} failed, {:.0} s, {threads} threads", rows.len(), failed, secs);
+    say!("{} rows, {} failed, {:.0} s, {threads} threads", rows.len(), failed, secs);
     if verify::passed(&rows) { Ok(()) } else { Err(Failed.into()) }
 }
 
-pub fn print_table(rows: &[Row]) {
+pub fn print_table(rows: &[Row]) -> anyhow::Result<()> {
     for r in rows {
-        println!("{:<8} {:<18} {}", r.verdict.name(), r.law, r.regime);
-        println!("{:<8} {:<18}   measured: {}", "", "", r.measured);
-        println!("{:<8} {:<18}   expected: {}", "", "", r.expected);
+        say!("{:<8} {:<18} {}", r.verdict.name(), r.law, r.regime);
+        say!("{:<8} {:<18}   measured: {}", "", "", r.measured);
+        say!("{:<8} {:<18}   expected: {}", "", "", r.expected);
     }
+    Ok(())
 }
 
 /// A row read back from a sweep task's record.
@@ -159,15 +160,15 @@ fn calibrate(
         None => None,
     };
     let variants = std::iter::once((Planted::None, seeds)).chain(Planted::DEFECTS.iter().map(|&d| (d, defect_seeds)));
-    println!("| variant | seeds | {} | suite fails |", law_names(law).join(" | "));
-    println!("|---|---|{}---|", "---|".repeat(law_names(law).len()));
+    say!("| variant | seeds | {} | suite fails |", law_names(law).join(" | "));
+    say!("|---|---|{}---|", "---|".repeat(law_names(law).len()));
     for (variant, n) in variants {
         let bar = ProgressBar::new(n);
         bar.set_message(variant.name());
         let c = verify::calibrate(mode, threads, variant, n, law, &mut |k| bar.set_position(k));
         bar.finish_and_clear();
         let cells: Vec<String> = c.laws.iter().map(|(_, f, r)| format!("{f}/{r}")).collect();
-        println!("| {} | {} | {} | {}/{} |", variant.name(), n, cells.join(" | "), c.suite_failures, c.runs);
+        say!("| {} | {} | {} | {}/{} |", variant.name(), n, cells.join(" | "), c.suite_failures, c.runs);
         if let Some(f) = log.as_mut() {
             for (offset, r) in &c.failed_rows {
                 writeln!(f, "{}\t{offset}\t{}\t{}\t{}", variant.name(), r.law, r.regime, r.measured)?;
