@@ -359,6 +359,8 @@ bad_input! {
         corpus("flow_style_lo_above_hi.yaml", At::LineCol(7, 34), &["initial.hi", "lo = 9"]);
     duplicate_effect_is_named:
         corpus("duplicate_effects.yaml", At::LineCol(15, 1), &["effects", "erosion", "twice"]);
+    sine_that_vanishes_at_every_site_is_refused:
+        corpus("sine_that_vanishes_at_every_site.yaml", At::LineCol(17, 3), &["initial.periods", "flat bed", "amplitude 3"]);
     mass_overflow_is_refused_before_running:
         corpus("mass_overflow.yaml", At::LineCol(12, 1), &["initial", "mass", "limit"]);
 
@@ -1104,6 +1106,20 @@ fn bench_refuses_an_unknown_case_and_a_wrong_fixture() {
     let o = ripples(&["bench", "--fixture", f.to_str().unwrap(), "--count-steps", "1"]);
     assert_eq!(o.code, Some(2), "{}", o.describe());
     assert!(o.stderr.contains("2 sites; the fixture has 65536"), "{}", o.describe());
+}
+
+/// An order or a bench case listed twice is refused, as a model kind
+/// listed twice is (it used to run the variant twice, as its own reference).
+#[test]
+fn an_order_or_a_case_listed_twice_is_refused() {
+    for (args, why) in [
+        (&["compare", "ripple-evolution", "--orders", "synchronous,random,synchronous"][..], "--orders: synchronous"),
+        (&["bench", "--cases", "random,random", "--count-steps", "1"], "--cases: random"),
+    ] {
+        let o = ripples(args);
+        assert_eq!(o.code, Some(2), "{}", o.describe());
+        assert!(o.stderr.contains(why) && o.stderr.contains("listed twice"), "{}", o.describe());
+    }
 }
 
 /// A fixture too massive for the kernels' integers (heights of u64::MAX

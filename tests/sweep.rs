@@ -304,6 +304,7 @@ fn bad_sweep_files_are_refused_with_file_line_and_field() {
         (format!("{base}colour: red\n"), ":9:1:", vec!["colour"]),
         (base.replace("[2, 8]", "2"), ":5:", vec!["axes.model.shift", "non-empty list"]),
         (base.replace("[2, 8]", "[2, x]"), ":5:", vec!["axes.model.shift", "model.shift", "x"]),
+        (base.replace("[2, 8]", "[2, 2]"), ":5:", vec!["axes.model.shift", "the value 2 is listed twice"]),
         (base.replace("sigma-evolution", "no-such-scene"), ":2:", vec!["scene", "no-such-scene", "bundled"]),
         (base.replace("count: 3", "count: 0"), ":7:", vec!["seeds.count", "1..="]),
         (base.replace("[sigma, h_max]", "[sigma, hmax]"), ":8:", vec!["keep.quantities", "hmax"]),

@@ -156,6 +156,11 @@ fn select(names: &[String]) -> anyhow::Result<Vec<Case>> {
     if names.is_empty() {
         return Ok(CASES.to_vec());
     }
+    for (i, n) in names.iter().enumerate() {
+        if names[..i].contains(n) {
+            return Err(InputError(format!("--cases: {n} is listed twice")).into());
+        }
+    }
     names
         .iter()
         .map(|n| {

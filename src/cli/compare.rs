@@ -45,6 +45,9 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
         return models(&a, &loaded);
     }
     let orders = a.orders.iter().map(|o| order(o)).collect::<anyhow::Result<Vec<_>>>()?;
+    if let Some(twice) = orders.iter().enumerate().find_map(|(i, o)| orders[..i].contains(o).then_some(o)) {
+        return Err(InputError(format!("--orders: {} is listed twice", twice.name())).into());
+    }
     let threads = super::run::threads(a.threads)?;
     guard(&loaded, &orders, a.replicas, threads)?;
     let c = compare::compare(&loaded.run, &loaded.output.quantities, &orders, a.replicas as usize, threads);

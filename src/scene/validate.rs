@@ -312,7 +312,19 @@ fn profile(cx: &Ctx, i: &schema::Initial, sites: u64) -> Result<Profile, SceneEr
                     ),
                 ));
             }
-            Profile::Sine { mean, amplitude, periods: i.periods.unwrap_or(0) }
+            let periods = i.periods.unwrap_or(0);
+            // sin(2π·p·i/N) is 0 at every site i exactly when N divides 2p:
+            // the amplitude would be silently ignored (a flat bed).
+            if amplitude > 0 && (2 * periods as u128) % sites as u128 == 0 {
+                return Err(cx.err(
+                    "initial.periods",
+                    format!(
+                        "{periods} gives a flat bed on {sites} sites (the sine is 0 at every site), so the amplitude \
+                         {amplitude} would be ignored; allowed: periods ≥ 1 with 2·periods not a multiple of lattice.sites"
+                    ),
+                ));
+            }
+            Profile::Sine { mean, amplitude, periods }
         }
         InitialKind::Bumps => {
             let mut bumps = Vec::new();

@@ -260,6 +260,11 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
             _ => return Err(err(&format!("axes.{k}"), format!("axes.{k}: must be a non-empty list of values"))),
         };
         reserved(src, "axes", k)?;
+        // A repeated value would plan the same cells twice, under two ids.
+        let values: Vec<String> = values;
+        if let Some(twice) = values.iter().enumerate().find_map(|(i, v)| values[..i].contains(v).then_some(v)) {
+            return Err(err(&format!("axes.{k}"), format!("axes.{k}: the value {twice} is listed twice")));
+        }
         // One key inside another (`model` and `model.shift`) would let one
         // override the other silently.
         let overlaps = |a: &str| a == k || a.starts_with(&format!("{k}.")) || k.starts_with(&format!("{a}."));
