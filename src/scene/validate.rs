@@ -315,7 +315,7 @@ fn profile(cx: &Ctx, i: &schema::Initial, sites: u64) -> Result<Profile, SceneEr
             let periods = i.periods.unwrap_or(0);
             // sin(2π·p·i/N) is 0 at every site i exactly when N divides 2p:
             // the amplitude would be silently ignored (a flat bed).
-            if amplitude > 0 && (2 * periods as u128) % sites as u128 == 0 {
+            if amplitude > 0 && (2 * periods as u128).is_multiple_of(sites as u128) {
                 return Err(cx.err(
                     "initial.periods",
                     format!(
