@@ -361,6 +361,12 @@ bad_input! {
         corpus("duplicate_effects.yaml", At::LineCol(15, 1), &["effects", "erosion", "twice"]);
     sine_that_vanishes_at_every_site_is_refused:
         corpus("sine_that_vanishes_at_every_site.yaml", At::LineCol(17, 3), &["initial.periods", "flat bed", "amplitude 3"]);
+    duplicate_key_after_a_block_scalar_is_placed_on_its_line:
+        corpus("duplicate_key_after_block_scalar.yaml", At::LineCol(11, 1), &["model", "duplicate key"]);
+    duplicate_of_a_quoted_key_is_placed_on_its_line:
+        corpus("duplicate_quoted_key.yaml", At::LineCol(8, 1), &["seed", "duplicate key"]);
+    cross_field_check_is_not_placed_on_a_decoy_in_a_block_scalar:
+        corpus("cross_field_check_with_a_decoy_in_a_block_scalar.yaml", At::LineCol(10, 3), &["initial.hi", "lo = 5"]);
     mass_overflow_is_refused_before_running:
         corpus("mass_overflow.yaml", At::LineCol(12, 1), &["initial", "mass", "limit"]);
 

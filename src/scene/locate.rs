@@ -1,15 +1,32 @@
 //! Where keys are in a scene's text, for errors that serde cannot place
 //! (duplicate keys, cross-field checks). A tolerant scanner for the subset
-//! of YAML that scenes use: block mappings and flow mappings `{ a: 1 }`.
-//! Keys inside sequences are not indexed; callers fall back to the parent.
+//! of YAML that scenes use: block mappings and flow mappings `{ a: 1 }`,
+//! plain or quoted keys. Keys inside sequences are not indexed; callers
+//! fall back to the parent. The text of block scalars (`|`, `>`) and of
+//! quoted scalars spanning lines is skipped: a line such as `seed: 5` in a
+//! description is not a key.
 
 /// Every key with its dotted path and 1-based line and column, in order.
 pub fn keys(src: &str) -> Vec<(String, usize, usize)> {
     let mut out = Vec::new();
     let mut stack: Vec<(usize, String)> = Vec::new();
+    // Inside a block scalar: the indentation of its key (its text is
+    // indented deeper). Inside a quoted scalar: its quote character.
+    let mut block_above: Option<usize> = None;
+    let mut open_quote: Option<char> = None;
     for (ln, raw) in src.lines().enumerate() {
+        if let Some(q) = open_quote {
+            open_quote = if closes(raw, q) { None } else { Some(q) };
+            continue;
+        }
+        let indent = raw.len() - raw.trim_start_matches(' ').len();
+        if let Some(above) = block_above {
+            if raw.trim().is_empty() || indent > above {
+                continue;
+            }
+            block_above = None;
+        }
         let line = strip_comment(raw);
-        let indent = line.len() - line.trim_start_matches(' ').len();
         let rest = line[indent..].trim_end();
         if rest.is_empty() || rest.starts_with("---") {
             continue;
@@ -26,7 +43,13 @@ pub fn keys(src: &str) -> Vec<(String, usize, usize)> {
         let Some((key, value, value_col)) = split_key(rest) else { continue };
         let path = join(&parent, key);
         out.push((path.clone(), ln + 1, indent + 1));
-        if value.starts_with('{') {
+        if value.starts_with(['|', '>']) {
+            block_above = Some(indent);
+        } else if let Some(q) = value.chars().next().filter(|c| matches!(c, '"' | '\'')) {
+            if !closes(&value[1..], q) {
+                open_quote = Some(q);
+            }
+        } else if value.starts_with('{') {
             flow(value, &path, ln + 1, indent + value_col + 1, &mut out);
         } else if value.is_empty() {
             stack.push((indent, path));
@@ -64,11 +87,36 @@ fn strip_comment(line: &str) -> &str {
     line
 }
 
-/// `key: value` → (key, value, byte offset of value). Plain keys only.
+/// Whether `s` (the text after an opening quote `q`) closes the quoted
+/// scalar: an unescaped `"`, or a `'` not doubled.
+fn closes(s: &str, q: char) -> bool {
+    let mut chars = s.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '\\' if q == '"' => {
+                chars.next();
+            }
+            '\'' if q == '\'' && chars.peek() == Some(&'\'') => {
+                chars.next();
+            }
+            c if c == q => return true,
+            _ => {}
+        }
+    }
+    false
+}
+
+/// `key: value` → (key, value, byte offset of value). Plain keys, and keys
+/// in quotes without escapes (`"seed": 1`).
 fn split_key(s: &str) -> Option<(&str, &str, usize)> {
     let colon = s.find(": ").or_else(|| s.ends_with(':').then(|| s.len() - 1))?;
-    let key = s[..colon].trim();
-    if key.is_empty() || key.contains(['{', '[', '"', '\'', ',']) {
+    let mut key = s[..colon].trim();
+    for q in ['"', '\''] {
+        if let Some(inner) = key.strip_prefix(q).and_then(|k| k.strip_suffix(q)) {
+            key = inner;
+        }
+    }
+    if key.is_empty() || key.contains(['{', '[', '"', '\'', ',', '\\']) {
         return None;
     }
     let after = &s[colon + 1..];
@@ -135,6 +183,25 @@ mod tests {
         );
         assert_eq!(find(src, "model.shift"), Some((2, 22)));
         assert_eq!(find(src, "initial.height"), Some((5, 3)));
+    }
+
+    /// The text of block scalars and of quoted scalars spanning lines holds
+    /// no keys, and quoted keys are keys.
+    #[test]
+    fn scalar_text_is_not_taken_for_keys_and_quoted_keys_are() {
+        let src = "description: |\n  seed: 5\n\n  model: x\nseed: 1\n\
+                   note: \"a\\\" b\n  model: y\"\nmodel:\n  window: 3\n  text: >-\n    window: 4\n  'shift': 2\n\
+                   \"steps\": 9\nname: 'it''s'\n";
+        let k = keys(src);
+        let names: Vec<&str> = k.iter().map(|(p, ..)| p.as_str()).collect();
+        assert_eq!(
+            names,
+            ["description", "seed", "note", "model", "model.window", "model.text", "model.shift", "steps", "name"]
+        );
+        assert_eq!(duplicate(src), None);
+        assert_eq!(find(src, "seed"), Some((5, 1)));
+        assert_eq!(find(src, "model.shift"), Some((12, 3)));
+        assert_eq!(find(src, "steps"), Some((13, 1)));
     }
 
     #[test]
