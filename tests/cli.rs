@@ -623,6 +623,24 @@ fn out_ending_in_dot_components_names_its_folder_or_is_refused() {
     }
 }
 
+/// `resume` of a finished run or of a folder that never ran says there is
+/// nothing to resume (it used to report a missing `DIR.partial/checkpoint.bin`,
+/// and now would otherwise refuse the finished folder as in the way).
+#[test]
+fn resume_of_a_finished_or_absent_run_says_there_is_nothing_to_resume() {
+    let root = tempfile::tempdir().unwrap();
+    let mut args = vec!["run", "ripple-evolution", "--out", "done"];
+    args.extend(QUICK);
+    ripples_in(root.path(), &args, DEFAULT_LIMIT).assert_success();
+    for (out, finished) in [("done", true), ("never", false)] {
+        let o = ripples_in(root.path(), &["resume", out], DEFAULT_LIMIT);
+        assert_eq!(o.code, Some(2), "{}", o.describe());
+        assert!(o.stderr.contains("no interrupted run to resume"), "{}", o.describe());
+        assert_eq!(o.stderr.contains("is a finished run"), finished, "{}", o.describe());
+    }
+    assert!(root.path().join("done/final.csv").is_file(), "the finished run was touched");
+}
+
 #[test]
 fn existing_empty_out_is_used_without_force() {
     let root = tempfile::tempdir().unwrap();
@@ -928,9 +946,11 @@ fn compare_models_prints_sigma_and_hmax_for_every_model() {
     args.extend(small);
     let o = ripples(&args);
     assert_eq!(o.code, Some(0), "{}", o.describe());
-    for want in ["sigma", "h_max", "bfs", "nishimori_ouchi", "sca", "Avalanche { slope: 3"] {
+    for want in ["sigma", "h_max", "bfs", "nishimori_ouchi", "sca", "window 32, shift 8", "avalanche slope 3"] {
         assert!(o.stdout.contains(want), "missing {want:?}: {}", o.describe());
     }
+    // The parameters in the scene's words, not Rust's debug output.
+    assert!(!o.stdout.contains("Params {") && !o.stdout.contains("defect"), "{}", o.describe());
     // One row per observation (0, 100, 200, 300) in each of the two tables.
     assert_eq!(o.stdout.lines().filter(|l| l.trim_start().starts_with("300 ")).count(), 2, "{}", o.describe());
 }

@@ -73,6 +73,8 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     }
     let cases = select(&a.cases)?;
     if let Some(path) = &a.write_fixture {
+        // Before the 1.5 s of building it.
+        ripples::report::check_output_file(path)?;
         ripples::report::write_final(path, &bench::fixture())?;
         say!("wrote the fixture ({} sites, {} steps) to {}", bench::SITES, bench::FIXTURE_STEPS, path.display());
         return Ok(());

@@ -117,8 +117,8 @@ fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
     // The other kinds run on the same lattice; their buffers are of the
     // same order as this scene's.
     guard(loaded, &[loaded.run.kernel.order], a.replicas, threads)?;
-    let steps = loaded.run.steps.max(1);
-    let every = a.every.unwrap_or_else(|| steps.div_ceil(10));
+    let steps = loaded.run.steps;
+    let every = a.every.unwrap_or_else(|| steps.max(1).div_ceil(10));
     let runs = models::compare(&loaded.run, &kinds, a.replicas as usize, every, threads)
         .map_err(|e| InputError(format!("--models: {e}")))?;
     say!(

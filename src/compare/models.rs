@@ -88,6 +88,30 @@ impl ModelRun {
     }
 }
 
+/// A model's parameters as the scene names them (the table's header line).
+fn describe(model: &crate::model::ModelParams, avalanche: Option<crate::model::Avalanche>) -> String {
+    use crate::model::ModelParams::*;
+    let mut s = match model {
+        Bfs(p) => format!(
+            "window {}, shift {}, beta_erosion {}, beta_deposition {}",
+            p.window, p.shift, p.beta_erosion, p.beta_deposition
+        ),
+        NishimoriOuchi(p) | Sca(p) => format!(
+            "q {}, l0 {}, b {}, d {}{}{}",
+            p.q,
+            p.l0,
+            p.b,
+            p.d,
+            if p.saltation { "" } else { ", no saltation" },
+            if p.creep { "" } else { ", no creep" }
+        ),
+    };
+    if let Some(a) = avalanche {
+        s += &format!("; avalanche slope {}{}", a.slope, if a.lee_only { ", lee faces only" } else { "" });
+    }
+    s
+}
+
 /// Run `base` under each of `kinds` (names from [`KINDS`]).
 /// Every variant is built before any runs, so a bad one costs nothing.
 pub fn compare(
@@ -102,11 +126,7 @@ pub fn compare(
         .into_iter()
         .map(|(kind, spec)| {
             let reps = ensemble::run(&spec, base.kernel.seed, replicas, every, threads, measure);
-            let params = format!(
-                "{:?}{}",
-                spec.kernel.model,
-                spec.kernel.avalanche.map_or(String::new(), |a| format!(", {a:?}"))
-            );
+            let params = describe(&spec.kernel.model, spec.kernel.avalanche);
             ModelRun { kind, params, replicas: reps }
         })
         .collect())

@@ -44,6 +44,11 @@ pub enum Error {
         "{path} exists and is not empty, and finishing the interrupted run would replace it; move it away, then resume"
     )]
     ResumeTargetExists { path: PathBuf },
+    #[error(
+        "there is no interrupted run to resume: {path}.partial does not exist{}",
+        if *finished { format!(" ({} is a finished run)", path.display()) } else { String::new() }
+    )]
+    NothingToResume { path: PathBuf, finished: bool },
     #[error("{path}: names ending in .partial are reserved for interrupted runs; choose another --out")]
     OutputNamedPartial { path: PathBuf },
     #[error("cannot create {path}")]
@@ -78,6 +83,7 @@ impl Error {
                 | Error::OutputNotDir { .. }
                 | Error::OutputNoName { .. }
                 | Error::ResumeTargetExists { .. }
+                | Error::NothingToResume { .. }
                 | Error::OutputNamedPartial { .. }
                 | Error::OutputUnusable { .. }
                 | Error::OutputFile { .. }

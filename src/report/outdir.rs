@@ -56,6 +56,10 @@ impl OutDir {
     /// and `resume` has no `--force`.
     pub fn reopen(target: &Path) -> Result<OutDir, Error> {
         let target = folder_path(target)?;
+        if !partial_path(&target).is_dir() {
+            let finished = target.join(super::DIGEST_FILE).is_file();
+            return Err(Error::NothingToResume { path: target, finished });
+        }
         if let Ok(meta) = std::fs::symlink_metadata(&target) {
             if !meta.is_dir() {
                 return Err(Error::OutputNotDir { path: target });
