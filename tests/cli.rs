@@ -641,6 +641,24 @@ fn resume_of_a_finished_or_absent_run_says_there_is_nothing_to_resume() {
     assert!(root.path().join("done/final.csv").is_file(), "the finished run was touched");
 }
 
+/// A `DIR.partial` without a checkpoint (a run killed before its first one,
+/// or a killed `reproduce`, which keeps none) blocks a new run, but the
+/// message no longer offers `ripples resume`, which could only fail.
+#[test]
+fn a_partial_folder_without_a_checkpoint_is_not_offered_for_resume() {
+    let root = tempfile::tempdir().unwrap();
+    std::fs::create_dir(root.path().join("r.partial")).unwrap();
+    let mut args = vec!["run", "ripple-evolution", "--out", "r"];
+    args.extend(QUICK);
+    let o = ripples_in(root.path(), &args, DEFAULT_LIMIT);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("nothing to resume") && o.stderr.contains("--force"), "{}", o.describe());
+    assert!(!o.stderr.contains("ripples resume"), "{}", o.describe());
+    args.push("--force");
+    ripples_in(root.path(), &args, DEFAULT_LIMIT).assert_success();
+    assert!(!root.path().join("r.partial").exists());
+}
+
 #[test]
 fn existing_empty_out_is_used_without_force() {
     let root = tempfile::tempdir().unwrap();

@@ -59,6 +59,10 @@ pub enum Error {
         "{path}.partial holds an interrupted run; continue it with `ripples resume {path}`, or pass --force to start over"
     )]
     PartialExists { path: PathBuf },
+    /// A partial folder without a checkpoint (a run killed before its first
+    /// one, or a command that keeps none, such as `reproduce`).
+    #[error("{path}.partial is left from an interrupted run with nothing to resume; pass --force to start over")]
+    PartialStale { path: PathBuf },
     #[error("cannot resume from {path}: {reason}")]
     Checkpoint { path: PathBuf, reason: String },
     #[error(transparent)]
@@ -88,6 +92,7 @@ impl Error {
                 | Error::OutputUnusable { .. }
                 | Error::OutputFile { .. }
                 | Error::PartialExists { .. }
+                | Error::PartialStale { .. }
                 | Error::Checkpoint { .. }
                 | Error::Scene(_)
                 | Error::TooLarge(_)

@@ -96,7 +96,12 @@ impl OutDir {
         }
         let partial = partial_path(target);
         if partial.exists() && !force {
-            return Err(Error::PartialExists { path: target.to_path_buf() });
+            let path = target.to_path_buf();
+            return Err(if partial.join(super::checkpoint::FILE).is_file() {
+                Error::PartialExists { path }
+            } else {
+                Error::PartialStale { path }
+            });
         }
         Ok(())
     }
