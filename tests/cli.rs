@@ -146,6 +146,11 @@ fn ripples(args: &[&str]) -> Outcome {
     ripples_in(cwd.path(), args, DEFAULT_LIMIT)
 }
 
+/// The names in folder `dir` (in the order the file system lists them).
+fn names_in(dir: &Path) -> Vec<std::ffi::OsString> {
+    std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name()).collect()
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().expect("temp paths are UTF-8")
 }
@@ -594,8 +599,7 @@ fn existing_non_empty_out_is_refused_unless_force() {
     ripples(&args).assert_success().digest();
     assert!(!out.join("precious.txt").exists(), "--force replaces the folder");
     assert!(out.join("final.csv").is_file());
-    let left: Vec<_> = std::fs::read_dir(root.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(left, ["out"], "no out.partial, .out.tmp-* or .old folder may be left next to --out");
+    assert_eq!(names_in(root.path()), ["out"], "no out.partial, .out.tmp-* or .old folder may be left next to --out");
 }
 
 /// `--out DIR/.` is the folder `DIR`: the run finishes there (it used to
@@ -609,8 +613,7 @@ fn out_ending_in_dot_components_names_its_folder_or_is_refused() {
     args.extend(QUICK);
     ripples_in(root.path(), &args, DEFAULT_LIMIT).assert_success();
     assert!(root.path().join("r1/final.csv").is_file());
-    let left: Vec<_> = std::fs::read_dir(root.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-    assert_eq!(left, ["r1"], "no r1.partial may be left");
+    assert_eq!(names_in(root.path()), ["r1"], "no r1.partial may be left");
 
     for out in [".", "r1/..", "./"] {
         let mut args = vec!["run", "ripple-evolution", "--out", out];
@@ -618,8 +621,7 @@ fn out_ending_in_dot_components_names_its_folder_or_is_refused() {
         let o = ripples_in(root.path(), &args, DEFAULT_LIMIT);
         assert_eq!(o.code, Some(2), "{}", o.describe());
         assert!(o.stderr.contains("names no folder"), "{}", o.describe());
-        let left: Vec<_> = std::fs::read_dir(root.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
-        assert_eq!(left, ["r1"], "a refused --out {out} created something");
+        assert_eq!(names_in(root.path()), ["r1"], "a refused --out {out} created something");
     }
 }
 

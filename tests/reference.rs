@@ -111,6 +111,24 @@ fn reference_step(k: &KernelSpec, s: &mut State) {
     s.step += 1;
 }
 
+/// The fast kernel on `threads` threads and [`reference_step`] side by side
+/// from `init`, state by state.
+fn agrees_with_the_literal_rules(
+    k: &KernelSpec,
+    init: State,
+    steps: usize,
+    threads: usize,
+) -> Result<(), TestCaseError> {
+    let mut fast = Simulation::from_state(init.clone(), k, pool(threads).unwrap());
+    let mut slow = init;
+    for _ in 0..steps {
+        fast.step();
+        reference_step(k, &mut slow);
+        prop_assert_eq!(&fast.state, &slow);
+    }
+    Ok(())
+}
+
 fn order() -> impl Strategy<Value = Order> {
     prop_oneof![Just(Order::Synchronous), Just(Order::Ascending), Just(Order::Descending), Just(Order::Random)]
 }
@@ -146,13 +164,7 @@ proptest! {
             avalanche: None,
         };
         let init = ripples::init::build(&ripples::init::Profile::Uniform { lo, hi: lo + 6 }, flowing, sites, seed);
-        let mut fast = Simulation::from_state(init.clone(), &k, pool(2).unwrap());
-        let mut slow = init;
-        for _ in 0..6 {
-            fast.step();
-            reference_step(&k, &mut slow);
-            prop_assert_eq!(&fast.state, &slow);
-        }
+        agrees_with_the_literal_rules(&k, init, 6, 2)?;
     }
 
     /// The random order on beds with bare, grain-free sites and erosion on
@@ -181,13 +193,7 @@ proptest! {
             avalanche: None,
         };
         let init = ripples::init::build(&ripples::init::Profile::Uniform { lo: 0, hi }, 0, sites, seed);
-        let mut fast = Simulation::from_state(init.clone(), &k, pool(2).unwrap());
-        let mut slow = init;
-        for _ in 0..6 {
-            fast.step();
-            reference_step(&k, &mut slow);
-            prop_assert_eq!(&fast.state, &slow);
-        }
+        agrees_with_the_literal_rules(&k, init, 6, 2)?;
     }
 
     /// The in-place synchronous step on lattices of several blocks (32 to
@@ -215,12 +221,6 @@ proptest! {
             avalanche: None,
         };
         let init = ripples::init::build(&ripples::init::Profile::Uniform { lo: 0, hi: 12 }, 2, sites, seed);
-        let mut fast = Simulation::from_state(init.clone(), &k, pool(threads).unwrap());
-        let mut slow = init;
-        for _ in 0..3 {
-            fast.step();
-            reference_step(&k, &mut slow);
-            prop_assert_eq!(&fast.state, &slow);
-        }
+        agrees_with_the_literal_rules(&k, init, 3, threads)?;
     }
 }
