@@ -530,12 +530,13 @@ fn the_resource_guard_refuses_before_allocating_with_the_estimate() {
     assert!(o.stderr.contains("512M"), "the allowed form is named: {}", o.describe());
 }
 
-/// `verify`'s output files are checked before the suite runs (they used to
-/// fail with exit code 1 after it, wasting the run): a missing folder, a
-/// folder given as the file, for `--rows`, `--junit` and `--calibrate
-/// --failures`. Exit code 2, nothing printed on stdout, nothing created.
+/// Output files are checked before the work (`verify`'s used to fail with
+/// exit code 1 after the suite, `bench --json` after the timings): a
+/// missing folder, a folder given as the file, for `verify --rows`,
+/// `--junit`, `--calibrate --failures` and `bench --json`. Exit code 2,
+/// nothing printed on stdout, nothing created.
 #[test]
-fn verify_refuses_unwritable_output_files_before_running() {
+fn output_files_are_checked_before_the_work() {
     let root = tempfile::tempdir().unwrap();
     let missing = root.path().join("no/such/j.xml");
     for (flag, path, why) in [
@@ -546,6 +547,12 @@ fn verify_refuses_unwritable_output_files_before_running() {
         let mut args = vec!["verify", "--law", "deposition-length", flag, path];
         if flag == "--failures" {
             args.push("--calibrate");
+        }
+        if flag == "--rows" {
+            // The same check serves bench.
+            let o = ripples_in(root.path(), &["bench", "--cases", "synchronous", "--json", path], DEFAULT_LIMIT);
+            assert_eq!(o.code, Some(2), "{}", o.describe());
+            assert!(o.stderr.contains(why) && o.stdout.is_empty(), "{}", o.describe());
         }
         let o = ripples_in(root.path(), &args, DEFAULT_LIMIT);
         assert_eq!(o.code, Some(2), "{}", o.describe());
@@ -656,6 +663,9 @@ fn a_partial_folder_without_a_checkpoint_is_not_offered_for_resume() {
     assert_eq!(o.code, Some(2), "{}", o.describe());
     assert!(o.stderr.contains("nothing to resume") && o.stderr.contains("--force"), "{}", o.describe());
     assert!(!o.stderr.contains("ripples resume"), "{}", o.describe());
+    let o = ripples_in(root.path(), &["resume", "r"], DEFAULT_LIMIT);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("nothing to resume"), "{}", o.describe());
     args.push("--force");
     ripples_in(root.path(), &args, DEFAULT_LIMIT).assert_success();
     assert!(!root.path().join("r.partial").exists());

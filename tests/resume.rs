@@ -190,7 +190,7 @@ fn resume_refuses_a_folder_that_is_not_its_checkpoints_run() {
     std::fs::write(&scene, String::from_utf8_lossy(&text).replace("seed: ", "seed: 9")).unwrap();
     refused("belongs to another run");
     std::fs::remove_file(&scene).unwrap();
-    refused("scene.yaml");
+    refused("scene.yaml: No such file");
     std::fs::write(&scene, &text).unwrap();
 
     let profiles = partial.join("profiles.csv");
@@ -206,4 +206,37 @@ fn resume_refuses_a_folder_that_is_not_its_checkpoints_run() {
     refused("move it away");
     assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "keep me");
     assert!(partial.join("checkpoint.bin").exists());
+}
+
+/// A `run --force` into a non-empty folder that is interrupted says to
+/// resume with `--force`, and `resume --force` finishes by replacing the
+/// folder, as the run would have; without `--force` the resume is refused.
+#[test]
+fn an_interrupted_run_with_force_resumes_with_force() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("old");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("notes.txt"), "an earlier run").unwrap();
+    let partial = dir.path().join("old.partial");
+    let mut a = args(&out);
+    a[9] = "50".into();
+    a.push("--force".into());
+    let child = Command::new(BIN).args(&a).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let t = Instant::now();
+    while !partial.join("checkpoint.bin").exists() && t.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let o = child.wait_with_output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{e}");
+    assert!(e.contains("ripples resume") && e.contains("--force"), "{e}");
+
+    let o = run(&["resume", &out.display().to_string()]);
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("notes.txt").exists(), "a refused resume replaced the folder");
+    let o = run(&["resume", &out.display().to_string(), "--force"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!out.join("notes.txt").exists() && out.join("final.csv").is_file());
+    assert!(!partial.exists());
 }

@@ -69,7 +69,7 @@ fn short_runs_are_stable_for_every_order() {
 }
 
 /// The random order on a bed with bare sites, where it shuffles only the
-/// sites that can act (the run above has none bare).
+/// sites with resting or flowing grains (the run above has none bare).
 #[test]
 fn the_random_order_is_stable_on_a_bed_with_bare_sites() {
     let text = SCENE

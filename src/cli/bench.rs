@@ -72,9 +72,12 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let cases = select(&a.cases)?;
-    if let Some(path) = &a.write_fixture {
-        // Before the 1.5 s of building it.
+    // Output files are checked before the work (the fixture takes 1.5 s,
+    // the timings minutes).
+    for path in [&a.write_fixture, &a.json].into_iter().flatten() {
         ripples::report::check_output_file(path)?;
+    }
+    if let Some(path) = &a.write_fixture {
         ripples::report::write_final(path, &bench::fixture())?;
         say!("wrote the fixture ({} sites, {} steps) to {}", bench::SITES, bench::FIXTURE_STEPS, path.display());
         return Ok(());
@@ -158,10 +161,8 @@ fn select(names: &[String]) -> anyhow::Result<Vec<Case>> {
     if names.is_empty() {
         return Ok(CASES.to_vec());
     }
-    for (i, n) in names.iter().enumerate() {
-        if names[..i].contains(n) {
-            return Err(InputError(format!("--cases: {n} is listed twice")).into());
-        }
+    if let Some(n) = ripples::scene::first_repeat(names) {
+        return Err(InputError(format!("--cases: {n} is listed twice")).into());
     }
     names
         .iter()

@@ -45,11 +45,12 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
         return models(&a, &loaded);
     }
     let orders = a.orders.iter().map(|o| order(o)).collect::<anyhow::Result<Vec<_>>>()?;
-    if let Some(twice) = orders.iter().enumerate().find_map(|(i, o)| orders[..i].contains(o).then_some(o)) {
+    if let Some(twice) = scene::first_repeat(&orders) {
         return Err(InputError(format!("--orders: {} is listed twice", twice.name())).into());
     }
     let threads = super::run::threads(a.threads)?;
-    guard(&loaded, &orders, a.replicas, threads)?;
+    // compare keeps each replica's last observation only.
+    guard(&loaded, &orders, loaded.run.steps.max(1), a.replicas, threads)?;
     let c = compare::compare(&loaded.run, &loaded.output.quantities, &orders, a.replicas as usize, threads);
     say!(
         "{} at step {}, {} replicas per order, common random numbers (replica r has the same seed in every order)",
@@ -89,12 +90,14 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
 }
 
 /// The resource guard of `run --replicas`, for the scene under each order
-/// compared: refuse before allocating anything.
-fn guard(loaded: &scene::Loaded, orders: &[Order], replicas: u64, threads: usize) -> anyhow::Result<()> {
+/// compared, observed every `every` steps: refuse before allocating
+/// anything.
+fn guard(loaded: &scene::Loaded, orders: &[Order], every: u64, replicas: u64, threads: usize) -> anyhow::Result<()> {
     let at_once = replicas.min(threads as u64);
     for &o in orders {
         let mut variant = loaded.clone();
         variant.run.kernel.order = o;
+        variant.output.observe_every = every;
         let need = ripples::report::ensemble_memory(&variant, replicas, at_once);
         ripples::report::guard(need, 1, None, "lower --replicas or --threads, or the lattice")?;
     }
@@ -103,22 +106,22 @@ fn guard(loaded: &scene::Loaded, orders: &[Order], replicas: u64, threads: usize
 
 fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
     use ripples::compare::models::{self, HMAX, KINDS, SIGMA};
+    if let Some(m) = scene::first_repeat(&a.models) {
+        return Err(InputError(format!("--models: {m} is listed twice")).into());
+    }
     let mut kinds = Vec::new();
     for m in &a.models {
         let Some(&k) = KINDS.iter().find(|k| **k == m.as_str()) else {
             return Err(InputError(format!("--models: unknown model {m:?}; allowed: {}", KINDS.join(", "))).into());
         };
-        if kinds.contains(&k) {
-            return Err(InputError(format!("--models: {m} is listed twice")).into());
-        }
         kinds.push(k);
     }
     let threads = super::run::threads(a.threads)?;
-    // The other kinds run on the same lattice; their buffers are of the
-    // same order as this scene's.
-    guard(loaded, &[loaded.run.kernel.order], a.replicas, threads)?;
     let steps = loaded.run.steps;
     let every = a.every.unwrap_or_else(|| steps.max(1).div_ceil(10));
+    // The other kinds run on the same lattice; their buffers are of the
+    // same order as this scene's.
+    guard(loaded, &[loaded.run.kernel.order], every, a.replicas, threads)?;
     let runs = models::compare(&loaded.run, &kinds, a.replicas as usize, every, threads)
         .map_err(|e| InputError(format!("--models: {e}")))?;
     say!(

@@ -50,6 +50,10 @@ pub struct ResumeArgs {
     /// Worker threads; the results do not depend on it [default: all cores].
     #[arg(long)]
     threads: Option<usize>,
+    /// Replace a non-empty OUT when the run finishes (as the interrupted
+    /// `run --force` would have); without it such an OUT is refused.
+    #[arg(long)]
+    force: bool,
 }
 
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
@@ -106,7 +110,7 @@ pub fn resume(a: ResumeArgs) -> anyhow::Result<()> {
     let threads = threads(a.threads)?;
     let stop = interrupt_flag()?;
     let bar = progress_bar(0, "resume", "steps");
-    let outcome = report::resume(&a.out, threads, &mut |t| bar.set_position(t), &stop)?;
+    let outcome = report::resume(&a.out, a.force, threads, &mut |t| bar.set_position(t), &stop)?;
     bar.finish_and_clear();
     report_outcome(outcome)
 }
@@ -194,10 +198,14 @@ fn report_outcome(outcome: Outcome) -> anyhow::Result<()> {
             Ok(())
         }
         Outcome::Interrupted { step, out } => {
+            // A run with --force into a non-empty OUT replaces it at the end;
+            // its resume must say so too.
+            let replaces = std::fs::read_dir(&out).is_ok_and(|mut d| d.next().is_some());
             eprintln!(
-                "interrupted at step {step}; checkpoint in {}; continue with: ripples resume {}",
+                "interrupted at step {step}; checkpoint in {}; continue with: ripples resume {}{}",
                 report::partial_path(&out).display(),
-                out.display()
+                out.display(),
+                if replaces { " --force (it replaces the folder there when it finishes)" } else { "" }
             );
             Err(Interrupted.into())
         }

@@ -41,7 +41,8 @@ pub enum Error {
     #[error("{path} names no folder of its own (it ends in `..`, is `.` or a root); give the run folder a name")]
     OutputNoName { path: PathBuf },
     #[error(
-        "{path} exists and is not empty, and finishing the interrupted run would replace it; move it away, then resume"
+        "{path} exists and is not empty, and finishing the interrupted run would replace it; move it away, or \
+         pass --force to replace it"
     )]
     ResumeTargetExists { path: PathBuf },
     #[error(
@@ -61,7 +62,10 @@ pub enum Error {
     PartialExists { path: PathBuf },
     /// A partial folder without a checkpoint (a run killed before its first
     /// one, or a command that keeps none, such as `reproduce`).
-    #[error("{path}.partial is left from an interrupted run with nothing to resume; pass --force to start over")]
+    #[error(
+        "{path}.partial is left from an interrupted run with nothing to resume (it holds no checkpoint); \
+         start the run again with --force"
+    )]
     PartialStale { path: PathBuf },
     #[error("cannot resume from {path}: {reason}")]
     Checkpoint { path: PathBuf, reason: String },
@@ -166,15 +170,24 @@ pub fn execute(scene: &Loaded, opt: RunOptions) -> Result<Outcome, Error> {
 
 /// Continue the interrupted run whose output folder is `out` (or whose
 /// partial folder is `out`).
-pub fn resume(out: &Path, threads: usize, progress: &mut dyn FnMut(u64), stop: &AtomicBool) -> Result<Outcome, Error> {
+pub fn resume(
+    out: &Path,
+    force: bool,
+    threads: usize,
+    progress: &mut dyn FnMut(u64),
+    stop: &AtomicBool,
+) -> Result<Outcome, Error> {
     let target = match out.file_name().and_then(|n| n.to_str()).and_then(|n| n.strip_suffix(".partial")) {
         Some(stem) => out.with_file_name(stem),
         None => out.to_path_buf(),
     };
-    let dir = OutDir::reopen(&target)?;
+    let dir = OutDir::reopen(&target, force)?;
     let target = dir.target().to_path_buf();
     let path = dir.path().join(checkpoint::FILE);
-    let bytes = std::fs::read(&path).map_err(|e| Error::Checkpoint { path: path.clone(), reason: e.to_string() })?;
+    let bytes = match std::fs::read(&path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(Error::PartialStale { path: target }),
+        r => r.map_err(|e| Error::Checkpoint { path: path.clone(), reason: e.to_string() })?,
+    };
     let ck = checkpoint::Checkpoint::decode(&bytes)
         .map_err(|e| Error::Checkpoint { path: path.clone(), reason: e.to_string() })?;
     // The folder's files were written by the run the checkpoint continues
@@ -433,6 +446,24 @@ fn tracer_fit(t: &crate::tracers::Tracers, hop: u64) -> String {
 /// Write a file whole or not at all: into a temporary file beside it,
 /// synced, then renamed over `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    // Through symbolic links to the file they name (which may not exist
+    // yet), and into a device or a pipe (`/dev/null`, `/dev/stdout`)
+    // directly: a rename would replace the link or the device.
+    let mut target = path.to_path_buf();
+    for _ in 0..16 {
+        match std::fs::symlink_metadata(&target) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = std::fs::read_link(&target).map_err(io(path))?;
+                target = target.parent().unwrap_or(Path::new("")).join(link);
+            }
+            _ => break,
+        }
+    }
+    if std::fs::metadata(&target).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        let mut f = std::fs::OpenOptions::new().write(true).open(&target).map_err(io(path))?;
+        return f.write_all(bytes).map_err(io(path));
+    }
+    let path = &target;
     let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
     let written = write_file(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path).map_err(io(path)));
     // A failed write (a full disk) leaves neither the file nor its temporary,
@@ -446,26 +477,32 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     })
 }
 
-/// Fails early, before any work, when an output file cannot be written:
-/// its folder must exist, and the path must not be a folder. The folder is
-/// tried with a probe file (removed at once), so a read-only folder is
+/// Fails early, before any work, when an output file cannot be written
+/// (as [`write_atomic`] writes it): a path that exists must open for
+/// writing (it is not truncated) and not be a folder; for a new file its
+/// folder must exist and take a new file, tried with a probe file that is
+/// created only if absent and removed at once — so a read-only folder is
 /// found before a long run rather than after it.
 pub fn check_output_file(path: &Path) -> Result<(), Error> {
     let unusable = |reason: String| Error::OutputFile { path: path.to_path_buf(), reason };
     if path.is_dir() {
         return Err(unusable("it is a folder".into()));
     }
+    if path.exists() {
+        return std::fs::OpenOptions::new().write(true).open(path).map(drop).map_err(|e| unusable(e.to_string()));
+    }
     let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     if !parent.is_dir() {
-        return Err(unusable(format!("its folder {} does not exist", parent.display())));
+        let why = if parent.exists() { "is not a folder" } else { "does not exist" };
+        return Err(unusable(format!("{} {why}", parent.display())));
     }
     let probe = parent.join(format!(".ripples-probe-{}", std::process::id()));
-    match std::fs::File::create(&probe) {
+    match std::fs::OpenOptions::new().write(true).create_new(true).open(&probe) {
         Ok(_) => {
             let _ = std::fs::remove_file(&probe);
             Ok(())
         }
-        Err(e) => Err(unusable(format!("cannot write into {}: {e}", parent.display()))),
+        Err(e) => Err(unusable(format!("no new file can be made in {}: {e}", parent.display()))),
     }
 }
 
@@ -664,5 +701,35 @@ mod tests {
         assert!(matches!(&e, Error::Io { path: p, .. } if *p == path), "{e:?}");
         let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
         assert_eq!(left, ["out.csv"], "the temporary file was left behind");
+    }
+
+    /// A symbolic link is written through (to a file that does not exist
+    /// yet), not replaced by the rename.
+    #[test]
+    fn an_atomic_write_goes_through_a_symbolic_link() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir(dir.path().join("real")).unwrap();
+        let link = dir.path().join("link.xml");
+        std::os::unix::fs::symlink("real/j.xml", &link).unwrap();
+        write_atomic(&link, b"rows").unwrap();
+        assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink(), "the link was replaced");
+        assert_eq!(std::fs::read(dir.path().join("real/j.xml")).unwrap(), b"rows");
+    }
+
+    /// The check neither truncates an existing file nor leaves its probe,
+    /// and takes a device as it is.
+    #[test]
+    fn checking_an_output_file_changes_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let old = dir.path().join("old.txt");
+        std::fs::write(&old, "keep").unwrap();
+        check_output_file(&old).unwrap();
+        check_output_file(&dir.path().join("new.txt")).unwrap();
+        check_output_file(Path::new("/dev/null")).unwrap();
+        assert_eq!(std::fs::read_to_string(&old).unwrap(), "keep");
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left, ["old.txt"], "the probe was left behind");
+        let e = check_output_file(&old.join("x")).unwrap_err().to_string();
+        assert!(e.contains("is not a folder"), "{e}");
     }
 }

@@ -52,11 +52,15 @@ impl OutDir {
     }
 
     /// Continue in the partial folder of an interrupted run. Refuses a
-    /// target that is not an empty folder or absent: finishing replaces it,
-    /// and `resume` has no `--force`.
-    pub fn reopen(target: &Path) -> Result<OutDir, Error> {
+    /// target that is not an empty folder or absent, unless `force`:
+    /// finishing replaces it.
+    pub fn reopen(target: &Path, force: bool) -> Result<OutDir, Error> {
         let target = folder_path(target)?;
-        if !partial_path(&target).is_dir() {
+        let partial = partial_path(&target);
+        if partial.exists() && !partial.is_dir() {
+            return Err(Error::OutputNotDir { path: partial });
+        }
+        if !partial.is_dir() {
             let finished = target.join(super::DIGEST_FILE).is_file();
             return Err(Error::NothingToResume { path: target, finished });
         }
@@ -64,7 +68,7 @@ impl OutDir {
             if !meta.is_dir() {
                 return Err(Error::OutputNotDir { path: target });
             }
-            if std::fs::read_dir(&target).map_err(io(&target))?.next().is_some() {
+            if !force && std::fs::read_dir(&target).map_err(io(&target))?.next().is_some() {
                 return Err(Error::ResumeTargetExists { path: target });
             }
         }
@@ -79,11 +83,9 @@ impl OutDir {
     /// Fails early, before any work, when the target cannot be used.
     pub fn check_target(target: &Path, force: bool) -> Result<(), Error> {
         let target = &folder_path(target)?;
-        let name = target.file_name().map(|n| n.to_string_lossy().into_owned());
-        match name {
-            None => return Err(Error::OutputNoName { path: target.to_path_buf() }),
-            Some(n) if n.ends_with(".partial") => return Err(Error::OutputNamedPartial { path: target.to_path_buf() }),
-            Some(_) => {}
+        // `folder_path` leaves a final name.
+        if target.file_name().is_some_and(|n| n.to_string_lossy().ends_with(".partial")) {
+            return Err(Error::OutputNamedPartial { path: target.to_path_buf() });
         }
         if let Ok(meta) = std::fs::symlink_metadata(target) {
             if !meta.is_dir() {

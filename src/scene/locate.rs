@@ -76,9 +76,15 @@ fn join(parent: &str, key: &str) -> String {
 
 fn strip_comment(line: &str) -> &str {
     let mut quote = None;
+    let mut escaped = false;
     for (i, c) in line.char_indices() {
+        if std::mem::take(&mut escaped) {
+            continue;
+        }
         match (quote, c) {
             (None, '"' | '\'') => quote = Some(c),
+            // `\"` does not end a double-quoted scalar.
+            (Some('"'), '\\') => escaped = true,
             (Some(q), c) if c == q => quote = None,
             (None, '#') if i == 0 || line[..i].ends_with([' ', '\t']) => return &line[..i],
             _ => {}
@@ -106,16 +112,16 @@ fn closes(s: &str, q: char) -> bool {
     false
 }
 
+/// A key without the quotes around it (`"seed"` → `seed`).
+fn unquote(key: &str) -> &str {
+    ['"', '\''].iter().find_map(|&q| key.strip_prefix(q).and_then(|k| k.strip_suffix(q))).unwrap_or(key)
+}
+
 /// `key: value` → (key, value, byte offset of value). Plain keys, and keys
 /// in quotes without escapes (`"seed": 1`).
 fn split_key(s: &str) -> Option<(&str, &str, usize)> {
     let colon = s.find(": ").or_else(|| s.ends_with(':').then(|| s.len() - 1))?;
-    let mut key = s[..colon].trim();
-    for q in ['"', '\''] {
-        if let Some(inner) = key.strip_prefix(q).and_then(|k| k.strip_suffix(q)) {
-            key = inner;
-        }
-    }
+    let key = unquote(s[..colon].trim());
     if key.is_empty() || key.contains(['{', '[', '"', '\'', ',', '\\']) {
         return None;
     }
@@ -153,7 +159,7 @@ fn flow(s: &str, base: &str, line: usize, col0: usize, out: &mut Vec<(String, us
             ',' if seq_depth == 0 => token_start = None,
             ':' if seq_depth == 0 => {
                 if let Some(st) = token_start {
-                    let key = s[st..i].trim();
+                    let key = unquote(s[st..i].trim());
                     last_key = key.to_owned();
                     let parent = paths.last().cloned().unwrap_or_default();
                     out.push((join(&parent, key), line, col0 + st));
@@ -202,6 +208,11 @@ mod tests {
         assert_eq!(find(src, "seed"), Some((5, 1)));
         assert_eq!(find(src, "model.shift"), Some((12, 3)));
         assert_eq!(find(src, "steps"), Some((13, 1)));
+        // An escaped quote before a ` #` inside a quoted value, and quoted
+        // keys in a flow mapping.
+        let src = "description: \"say \\\"hi # there\"\nseed: 1\nmodel: {\"window\": 8, window: 9}\n";
+        assert_eq!(duplicate(src), Some(("model.window".into(), 3, 22)));
+        assert_eq!(find(src, "seed"), Some((2, 1)));
     }
 
     #[test]

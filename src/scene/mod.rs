@@ -49,17 +49,28 @@ impl Source {
                 SceneError::new(
                     &origin,
                     None,
-                    format!("the scene file is {len} bytes or more; scene files are limited to {MAX_SCENE_BYTES} bytes"),
+                    format!(
+                        "the scene file is {len} bytes or more; scene files are limited to {MAX_SCENE_BYTES} bytes"
+                    ),
                 )
             })?;
-        let text = String::from_utf8(bytes).map_err(|e| {
-            let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
-            let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
-            let col = good.len() - good.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1) + 1;
-            SceneError::new(&origin, Some((line, col)), "the scene file is not valid UTF-8")
-        })?;
+        let text = String::from_utf8(bytes)
+            .map_err(|e| SceneError::new(&origin, Some(first_bad_byte(&e)), "the scene file is not valid UTF-8"))?;
         Ok(Source { origin, text: without_bom(text), dir: path.parent().map(Path::to_path_buf) })
     }
+}
+
+/// Line and column (1-based, in bytes) of the first byte that is not UTF-8.
+pub(crate) fn first_bad_byte(e: &std::string::FromUtf8Error) -> (usize, usize) {
+    let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+    let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+    (line, good.len() - good.iter().rposition(|&b| b == b'\n').map_or(0, |p| p + 1) + 1)
+}
+
+/// The first item of `items` that an earlier item equals: lists of choices
+/// (orders, cases, model kinds, sweep values) take each choice once.
+pub fn first_repeat<T: PartialEq>(items: &[T]) -> Option<&T> {
+    items.iter().enumerate().find_map(|(i, x)| items[..i].contains(x).then_some(x))
 }
 
 /// The file's bytes if it holds at most `limit` of them, else `Err(n)` with

@@ -368,9 +368,7 @@ fn read_profile(cx: &Ctx, path: &str, sites: u64) -> Result<Vec<u64>, SceneError
         .map_err(|e| cannot(e.to_string()))?
         .map_err(|n| cx.err("initial.path", format!("{shown} is {n} bytes or more, too large for {sites} sites")))?;
     let text = super::without_bom(String::from_utf8(bytes).map_err(|e| {
-        let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
-        let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
-        SceneError::new(&shown, Some((line, 1)), "the profile file is not valid UTF-8")
+        SceneError::new(&shown, Some(super::first_bad_byte(&e)), "the profile file is not valid UTF-8")
     })?);
     let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
     let Some((_, header)) = lines.next() else {

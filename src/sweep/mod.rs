@@ -255,14 +255,14 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
     let mut axes: Vec<(String, Vec<String>)> = Vec::new();
     for (k, v) in &f.axes {
         let k = key_of(src, "axes", k)?;
-        let values = match v.as_sequence() {
+        let values: Vec<String> = match v.as_sequence() {
             Some(s) if !s.is_empty() => s.iter().map(flow).collect(),
             _ => return Err(err(&format!("axes.{k}"), format!("axes.{k}: must be a non-empty list of values"))),
         };
         reserved(src, "axes", k)?;
         // A repeated value would plan the same cells twice, under two ids.
-        let values: Vec<String> = values;
-        if let Some(twice) = values.iter().enumerate().find_map(|(i, v)| values[..i].contains(v).then_some(v)) {
+        // (Compared as written: `1` and `1.0` are not caught.)
+        if let Some(twice) = scene::first_repeat(&values) {
             return Err(err(&format!("axes.{k}"), format!("axes.{k}: the value {twice} is listed twice")));
         }
         // One key inside another (`model` and `model.shift`) would let one

@@ -1,4 +1,4 @@
-# A duplicate model: on line 10, after a block scalar whose text holds 'seed: 5'.
+# A duplicate model: on line 11, after a block scalar whose text holds 'seed: 5'.
 name: a
 description: |
   text
