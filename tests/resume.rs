@@ -32,6 +32,21 @@ fn same_files(a: &Path, b: &Path) {
     }
 }
 
+/// Start `ripples ARGS`, stop it with SIGINT once its first checkpoint is
+/// in `partial`, and return its stderr (it must end with exit code 130).
+fn stop_at_the_first_checkpoint(args: &[String], partial: &Path) -> String {
+    let child = Command::new(BIN).args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let t = Instant::now();
+    while !partial.join("checkpoint.bin").exists() && t.elapsed() < Duration::from_secs(60) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let o = child.wait_with_output().unwrap();
+    let e = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(130), "{e}");
+    e
+}
+
 /// The uninterrupted reference run, and how long it took.
 fn reference(dir: &Path) -> (String, Duration) {
     let out = dir.join("reference");
@@ -157,14 +172,7 @@ fn resume_refuses_a_folder_that_is_not_its_checkpoints_run() {
     a[5] = "steps=100000000".into();
     a[7] = "output.profiles_every=25".into();
     a[9] = "50".into();
-    let child = Command::new(BIN).args(&a).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
-    let t = Instant::now();
-    while !partial.join("checkpoint.bin").exists() && t.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    let o = child.wait_with_output().unwrap();
-    assert_eq!(o.status.code(), Some(130), "{}", String::from_utf8_lossy(&o.stderr));
+    stop_at_the_first_checkpoint(&a, &partial);
 
     // A resume that is wrongly accepted would run for hours: it is stopped
     // after 20 s and fails the test.
@@ -221,15 +229,7 @@ fn an_interrupted_run_with_force_resumes_with_force() {
     let mut a = args(&out);
     a[9] = "50".into();
     a.push("--force".into());
-    let child = Command::new(BIN).args(&a).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
-    let t = Instant::now();
-    while !partial.join("checkpoint.bin").exists() && t.elapsed() < Duration::from_secs(60) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    let o = child.wait_with_output().unwrap();
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(130), "{e}");
+    let e = stop_at_the_first_checkpoint(&a, &partial);
     assert!(e.contains("ripples resume") && e.contains("--force"), "{e}");
 
     let o = run(&["resume", &out.display().to_string()]);
