@@ -1189,7 +1189,13 @@ fn bench_refuses_a_fixture_over_the_mass_limit_or_without_its_header() {
     std::fs::write(&heavy, format!("site,height,flowing\n{}", rows(u64::MAX))).unwrap();
     let headless = dir.path().join("headless.csv");
     std::fs::write(&headless, format!("whatever,header\n{}", rows(3))).unwrap();
-    for (f, why) in [(&heavy, "above the limit"), (&headless, "expected the header `site,height,flowing`")] {
+    let zero = std::path::PathBuf::from("/dev/zero");
+    for (f, why) in [
+        (&heavy, "above the limit"),
+        (&headless, "expected the header `site,height,flowing`"),
+        // Read only up to the size of a 2^16-site state.
+        (&zero, "too large for 65536 sites"),
+    ] {
         let o = ripples(&["bench", "--fixture", s(f), "--cases", "nishimori-ouchi", "--count-steps", "1"]);
         assert_eq!(o.code, Some(2), "{}", o.describe());
         assert!(o.stderr.contains(why), "{}", o.describe());
@@ -1203,6 +1209,19 @@ fn bench_refuses_a_fixture_over_the_mass_limit_or_without_its_header() {
 // ---------------------------------------------------------------------------
 // cost
 // ---------------------------------------------------------------------------
+
+/// `cost --out` naming a file is refused up front with what is wrong
+/// (it said only "File exists").
+#[test]
+fn cost_out_naming_a_file_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = dir.path().join("afile");
+    std::fs::write(&f, "keep").unwrap();
+    let o = ripples(&["cost", "--out", s(&f)]);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("exists and is not a folder") && o.stdout.is_empty(), "{}", o.describe());
+    assert_eq!(std::fs::read_to_string(&f).unwrap(), "keep");
+}
 
 #[test]
 fn cost_prints_the_three_tables_and_writes_its_files() {

@@ -84,7 +84,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     }
     let fixture = match &a.fixture {
         Some(p) => {
-            let s = ripples::report::read_final(p, bench::FIXTURE_STEPS).map_err(InputError)?;
+            let s = ripples::report::read_final(p, bench::FIXTURE_STEPS, bench::SITES).map_err(InputError)?;
             if s.sites() != bench::SITES {
                 return Err(InputError(format!(
                     "{}: {} sites; the fixture has {}",

@@ -47,6 +47,9 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
             ))
             .into());
         }
+        if dir.exists() && !dir.is_dir() {
+            return Err(InputError(format!("--out {}: exists and is not a folder", dir.display())).into());
+        }
         std::fs::create_dir_all(dir).map_err(|e| InputError(format!("--out {}: {e}", dir.display())))?;
     }
     let runs = cost::OBSERVABLES.len() * (2 * cost::REPLICAS.len() + cost::APPROXIMATIONS.len());

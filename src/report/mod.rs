@@ -374,9 +374,16 @@ pub fn observables_hash(bytes: &[u8]) -> String {
 
 const FINAL_HEADER: &str = "site,height,flowing";
 
-/// The final state from `final.csv` (`site,height,flowing`), at `step`.
-pub fn read_final(path: &Path, step: u64) -> Result<State, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+/// The final state from `final.csv` (`site,height,flowing`), at `step`,
+/// of at most `max_sites` sites: the file is read only up to the size such
+/// a state can have (a row is at most 53 bytes), so a device or a huge
+/// file is refused rather than read into memory.
+pub fn read_final(path: &Path, step: u64, max_sites: usize) -> Result<State, String> {
+    let limit = 53 * max_sites as u64 + FINAL_HEADER.len() as u64 + 2;
+    let bytes = crate::scene::read_at_most(path, limit)
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .map_err(|n| format!("{}: {n} bytes or more, too large for {max_sites} sites", path.display()))?;
+    let text = String::from_utf8(bytes).map_err(|e| format!("{}: not UTF-8: {e}", path.display()))?;
     let header = text.lines().next().unwrap_or_default();
     if header.trim_end() != FINAL_HEADER {
         return Err(format!("{}:1: expected the header `{FINAL_HEADER}`, found {header:?}", path.display()));

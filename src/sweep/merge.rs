@@ -47,7 +47,7 @@ pub fn check(plan: &Plan, dir: &Path, t: &Task) -> Result<TaskResult, Problem> {
     let recorded_digests = Digests::parse(&text)
         .ok_or_else(|| bad(format!("{DIGEST_FILE}: not a state digest and an observables hash")))?;
     let digest = recorded_digests.state;
-    let state = read_final(&out.join("final.csv"), expected.run.steps).map_err(bad)?;
+    let state = read_final(&out.join("final.csv"), expected.run.steps, expected.run.kernel.sites).map_err(bad)?;
     if state.sites() != expected.run.kernel.sites {
         return Err(bad(format!("final.csv has {} sites, the scene {}", state.sites(), expected.run.kernel.sites)));
     }
