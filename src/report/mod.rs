@@ -470,9 +470,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
         let mut f = std::fs::OpenOptions::new().write(true).open(&target).map_err(io(path))?;
         return f.write_all(bytes).map_err(io(path));
     }
-    let path = &target;
-    let tmp = path.with_extension(format!("tmp-{}", std::process::id()));
-    let written = write_file(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path).map_err(io(path)));
+    let tmp = target.with_extension(format!("tmp-{}", std::process::id()));
+    let written = write_file(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, &target).map_err(io(path)));
     // A failed write (a full disk) leaves neither the file nor its temporary,
     // and the error names the file asked for.
     written.map_err(|e| {

@@ -37,6 +37,17 @@ pub fn folder_path(target: &Path) -> Result<PathBuf, Error> {
     }
 }
 
+/// Whether `target` is a folder with something in it (a run finishing
+/// there would replace it); absent or empty is `false`, anything but a
+/// folder is refused.
+fn occupied(target: &Path) -> Result<bool, Error> {
+    match std::fs::symlink_metadata(target) {
+        Ok(meta) if !meta.is_dir() => Err(Error::OutputNotDir { path: target.to_path_buf() }),
+        Ok(_) => Ok(std::fs::read_dir(target).map_err(io(target))?.next().is_some()),
+        Err(_) => Ok(false),
+    }
+}
+
 impl OutDir {
     /// Start a fresh run folder. Refuses an existing non-empty target, or an
     /// interrupted run's partial folder, unless `force`.
@@ -64,15 +75,10 @@ impl OutDir {
             let finished = target.join(super::DIGEST_FILE).is_file();
             return Err(Error::NothingToResume { path: target, finished });
         }
-        if let Ok(meta) = std::fs::symlink_metadata(&target) {
-            if !meta.is_dir() {
-                return Err(Error::OutputNotDir { path: target });
-            }
-            if !force && std::fs::read_dir(&target).map_err(io(&target))?.next().is_some() {
-                return Err(Error::ResumeTargetExists { path: target });
-            }
+        if occupied(&target)? && !force {
+            return Err(Error::ResumeTargetExists { path: target });
         }
-        Ok(OutDir { partial: partial_path(&target), target, keep: true, done: false })
+        Ok(OutDir { partial, target, keep: true, done: false })
     }
 
     /// The folder the run ends in.
@@ -87,14 +93,8 @@ impl OutDir {
         if target.file_name().is_some_and(|n| n.to_string_lossy().ends_with(".partial")) {
             return Err(Error::OutputNamedPartial { path: target.to_path_buf() });
         }
-        if let Ok(meta) = std::fs::symlink_metadata(target) {
-            if !meta.is_dir() {
-                return Err(Error::OutputNotDir { path: target.to_path_buf() });
-            }
-            let empty = std::fs::read_dir(target).map_err(io(target))?.next().is_none();
-            if !empty && !force {
-                return Err(Error::OutputExists { path: target.to_path_buf() });
-            }
+        if occupied(target)? && !force {
+            return Err(Error::OutputExists { path: target.to_path_buf() });
         }
         let partial = partial_path(target);
         if partial.exists() && !force {

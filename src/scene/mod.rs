@@ -88,11 +88,11 @@ pub(crate) fn read_at_most(path: &Path, limit: u64) -> std::io::Result<Result<Ve
 /// A text file's content without a leading UTF-8 byte-order mark, which
 /// some editors write and which is no part of YAML or CSV content (it used
 /// to hide the first key: "missing required key").
-pub(crate) fn without_bom(text: String) -> String {
-    match text.strip_prefix('\u{feff}') {
-        Some(rest) => rest.to_owned(),
-        None => text,
+pub(crate) fn without_bom(mut text: String) -> String {
+    if text.starts_with('\u{feff}') {
+        text.drain(..'\u{feff}'.len_utf8());
     }
+    text
 }
 
 /// A scene ready to run: the resolved scene (defaults and overrides
