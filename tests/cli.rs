@@ -352,6 +352,8 @@ bad_input! {
                &["update.order", "sideways", "synchronous", "ascending", "descending", "random"]);
     name_that_escapes_the_out_folder_is_refused:
         corpus("name_with_path_separator.yaml", At::LineCol(2, 7), &["name", "../escape", "allowed"]);
+    name_that_is_another_runs_partial_folder_is_refused:
+        corpus("name_ending_in_partial.yaml", At::LineCol(2, 7), &["name", "ripples.partial", "reserved"]);
 
     // --- cross-field checks -------------------------------------------------
     field_the_initial_kind_does_not_take_is_named:

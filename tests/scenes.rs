@@ -73,6 +73,26 @@ fn defaults_are_the_documented_conventions() {
     assert_eq!(l.output.spacetime_every, None);
 }
 
+/// In YAML a blank value and `~` are the same null; a section given either
+/// way is the section left out (`update: ~` used to be refused while a
+/// blank `update:` was accepted).
+#[test]
+fn a_null_section_is_the_section_left_out() {
+    let base = "name: d\nseed: 1\nsteps: 5\nlattice: { sites: 8 }\n\
+                model: { window: 3, shift: 1, beta_erosion: 1, beta_deposition: 2 }\ninitial: { kind: flat, height: 4 }\n";
+    let absent = common::from_text(base);
+    for section in ["update", "observe", "output"] {
+        for null in ["", " ~", " null"] {
+            let l = common::from_text(&format!("{base}{section}:{null}\n"));
+            assert_eq!((&l.run, &l.output), (&absent.run, &absent.output), "{section}:{null}");
+        }
+    }
+    // A null field inside a section is still refused: it has no default to
+    // stand for.
+    let err = scene::load(&Source::from_text("s.yaml", format!("{base}observe: {{ every: ~ }}\n")), &[]).unwrap_err();
+    assert!(err.to_string().contains("observe.every"), "{err}");
+}
+
 #[test]
 fn set_overrides_change_the_run_and_are_recorded() {
     let l = common::bundled("ripple-evolution", &["model.shift=4", "seed=7", "effects=[deposition, transport]"]);

@@ -127,20 +127,27 @@ struct NameVisitor;
 impl serde::de::Visitor<'_> for NameVisitor {
     type Value = String;
     fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-        f.write_str("a name of 1-100 characters A-Z a-z 0-9 - _ . not starting with '.'")
+        f.write_str("a name of 1-100 characters A-Z a-z 0-9 - _ . not starting with '.' nor ending in '.partial'")
     }
     fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<String, E> {
         let ok = !v.is_empty()
             && v.len() <= 100
             && !v.starts_with('.')
             && v.chars().all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c));
-        if ok {
-            Ok(v.to_owned())
-        } else {
-            Err(E::custom(format_args!(
+        if !ok {
+            return Err(E::custom(format_args!(
                 "{v:?} is not allowed; allowed: 1-100 characters of A-Z a-z 0-9 - _ . not starting with '.'"
-            )))
+            )));
         }
+        // The name is the default run folder (`out/<name>`), and `X.partial`
+        // is where the run of `X` works until it finishes: a run of scene
+        // `x` would take a finished run of scene `x.partial` for its own.
+        if v.ends_with(".partial") {
+            return Err(E::custom(format_args!(
+                "{v:?} is not allowed: names ending in '.partial' are reserved for interrupted runs' folders"
+            )));
+        }
+        Ok(v.to_owned())
     }
 }
 
@@ -169,7 +176,7 @@ pub struct Scene {
     pub steps: u64,
     pub lattice: Lattice,
     pub model: Model,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "null_is_default")]
     pub update: Update,
     /// The processes that run; default: the model kind's own
     /// ([`ModelKind::effects`]). Resolved scenes list them.
@@ -185,10 +192,21 @@ pub struct Scene {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub avalanche: Option<AvalancheBlock>,
     pub initial: Initial,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "null_is_default")]
     pub observe: Observe,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "null_is_default")]
     pub output: Output,
+}
+
+/// A section given as `~` (or `null`) is the section left out, as a blank
+/// one (`update:`) already is: in YAML the two are the same value, so they
+/// must not be told apart (`~` used to be refused as "unit value").
+fn null_is_default<'de, D, T>(d: D) -> Result<T, D::Error>
+where
+    D: serde::Deserializer<'de>,
+    T: Deserialize<'de> + Default,
+{
+    Ok(Option::<T>::deserialize(d)?.unwrap_or_default())
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
