@@ -288,6 +288,43 @@ fn a_damaged_plan_is_refused_before_anything_runs() {
     assert!(!root.path().join("escape").exists());
 }
 
+/// `plan.yaml` is written last: a plan that fails part-way (here a folder
+/// where `slurm.sh` goes, as a full disk would fail it) leaves no folder
+/// that looks planned, and planning again there needs no `--force`. A
+/// replaced plan is removed first, so its successor's failure leaves no old
+/// plan beside new commands.
+#[test]
+fn an_interrupted_plan_leaves_no_plan_and_plans_again() {
+    let root = tempfile::tempdir().unwrap();
+    let sweep = sweep_file(root.path(), SMALL);
+    let dir = root.path().join("p");
+    std::fs::create_dir_all(dir.join("slurm.sh")).unwrap();
+    let (d, s) = (dir.to_str().unwrap(), sweep.to_str().unwrap());
+    let o = ripples(&["sweep", "plan", s, "--out", d, "--force"]);
+    assert!(!o.status.success(), "planned over a folder named slurm.sh");
+    assert!(dir.join("commands.txt").exists(), "the files before slurm.sh were written");
+    assert!(!dir.join("plan.yaml").exists(), "a plan without its slurm.sh");
+    std::fs::remove_dir(dir.join("slurm.sh")).unwrap();
+    ok(&ripples(&["sweep", "plan", s, "--out", d]));
+    assert!(dir.join("plan.yaml").exists() && dir.join("slurm.sh").is_file());
+
+    // Another plan with --force, failing before its last file: the old plan is gone.
+    let other_root = root.path().join("other");
+    std::fs::create_dir(&other_root).unwrap();
+    let other = sweep_file(&other_root, &SMALL.replace("count: 3", "count: 2"));
+    std::fs::remove_file(dir.join("slurm.sh")).unwrap();
+    std::fs::create_dir_all(dir.join("slurm.sh")).unwrap();
+    let o = ripples(&["sweep", "plan", other.to_str().unwrap(), "--out", d, "--force"]);
+    assert!(!o.status.success());
+    assert!(!dir.join("plan.yaml").exists(), "the old plan stayed beside the new commands");
+    // Anything else in the folder still needs --force.
+    std::fs::remove_dir(dir.join("slurm.sh")).unwrap();
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    let o = ripples(&["sweep", "plan", s, "--out", d]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    assert!(err(&o).contains("holds no plan"), "{}", err(&o));
+}
+
 fn copy_dir(from: &Path, to: &Path) {
     std::fs::create_dir_all(to).unwrap();
     for e in std::fs::read_dir(from).unwrap() {
@@ -305,6 +342,17 @@ fn bad_sweep_files_are_refused_with_file_line_and_field() {
         (base.replace("[2, 8]", "2"), ":5:", vec!["axes.model.shift", "non-empty list"]),
         (base.replace("[2, 8]", "[2, x]"), ":5:", vec!["axes.model.shift", "model.shift", "x"]),
         (base.replace("[2, 8]", "[2, 2]"), ":5:", vec!["axes.model.shift", "the value 2 is listed twice"]),
+        // Numbers by value: `2` and `2.0` would give the same scene.
+        (
+            base.replace("[2, 8]", "[2, 8, 2.0]"),
+            ":5:",
+            vec!["axes.model.shift", "the value 2 is listed twice (as 2 and 2.0)"],
+        ),
+        (
+            base.replace("  update.order", "  model.beta_erosion: [0.5, 1, 5e-1]\n  update.order"),
+            ":6:",
+            vec!["axes.model.beta_erosion", "the value 0.5 is listed twice"],
+        ),
         (base.replace("sigma-evolution", "no-such-scene"), ":2:", vec!["scene", "no-such-scene", "bundled"]),
         (base.replace("count: 3", "count: 0"), ":7:", vec!["seeds.count", "1..="]),
         (base.replace("[sigma, h_max]", "[sigma, hmax]"), ":8:", vec!["keep.quantities", "hmax"]),

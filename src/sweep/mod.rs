@@ -169,6 +169,28 @@ fn flow(v: &serde_yaml::Value) -> String {
     }
 }
 
+/// `flow(v)` with every number written by its value, so two values that
+/// give the same scene compare equal (`1`, `1.0`, `1e0`; `-0.0` and `0`).
+fn same_value(v: &serde_yaml::Value) -> String {
+    use serde_yaml::Value;
+    match v {
+        Value::Number(n) => match (n.as_i64(), n.as_u64(), n.as_f64()) {
+            (Some(i), _, _) => i.to_string(),
+            (_, Some(u), _) => u.to_string(),
+            (_, _, Some(f)) if f == f.trunc() && f.abs() < 9.2e18 => (f as i64).to_string(),
+            (_, _, Some(f)) => format!("{f:e}"),
+            _ => n.to_string(),
+        },
+        Value::Sequence(s) => format!("[{}]", s.iter().map(same_value).collect::<Vec<_>>().join(", ")),
+        Value::Mapping(m) => format!(
+            "{{{}}}",
+            m.iter().map(|(k, v)| format!("{}: {}", same_value(k), same_value(v))).collect::<Vec<_>>().join(", ")
+        ),
+        Value::Tagged(t) => same_value(&t.value),
+        other => flow(other),
+    }
+}
+
 /// A string plain when it reads back as the same string, else
 /// double-quoted with escapes: never a block scalar, never a newline (one
 /// command per line in `commands.txt`).
@@ -255,15 +277,24 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
     let mut axes: Vec<(String, Vec<String>)> = Vec::new();
     for (k, v) in &f.axes {
         let k = key_of(src, "axes", k)?;
-        let values: Vec<String> = match v.as_sequence() {
-            Some(s) if !s.is_empty() => s.iter().map(flow).collect(),
+        let listed = match v.as_sequence() {
+            Some(s) if !s.is_empty() => s,
             _ => return Err(err(&format!("axes.{k}"), format!("axes.{k}: must be a non-empty list of values"))),
         };
+        let values: Vec<String> = listed.iter().map(flow).collect();
         reserved(src, "axes", k)?;
-        // A repeated value would plan the same cells twice, under two ids.
-        // (Compared as written: `1` and `1.0` are not caught.)
-        if let Some(twice) = scene::first_repeat(&values) {
-            return Err(err(&format!("axes.{k}"), format!("axes.{k}: the value {twice} is listed twice")));
+        // A repeated value would plan the same cells twice, under two ids;
+        // numbers are compared by value (`1`, `1.0` and `1e0` are one).
+        let same: Vec<String> = listed.iter().map(same_value).collect();
+        if let Some(twice) = scene::first_repeat(&same) {
+            let written: Vec<&str> =
+                values.iter().zip(&same).filter(|(_, s)| *s == twice).map(|(v, _)| v.as_str()).collect();
+            let how = if written.iter().all(|w| *w == written[0]) {
+                String::new()
+            } else {
+                format!(" (as {})", written.join(" and "))
+            };
+            return Err(err(&format!("axes.{k}"), format!("axes.{k}: the value {} is listed twice{how}", written[0])));
         }
         // One key inside another (`model` and `model.shift`) would let one
         // override the other silently.
@@ -506,11 +537,14 @@ pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> R
         }
         _ => {}
     }
-    if !plan_path.exists()
-        && std::fs::read_dir(&dir).map_err(|e| folder(&dir, e.to_string()))?.next().is_some()
-        && !force
-    {
+    if !plan_path.exists() && !force && !only_plan_residue(&dir)? {
         return Err(folder(&dir, "is not empty and holds no plan; use another --out or --force"));
+    }
+    // `plan.yaml` is written last, so a folder with a plan has every file of
+    // it; a plan being replaced goes first, so an interrupted re-plan (a
+    // full disk) leaves no plan beside another plan's commands.
+    if plan_path.exists() && std::fs::read_to_string(&plan_path).ok().as_deref() != Some(&text) {
+        std::fs::remove_file(&plan_path).map_err(|e| folder(&plan_path, e.to_string()))?;
     }
     std::fs::create_dir_all(dir.join("runs")).map_err(|e| folder(&dir, e.to_string()))?;
     std::fs::create_dir_all(dir.join("logs")).map_err(|e| folder(&dir, e.to_string()))?;
@@ -554,11 +588,30 @@ pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> R
         commands = shell_quote(&dir.join("commands.txt").display().to_string()),
     );
     for (name, body) in
-        [(PLAN_FILE, &text), ("manifest.tsv", &manifest), ("commands.txt", &commands), ("slurm.sh", &slurm_sh)]
+        [("manifest.tsv", &manifest), ("commands.txt", &commands), ("slurm.sh", &slurm_sh), (PLAN_FILE, &text)]
     {
         report::write_atomic(&dir.join(name), body.as_bytes())?;
     }
     Ok(dir)
+}
+
+/// Whether `dir` holds nothing but what an interrupted [`write`] leaves
+/// before its last file, `plan.yaml`: the other plan files, and empty
+/// `runs/` and `logs/` folders. Planning again there is harmless.
+fn only_plan_residue(dir: &Path) -> Result<bool, Error> {
+    let entries = std::fs::read_dir(dir).map_err(|e| folder(dir, e.to_string()))?;
+    for e in entries {
+        let e = e.map_err(|e| folder(dir, e.to_string()))?;
+        let name = e.file_name();
+        let file = ["manifest.tsv", "commands.txt", "slurm.sh"].iter().any(|f| name == *f);
+        let empty = |p: &Path| std::fs::read_dir(p).is_ok_and(|mut d| d.next().is_none());
+        let empty_dir =
+            (name == "runs" || name == "logs") && e.file_type().is_ok_and(|t| t.is_dir()) && empty(&e.path());
+        if !(file && e.file_type().is_ok_and(|t| t.is_file()) || empty_dir) {
+            return Ok(false);
+        }
+    }
+    Ok(true)
 }
 
 /// Read a planned sweep folder.
