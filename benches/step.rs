@@ -1,7 +1,8 @@
 //! One step of every benchmark case (`ripples::bench::CASES`: each update
 //! order and sampler, R = 2 … 1024, N = 2^16 and 2^20 on 1 and 2 threads,
-//! the comparison models, the full scene path, and a 64-replica ensemble on
-//! 1 and 2 threads) on the reference fixture, a developed ripple bed
+//! the comparison models, the full scene path, a 64-replica ensemble on
+//! 1 and 2 threads, and the machine's own reference loop on 1 and 2
+//! threads) on the reference fixture, a developed ripple bed
 //! (N = 2^16, R = 32, S = 8, β_e = β_d = 1, shallow bed after 1500 steps).
 //! Throughput is in site-updates per second (all replicas of an ensemble).
 //! `ripples bench` times the same cases without criterion; `ci/perf-check`

@@ -46,7 +46,19 @@ pub enum Kind {
     Ensemble {
         replicas: usize,
     },
+    /// Not the model: a reference loop of the machine's own, eight
+    /// independent integer chains in each of two halves, run by `threads`
+    /// threads. It keeps a core's execution units about as busy as the
+    /// synchronous kernel does, and touches no memory, so its 2 / 1-thread
+    /// ratio is what this machine's two cores give execution-bound code
+    /// (two virtual CPUs on one physical core give far less than 2×).
+    /// Reported beside the thread-scaling targets, not as one.
+    Machine,
 }
+
+/// Iterations of each of the [`Kind::Machine`] loop's two halves per step
+/// (its "site-updates" are iterations; a step takes about a fixture step).
+pub const MACHINE_ITERS: usize = SITES / 2;
 
 /// The scene of [`Kind::Scene`]: the fixture's model with only the three
 /// BFS processes and no observables, tracers or outputs.
@@ -94,6 +106,8 @@ pub const CASES: &[Case] = &[
     Case { name: "scene/effects-only", kind: Kind::Scene, threads: 1, tiles: 1 },
     Case { name: "ensemble/64/1-thread", kind: Kind::Ensemble { replicas: 64 }, threads: 1, tiles: 1 },
     Case { name: "ensemble/64/2-threads", kind: Kind::Ensemble { replicas: 64 }, threads: 2, tiles: 1 },
+    Case { name: "machine/1-thread", kind: Kind::Machine, threads: 1, tiles: 1 },
+    Case { name: "machine/2-threads", kind: Kind::Machine, threads: 2, tiles: 1 },
 ];
 
 pub fn find(name: &str) -> Option<Case> {
@@ -136,6 +150,7 @@ impl Case {
     pub fn site_updates_per_step(&self) -> usize {
         match self.kind {
             Kind::Ensemble { replicas } => self.sites() * replicas,
+            Kind::Machine => 2 * MACHINE_ITERS,
             _ => self.sites(),
         }
     }
@@ -151,7 +166,7 @@ impl Case {
                 k.avalanche = avalanche.then_some(Avalanche { slope: 3, lee_only: false });
                 k
             }
-            Kind::Scene | Kind::Ensemble { .. } => bfs_kernel(self.sites(), Synchronous, Binomial, 32),
+            Kind::Scene | Kind::Ensemble { .. } | Kind::Machine => bfs_kernel(self.sites(), Synchronous, Binomial, 32),
         }
     }
 
@@ -182,6 +197,10 @@ impl Case {
                     .collect(),
                 pool: pool(self.threads)?,
             },
+            Kind::Machine => Work::Machine {
+                halves: [[1, 2, 3, 4, 5, 6, 7, 8], [9, 10, 11, 12, 13, 14, 15, 16]],
+                pool: (self.threads > 1).then(|| pool(self.threads)).transpose()?,
+            },
             _ => Work::Sim(Simulation::from_state(s, &self.kernel(), pool(self.threads)?)),
         })
     }
@@ -208,6 +227,25 @@ pub enum Work {
         sims: Vec<Simulation>,
         pool: std::sync::Arc<rayon::ThreadPool>,
     },
+    /// The [`Kind::Machine`] loop's two halves; on the pool's threads when
+    /// there is a pool, else one after the other on the calling thread.
+    Machine {
+        halves: [[u64; 8]; 2],
+        pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    },
+}
+
+/// `iters` rounds of xorshift on eight independent chains: no memory, no
+/// branches, several operations ready every cycle.
+#[inline(never)]
+fn churn(x: &mut [u64; 8], iters: usize) {
+    for _ in 0..iters {
+        for v in x.iter_mut() {
+            *v ^= *v << 13;
+            *v ^= *v >> 7;
+            *v ^= *v << 17;
+        }
+    }
 }
 
 impl Work {
@@ -222,6 +260,14 @@ impl Work {
                 use rayon::prelude::*;
                 pool.install(|| sims.par_iter_mut().for_each(|sim| (0..steps).for_each(|_| sim.step())));
             }
+            Work::Machine { halves, pool } => {
+                use rayon::prelude::*;
+                let iters = MACHINE_ITERS * steps as usize;
+                match pool {
+                    Some(pool) => pool.install(|| halves.par_iter_mut().for_each(|x| churn(x, iters))),
+                    None => halves.iter_mut().for_each(|x| churn(x, iters)),
+                }
+            }
         }
     }
 
@@ -231,6 +277,7 @@ impl Work {
         match self {
             Work::Sim(sim) | Work::Scene { sim, .. } => sim.state.digest(),
             Work::Ensemble { sims, .. } => combined_digest(&sims.iter().map(|s| s.state.digest()).collect::<Vec<_>>()),
+            Work::Machine { halves, .. } => combined_digest(&halves.concat()),
         }
     }
 }

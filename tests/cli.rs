@@ -1096,6 +1096,42 @@ fn bench_scene_case_does_the_bare_kernels_work_and_the_ensemble_is_thread_indepe
     assert!(o.stdout.lines().nth(2).unwrap().contains(&format!("\t{}\t", 64 * 65536)), "{}", o.describe());
 }
 
+/// The machine reference does the same work on 1 and 2 threads (so its
+/// ratio is a throughput ratio), is reported beside the targets and not as
+/// one, and goes into the JSON.
+#[test]
+fn bench_machine_reference_is_the_same_work_on_both_thread_counts() {
+    let o = ripples(&["bench", "--cases", "machine/1-thread,machine/2-threads", "--count-steps", "2"]);
+    assert_eq!(o.code, Some(0), "{}", o.describe());
+    let d: Vec<&str> = o.stdout.lines().map(|l| l.rsplit('\t').next().unwrap()).collect();
+    assert_eq!((d.len(), d[0]), (2, d[1]), "{}", o.describe());
+    let one = ripples(&["bench", "--cases", "machine/1-thread", "--count-steps", "1"]);
+    assert_ne!(one.stdout.rsplit('\t').next(), Some(d[0]), "one step and two steps gave the same state");
+
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("m.json");
+    let o = ripples(&[
+        "bench",
+        "--cases",
+        "machine/1-thread,machine/2-threads",
+        "--samples",
+        "6",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(o.code, Some(0), "{}", o.describe());
+    assert!(o.stdout.contains("machine reference, 2 threads / 1 thread") && o.stdout.contains("not a target"));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["targets"].as_array().map(Vec::len), Some(0), "{v}");
+    let refs = v["machine_reference"].as_array().unwrap();
+    assert_eq!(refs.len(), 1, "no thread target's cases ran: {v}");
+    let m = &refs[0];
+    assert_eq!(m["name"], "machine reference, 2 threads / 1 thread");
+    let (median, lo, hi) =
+        (m["median"].as_f64().unwrap(), m["interval"][0].as_f64().unwrap(), m["interval"][1].as_f64().unwrap());
+    assert!(median > 0.0 && lo <= median && median <= hi, "{m}");
+}
+
 /// A target's verdict rests on the rounds, not on one lucky sample: the
 /// JSON keeps every sample in the order taken, a ratio's median is the
 /// median of its round-by-round ratios and lies in its interval, the

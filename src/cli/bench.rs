@@ -45,6 +45,11 @@ struct Report {
     fixture: String,
     cases: Vec<Timing>,
     targets: Vec<Target>,
+    /// When the `machine/*` cases ran: the machine's own 2 / 1-thread ratio
+    /// on execution-bound code, and each thread target's ratio divided by
+    /// it round by round (what share of the machine's gain the kernel got).
+    /// Not targets.
+    machine_reference: Vec<Reference>,
 }
 
 #[derive(Serialize)]
@@ -137,6 +142,11 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     }
     let targets = targets(&timings);
     print_targets(&targets)?;
+    let machine_reference = machine_reference(&timings);
+    for m in &machine_reference {
+        let e = &m.estimate;
+        say!("{:<50} median {:.3} {}  best {:.3}  (not a target)", m.name, e.median, e.interval_text(), e.best);
+    }
     if let Some(path) = &a.json {
         let r = Report {
             ripples_version: ripples::VERSION,
@@ -151,6 +161,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             ),
             cases: timings,
             targets,
+            machine_reference,
         };
         ripples::report::write_atomic(path, serde_json::to_string_pretty(&r)?.as_bytes())?;
     }
@@ -225,10 +236,10 @@ fn timing(c: &Case, steps: u64, taken: &[f64]) -> Timing {
     }
 }
 
-/// One issue-4 target as this run measured it.
+/// A per-round quantity of this run: a time, a ratio of two cases, or the
+/// spread of three.
 #[derive(Serialize)]
-struct Target {
-    name: &'static str,
+struct Estimate {
     /// From the best sample of each case: on a shared machine the fastest
     /// of several interleaved samples is the least disturbed estimate.
     best: f64,
@@ -236,13 +247,40 @@ struct Target {
     /// ran back to back, so they shared the machine's state).
     median: f64,
     /// The median's order-statistic interval at `level` (`[lo, hi]`), what
-    /// the verdict rests on. Rounds drift together when the machine's load
+    /// a verdict rests on. Rounds drift together when the machine's load
     /// changes, so its coverage is nominal; and eight targets at 95 % each
     /// are not 95 % jointly.
     interval: Option<[f64; 2]>,
     level: f64,
     /// Why there is no interval (too few rounds, or a non-finite sample).
     why_no_interval: Option<String>,
+}
+
+impl Estimate {
+    fn of(best: f64, per_round: &[f64]) -> Estimate {
+        let level = ripples::stats::DEFAULT_LEVEL;
+        let median = ripples::stats::quantile(per_round, 0.5).unwrap_or(f64::NAN);
+        let (interval, why_no_interval) = match ripples::stats::median_ci(per_round, level) {
+            Ok(e) => (Some([e.lo, e.hi]), None),
+            Err(u) => (None, Some(u.reason)),
+        };
+        Estimate { best, median, interval, level, why_no_interval }
+    }
+
+    fn interval_text(&self) -> String {
+        match (&self.interval, &self.why_no_interval) {
+            (Some([lo, hi]), _) => format!("[{lo:.3}, {hi:.3}]"),
+            (None, why) => format!("(no interval: {})", why.as_deref().unwrap_or("")),
+        }
+    }
+}
+
+/// One issue-4 target as this run measured it.
+#[derive(Serialize)]
+struct Target {
+    name: &'static str,
+    #[serde(flatten)]
+    estimate: Estimate,
     limit: f64,
     /// `value ≤ limit` (else `value ≥ limit`).
     at_most: bool,
@@ -256,10 +294,8 @@ struct Target {
 fn targets(t: &[Timing]) -> Vec<Target> {
     let get = |name: &str| t.iter().find(|x| x.case == name);
     let ratio = |name: &'static str, over: &str, under: &str, limit: f64, at_most: bool| {
-        let (a, b) = (get(over)?, get(under)?);
-        let per: Vec<f64> =
-            a.samples_ns_per_site_update.iter().zip(&b.samples_ns_per_site_update).map(|(x, y)| x / y).collect();
-        Some(target(name, a.ns_per_site_update_min / b.ns_per_site_update_min, &per, limit, at_most))
+        let (best, per) = paired(t, over, under)?;
+        Some(target(name, best, &per, limit, at_most))
     };
     let mut out = Vec::new();
     if let Some(s) = get("synchronous") {
@@ -300,19 +336,54 @@ fn targets(t: &[Timing]) -> Vec<Target> {
     out
 }
 
+/// Case `over`'s samples divided by case `under`'s, round by round (the
+/// cases of a round shared the machine's state), and the ratio of their
+/// best samples; `None` unless both ran.
+fn paired(t: &[Timing], over: &str, under: &str) -> Option<(f64, Vec<f64>)> {
+    let get = |name: &str| t.iter().find(|x| x.case == name);
+    let (a, b) = (get(over)?, get(under)?);
+    let per = a.samples_ns_per_site_update.iter().zip(&b.samples_ns_per_site_update).map(|(x, y)| x / y).collect();
+    Some((a.ns_per_site_update_min / b.ns_per_site_update_min, per))
+}
+
+/// A per-round figure printed beside the targets: not a target.
+#[derive(Serialize)]
+struct Reference {
+    name: &'static str,
+    #[serde(flatten)]
+    estimate: Estimate,
+}
+
+/// The machine reference's 2 / 1-thread throughput ratio, and each thread
+/// target's ratio over it, round by round; empty unless both machine cases
+/// ran. The other virtual CPU of a shared machine is disturbed from one
+/// round to the next, so the quotient says what the kernel made of the
+/// gain the machine gave in that round.
+fn machine_reference(t: &[Timing]) -> Vec<Reference> {
+    let Some((best, machine)) = paired(t, "machine/1-thread", "machine/2-threads") else { return Vec::new() };
+    let mut out =
+        vec![Reference { name: "machine reference, 2 threads / 1 thread", estimate: Estimate::of(best, &machine) }];
+    let thread_targets = [
+        ("N = 2^20 gain / machine reference gain", "synchronous/N=2^20/1-thread", "synchronous/N=2^20/2-threads"),
+        ("64 replicas gain / machine reference gain", "ensemble/64/1-thread", "ensemble/64/2-threads"),
+    ];
+    for (name, one, two) in thread_targets {
+        if let Some((b, gain)) = paired(t, one, two) {
+            let per: Vec<f64> = gain.iter().zip(&machine).map(|(g, m)| g / m).collect();
+            out.push(Reference { name, estimate: Estimate::of(b / best, &per) });
+        }
+    }
+    out
+}
+
 fn target(name: &'static str, best: f64, per_round: &[f64], limit: f64, at_most: bool) -> Target {
-    let level = ripples::stats::DEFAULT_LEVEL;
-    let median = ripples::stats::quantile(per_round, 0.5).unwrap_or(f64::NAN);
-    let (interval, why_no_interval) = match ripples::stats::median_ci(per_round, level) {
-        Ok(e) => (Some([e.lo, e.hi]), None),
-        Err(u) => (None, Some(u.reason)),
-    };
-    let verdict = match interval {
+    let estimate = Estimate::of(best, per_round);
+    let verdict = match estimate.interval {
         Some([lo, hi]) if (at_most && hi <= limit) || (!at_most && lo >= limit) => "met",
         Some([lo, hi]) if (at_most && lo > limit) || (!at_most && hi < limit) => "not met",
         _ => "undetermined",
     };
-    Target { name, best, median, interval, level, why_no_interval, limit, at_most, verdict }
+    Target { name, estimate, limit, at_most, verdict }
 }
 
 fn print_targets(targets: &[Target]) -> anyhow::Result<()> {
@@ -320,19 +391,16 @@ fn print_targets(targets: &[Target]) -> anyhow::Result<()> {
     say!();
     say!(
         "issue-4 targets: the median over rounds with its {} % interval (the verdict's basis), and the best samples",
-        first.level * 100.0
+        first.estimate.level * 100.0
     );
     for t in targets {
-        let interval = match (&t.interval, &t.why_no_interval) {
-            (Some([lo, hi]), _) => format!("[{lo:.3}, {hi:.3}]"),
-            (None, why) => format!("(no interval: {})", why.as_deref().unwrap_or("")),
-        };
         let op = if t.at_most { "≤" } else { "≥" };
         say!(
-            "{:<50} median {:.3} {interval}  best {:.3}  target {op} {}: {}",
+            "{:<50} median {:.3} {}  best {:.3}  target {op} {}: {}",
             t.name,
-            t.median,
-            t.best,
+            t.estimate.median,
+            t.estimate.interval_text(),
+            t.estimate.best,
             t.limit,
             t.verdict
         );
@@ -368,7 +436,7 @@ pub fn cpu_model() -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::{Timing, target, targets, timing};
+    use super::{Timing, machine_reference, target, targets, timing};
 
     /// The verdict is the side of the limit the whole interval lies on, for
     /// both kinds of target; an interval holding the limit, or none at all,
@@ -386,9 +454,9 @@ mod tests {
         // Five rounds give no 95 % interval, however clear they look; the
         // median is still reported.
         let t = target("t", 1.0, &rounds(1.0)[..5], 9.0, true);
-        assert_eq!((t.verdict, t.interval, t.median), ("undetermined", None, 1.2));
+        assert_eq!((t.verdict, t.estimate.interval, t.estimate.median), ("undetermined", None, 1.2));
         let t = target("t", 1.0, &rounds(1.0), 2.0, true);
-        assert_eq!((t.interval, t.median), (Some([1.0, 1.6]), 1.3));
+        assert_eq!((t.estimate.interval, t.estimate.median), (Some([1.0, 1.6]), 1.3));
     }
 
     fn case(name: &'static str, ns: &[f64]) -> Timing {
@@ -422,7 +490,7 @@ mod tests {
         // Round by round 1, 2, 0.5, 8, 1, 1, 0.625: median 1 in [0.5, 8];
         // sorted samples would give 1.25.
         let a = t.iter().find(|x| x.name == "ascending / synchronous").unwrap();
-        assert_eq!((a.median, a.interval), (1.0, Some([0.5, 8.0])));
+        assert_eq!((a.estimate.median, a.estimate.interval), (1.0, Some([0.5, 8.0])));
 
         let r = |x: f64| [x, x * 1.01, x * 0.99, x, x * 1.02, x, x * 0.98];
         let spread = targets(&[
@@ -432,17 +500,38 @@ mod tests {
         ]);
         let s = &spread[1];
         assert_eq!(s.name, "R = 2 … 1024: largest / smallest");
-        assert!((s.median - 1.6).abs() < 1e-12 && s.verdict == "not met", "spread {} {}", s.median, s.verdict);
+        assert!(
+            (s.estimate.median - 1.6).abs() < 1e-12 && s.verdict == "not met",
+            "spread {} {}",
+            s.estimate.median,
+            s.verdict
+        );
 
         let one = case("synchronous/N=2^20/1-thread", &r(7.0));
         let two = case("synchronous/N=2^20/2-threads", &r(3.5));
         let th = targets(&[one, two]);
         assert_eq!(th.len(), 1);
         assert!(
-            th[0].median > 1.9 && th[0].median < 2.1 && th[0].verdict == "met",
+            th[0].estimate.median > 1.9 && th[0].estimate.median < 2.1 && th[0].verdict == "met",
             "{} {}",
-            th[0].median,
+            th[0].estimate.median,
             th[0].verdict
         );
+        // The machine reference is no target, and pairs its rounds too.
+        let m = [case("machine/1-thread", &r(3.0)), case("machine/2-threads", &r(2.0))];
+        assert!(targets(&m).is_empty());
+        let e = &machine_reference(&m)[0].estimate;
+        assert!((e.median - 1.5).abs() < 1e-12, "{}", e.median);
+        assert!(machine_reference(&m[..1]).is_empty());
+        // A thread target over the machine's gain, round by round: 2 / 1.5.
+        let both = [
+            case("machine/1-thread", &r(3.0)),
+            case("machine/2-threads", &r(2.0)),
+            case("synchronous/N=2^20/1-thread", &r(7.0)),
+            case("synchronous/N=2^20/2-threads", &r(3.5)),
+        ];
+        let refs = machine_reference(&both);
+        assert_eq!(refs.len(), 2);
+        assert!((refs[1].estimate.median - 2.0 / 1.5).abs() < 1e-12, "{}", refs[1].estimate.median);
     }
 }
