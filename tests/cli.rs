@@ -1261,6 +1261,30 @@ fn cost_out_naming_a_file_is_refused() {
     assert_eq!(std::fs::read_to_string(&f).unwrap(), "keep");
 }
 
+/// `cost --out` finds a folder that cannot be made before the work, but
+/// makes it only to write its files: killed during the work (Ctrl-C), it
+/// left an empty folder behind.
+#[test]
+fn cost_killed_during_its_work_leaves_no_out_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a").join("b");
+    let mut child = Command::new(BIN)
+        .args(["cost", "--out", s(&out), "--order-replicas", "2"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(child.try_wait().unwrap().is_none(), "cost finished (or failed) within 1.5 s");
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!dir.path().join("a").exists(), "left {:?}", names_in(dir.path()));
+    // A folder that cannot be made is still refused before the work.
+    let o = ripples(&["cost", "--out", "/proc/ripples-cannot-be-made/x"]);
+    assert_eq!(o.code, Some(2), "{}", o.describe());
+    assert!(o.stderr.contains("--out /proc/ripples-cannot-be-made/x") && o.stdout.is_empty(), "{}", o.describe());
+}
+
 #[test]
 fn cost_prints_the_three_tables_and_writes_its_files() {
     let dir = tempfile::tempdir().unwrap();

@@ -467,6 +467,17 @@ mod tests {
         t
     }
 
+    /// Targets find their cases by name: a renamed case would silently drop
+    /// its target from every table. With every case timed, every target and
+    /// every reference is there.
+    #[test]
+    fn every_target_and_reference_finds_its_cases() {
+        let all: Vec<Timing> = ripples::bench::CASES.iter().map(|c| case(c.name, &[1.0; 7])).collect();
+        let names: Vec<&str> = targets(&all).iter().map(|t| t.name).collect();
+        assert_eq!(names.len(), 8, "{names:?}");
+        assert_eq!(machine_reference(&all).len(), 3);
+    }
+
     /// A row keeps its samples in the order taken, beside its median and best.
     #[test]
     fn a_row_keeps_its_samples_in_round_order() {

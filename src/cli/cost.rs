@@ -9,7 +9,7 @@ use ripples::report::plot::{Chart, Series, line_chart};
 use ripples::stats::Estimate;
 use ripples::update::Order;
 use std::fmt::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct CostArgs {
@@ -50,7 +50,12 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
         if dir.exists() && !dir.is_dir() {
             return Err(InputError(format!("--out {}: exists and is not a folder", dir.display())).into());
         }
-        std::fs::create_dir_all(dir).map_err(|e| InputError(format!("--out {}: {e}", dir.display())))?;
+        // Made (to find a folder that cannot be) and taken away again, so an
+        // interrupted run leaves no empty folder; made for good before the
+        // files are written.
+        for made in make_dir(dir)?.iter().rev() {
+            let _ = std::fs::remove_dir(made);
+        }
     }
     let runs = cost::OBSERVABLES.len() * (2 * cost::REPLICAS.len() + cost::APPROXIMATIONS.len());
     let bar = ProgressBar::new(runs as u64 + 2);
@@ -204,6 +209,7 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
                 r.speedup
             );
         }
+        make_dir(dir)?;
         ripples::report::write_atomic(&dir.join("precision.csv"), csv.as_bytes())?;
         ripples::report::write_atomic(&dir.join("fidelity.csv"), fid.as_bytes())?;
         ripples::report::write_atomic(&dir.join("orders.csv"), orders.as_bytes())?;
@@ -211,6 +217,14 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
         say!("\nwrote {} into {}", FILES.join(", "), dir.display());
     }
     Ok(())
+}
+
+/// `create_dir_all(dir)`, returning the folders it made, outermost first.
+fn make_dir(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
+    let missing: Vec<PathBuf> =
+        dir.ancestors().take_while(|a| !a.as_os_str().is_empty() && !a.exists()).map(Path::to_path_buf).collect();
+    std::fs::create_dir_all(dir).map_err(|e| InputError(format!("--out {}: {e}", dir.display())))?;
+    Ok(missing.into_iter().rev().collect())
 }
 
 /// `value [lo, hi]` to four decimals.
