@@ -290,11 +290,12 @@ fn a_damaged_plan_is_refused_before_anything_runs() {
 
 /// `plan.yaml` is written last: a plan that fails part-way (here a folder
 /// where `slurm.sh` goes, as a full disk would fail it) leaves no folder
-/// that looks planned, and planning again there needs no `--force`. A
-/// replaced plan is removed first, so its successor's failure leaves no old
-/// plan beside new commands.
+/// that looks planned, and the next plan there must be forced (the folder
+/// is not empty), which the message says. A replaced plan, even the same
+/// one, is removed first, so its successor's failure leaves no plan beside
+/// other commands.
 #[test]
-fn an_interrupted_plan_leaves_no_plan_and_plans_again() {
+fn an_interrupted_plan_leaves_no_plan_behind() {
     let root = tempfile::tempdir().unwrap();
     let sweep = sweep_file(root.path(), SMALL);
     let dir = root.path().join("p");
@@ -305,24 +306,27 @@ fn an_interrupted_plan_leaves_no_plan_and_plans_again() {
     assert!(dir.join("commands.txt").exists(), "the files before slurm.sh were written");
     assert!(!dir.join("plan.yaml").exists(), "a plan without its slurm.sh");
     std::fs::remove_dir(dir.join("slurm.sh")).unwrap();
-    ok(&ripples(&["sweep", "plan", s, "--out", d]));
-    assert!(dir.join("plan.yaml").exists() && dir.join("slurm.sh").is_file());
-
-    // Another plan with --force, failing before its last file: the old plan is gone.
-    let other_root = root.path().join("other");
-    std::fs::create_dir(&other_root).unwrap();
-    let other = sweep_file(&other_root, &SMALL.replace("count: 3", "count: 2"));
-    std::fs::remove_file(dir.join("slurm.sh")).unwrap();
-    std::fs::create_dir_all(dir.join("slurm.sh")).unwrap();
-    let o = ripples(&["sweep", "plan", other.to_str().unwrap(), "--out", d, "--force"]);
-    assert!(!o.status.success());
-    assert!(!dir.join("plan.yaml").exists(), "the old plan stayed beside the new commands");
-    // Anything else in the folder still needs --force.
-    std::fs::remove_dir(dir.join("slurm.sh")).unwrap();
-    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
     let o = ripples(&["sweep", "plan", s, "--out", d]);
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
-    assert!(err(&o).contains("holds no plan"), "{}", err(&o));
+    assert!(err(&o).contains("holds no plan") && err(&o).contains("failed part-way"), "{}", err(&o));
+    ok(&ripples(&["sweep", "plan", s, "--out", d, "--force"]));
+    assert!(dir.join("plan.yaml").exists() && dir.join("slurm.sh").is_file());
+
+    // The same plan again, failing before its last file: the plan is gone.
+    std::fs::remove_file(dir.join("slurm.sh")).unwrap();
+    std::fs::create_dir_all(dir.join("slurm.sh")).unwrap();
+    let o = ripples(&["sweep", "plan", s, "--out", d, "--bin", "/elsewhere/ripples"]);
+    assert!(!o.status.success());
+    assert!(!dir.join("plan.yaml").exists(), "the plan stayed beside commands for another --bin");
+
+    // A plan that cannot be read is not taken for no plan (it was replaced
+    // without --force).
+    std::fs::remove_dir(dir.join("slurm.sh")).unwrap();
+    std::fs::write(dir.join("plan.yaml"), b"name: \xff\n").unwrap();
+    let o = ripples(&["sweep", "plan", s, "--out", d]);
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+    assert!(err(&o).contains("plan.yaml") && err(&o).contains("cannot be read"), "{}", err(&o));
+    assert_eq!(std::fs::read(dir.join("plan.yaml")).unwrap(), b"name: \xff\n");
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -342,11 +346,20 @@ fn bad_sweep_files_are_refused_with_file_line_and_field() {
         (base.replace("[2, 8]", "2"), ":5:", vec!["axes.model.shift", "non-empty list"]),
         (base.replace("[2, 8]", "[2, x]"), ":5:", vec!["axes.model.shift", "model.shift", "x"]),
         (base.replace("[2, 8]", "[2, 2]"), ":5:", vec!["axes.model.shift", "the value 2 is listed twice"]),
-        // Numbers by value: `2` and `2.0` would give the same scene.
+        // Two spellings of one value give the same scene (a float field),
+        // as do two integers one f64 cannot tell apart.
         (
-            base.replace("[2, 8]", "[2, 8, 2.0]"),
-            ":5:",
-            vec!["axes.model.shift", "the value 2 is listed twice (as 2 and 2.0)"],
+            base.replace("  update.order", "  model.beta_erosion: [1, 2, 1.0]\n  update.order"),
+            ":6:",
+            vec!["axes.model.beta_erosion", "the values 1 and 1.0 give the same scene"],
+        ),
+        (
+            base.replace(
+                "  update.order",
+                "  model.beta_erosion: [9007199254740993, 9007199254740992]\n  update.order",
+            ),
+            ":6:",
+            vec!["axes.model.beta_erosion", "9007199254740993 and 9007199254740992 give the same scene"],
         ),
         (
             base.replace("  update.order", "  model.beta_erosion: [0.5, 1, 5e-1]\n  update.order"),

@@ -169,28 +169,6 @@ fn flow(v: &serde_yaml::Value) -> String {
     }
 }
 
-/// `flow(v)` with every number written by its value, so two values that
-/// give the same scene compare equal (`1`, `1.0`, `1e0`; `-0.0` and `0`).
-fn same_value(v: &serde_yaml::Value) -> String {
-    use serde_yaml::Value;
-    match v {
-        Value::Number(n) => match (n.as_i64(), n.as_u64(), n.as_f64()) {
-            (Some(i), _, _) => i.to_string(),
-            (_, Some(u), _) => u.to_string(),
-            (_, _, Some(f)) if f == f.trunc() && f.abs() < 9.2e18 => (f as i64).to_string(),
-            (_, _, Some(f)) => format!("{f:e}"),
-            _ => n.to_string(),
-        },
-        Value::Sequence(s) => format!("[{}]", s.iter().map(same_value).collect::<Vec<_>>().join(", ")),
-        Value::Mapping(m) => format!(
-            "{{{}}}",
-            m.iter().map(|(k, v)| format!("{}: {}", same_value(k), same_value(v))).collect::<Vec<_>>().join(", ")
-        ),
-        Value::Tagged(t) => same_value(&t.value),
-        other => flow(other),
-    }
-}
-
 /// A string plain when it reads back as the same string, else
 /// double-quoted with escapes: never a block scalar, never a newline (one
 /// command per line in `commands.txt`).
@@ -277,24 +255,16 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
     let mut axes: Vec<(String, Vec<String>)> = Vec::new();
     for (k, v) in &f.axes {
         let k = key_of(src, "axes", k)?;
-        let listed = match v.as_sequence() {
-            Some(s) if !s.is_empty() => s,
+        let values: Vec<String> = match v.as_sequence() {
+            Some(s) if !s.is_empty() => s.iter().map(flow).collect(),
             _ => return Err(err(&format!("axes.{k}"), format!("axes.{k}: must be a non-empty list of values"))),
         };
-        let values: Vec<String> = listed.iter().map(flow).collect();
         reserved(src, "axes", k)?;
-        // A repeated value would plan the same cells twice, under two ids;
-        // numbers are compared by value (`1`, `1.0` and `1e0` are one).
-        let same: Vec<String> = listed.iter().map(same_value).collect();
-        if let Some(twice) = scene::first_repeat(&same) {
-            let written: Vec<&str> =
-                values.iter().zip(&same).filter(|(_, s)| *s == twice).map(|(v, _)| v.as_str()).collect();
-            let how = if written.iter().all(|w| *w == written[0]) {
-                String::new()
-            } else {
-                format!(" (as {})", written.join(" and "))
-            };
-            return Err(err(&format!("axes.{k}"), format!("axes.{k}: the value {} is listed twice{how}", written[0])));
+        // A repeated value would plan the same cells twice, under two ids.
+        // (Two spellings of one value, `2.0` and `2`, are found below, where
+        // the cells are loaded.)
+        if let Some(twice) = scene::first_repeat(&values) {
+            return Err(err(&format!("axes.{k}"), format!("axes.{k}: the value {twice} is listed twice")));
         }
         // One key inside another (`model` and `model.shift`) would let one
         // override the other silently.
@@ -330,24 +300,47 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
     if let Some(e) = f.keep.every {
         observe.push(format!("observe.every={}", e.0));
     }
-    let mut tasks = Vec::with_capacity(total as usize);
-    for cell in 0..cells as usize {
-        // Row-major: the first axis varies slowest.
+    // Row-major: the first axis varies slowest.
+    let values_of = |cell: usize| -> Vec<String> {
         let mut rest = cell;
-        let mut picks = vec![0; axes.len()];
+        let mut values = vec![String::new(); axes.len()];
         for (i, a) in axes.iter().enumerate().rev() {
-            picks[i] = rest % a.1.len();
+            values[i] = a.1[rest % a.1.len()].clone();
             rest /= a.1.len();
         }
-        let values: Vec<String> = axes.iter().zip(&picks).map(|(a, &p)| a.1[p].clone()).collect();
+        values
+    };
+    let sets_of = |values: &[String]| -> Vec<String> {
         let mut sets: Vec<String> = fixed.iter().map(|f| f.1.clone()).collect();
-        sets.extend(axes.iter().zip(&values).map(|(a, v)| format!("{}={v}", a.0)));
+        sets.extend(axes.iter().zip(values).map(|(a, v)| format!("{}={v}", a.0)));
         sets.extend(observe.iter().cloned());
-        // Every cell is checked once, with its first seed; a seed cannot
-        // make a scene invalid.
-        let mut first = sets.clone();
+        sets
+    };
+    // Every cell is checked once, with its first seed (a seed cannot make a
+    // scene invalid), and its resolved scene must be no other cell's.
+    let first_of = |values: &[String]| -> Result<Loaded, Error> {
+        let mut first = sets_of(values);
         first.push(format!("seed={}", f.seeds.from));
-        let loaded = check_cell(src, &base, &first, &fixed, &axes, &values)?;
+        check_cell(src, &base, &first, &fixed, &axes, values)
+    };
+    let mut scenes: std::collections::HashMap<u64, usize> = std::collections::HashMap::new();
+    let mut tasks = Vec::with_capacity(total as usize);
+    for cell in 0..cells as usize {
+        let values = values_of(cell);
+        let sets = sets_of(&values);
+        let loaded = first_of(&values)?;
+        let resolved = loaded.resolved_yaml();
+        match scenes.entry(xxhash_rust::xxh3::xxh3_64(resolved.as_bytes())) {
+            std::collections::hash_map::Entry::Vacant(e) => {
+                e.insert(cell);
+            }
+            std::collections::hash_map::Entry::Occupied(e) => {
+                let earlier = values_of(*e.get());
+                if first_of(&earlier)?.resolved_yaml() == resolved {
+                    return Err(same_scene(src, &axes, &earlier, &values));
+                }
+            }
+        }
         if let Some(from) = f.keep.from_step.filter(|&from| from > loaded.run.steps) {
             let cell: Vec<String> = axes.iter().zip(&values).map(|(a, v)| format!("{}={v}", a.0)).collect();
             return Err(err(
@@ -383,6 +376,21 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
         tasks,
         suite: None,
     })
+}
+
+/// Two cells that resolve to the same scene (one value in two spellings,
+/// `2.0` and `2`, or two values the scene cannot tell apart) would plan the
+/// same runs twice under two ids: the error names the first axis whose
+/// values differ.
+fn same_scene(src: &Source, axes: &[(String, Vec<String>)], a: &[String], b: &[String]) -> Error {
+    let i = (0..axes.len()).find(|&i| a[i] != b[i]).unwrap_or(0);
+    let k = &axes[i].0;
+    SceneError::new(
+        &src.origin,
+        at(src, &format!("axes.{k}")),
+        format!("axes.{k}: the values {} and {} give the same scene; list each value once", a[i], b[i]),
+    )
+    .into()
 }
 
 /// Keys the sweep itself sets in every task: the seed (the `seeds` block)
@@ -535,19 +543,19 @@ pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> R
                 "holds a different plan; use another --out or --force (results in runs/ are kept only where they still verify)",
             ));
         }
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound && !force => {
+            return Err(folder(&plan_path, format!("cannot be read ({e}); use another --out or --force")));
+        }
         _ => {}
     }
-    if !plan_path.exists() && !force && !only_plan_residue(&dir)? {
-        return Err(folder(&dir, "is not empty and holds no plan; use another --out or --force"));
+    let has_plan = std::fs::symlink_metadata(&plan_path).is_ok();
+    if !has_plan && !force && std::fs::read_dir(&dir).map_err(|e| folder(&dir, e.to_string()))?.next().is_some() {
+        return Err(folder(
+            &dir,
+            "is not empty and holds no plan (a plan that failed part-way leaves its other files); \
+             use another --out or --force",
+        ));
     }
-    // `plan.yaml` is written last, so a folder with a plan has every file of
-    // it; a plan being replaced goes first, so an interrupted re-plan (a
-    // full disk) leaves no plan beside another plan's commands.
-    if plan_path.exists() && std::fs::read_to_string(&plan_path).ok().as_deref() != Some(&text) {
-        std::fs::remove_file(&plan_path).map_err(|e| folder(&plan_path, e.to_string()))?;
-    }
-    std::fs::create_dir_all(dir.join("runs")).map_err(|e| folder(&dir, e.to_string()))?;
-    std::fs::create_dir_all(dir.join("logs")).map_err(|e| folder(&dir, e.to_string()))?;
     let mut manifest = String::from("task\tcell\tseed\tcommand\n");
     let mut commands = String::new();
     for t in &plan.tasks {
@@ -587,31 +595,21 @@ pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> R
         max = slurm.max_running.max(1),
         commands = shell_quote(&dir.join("commands.txt").display().to_string()),
     );
+    // `plan.yaml` is written last, so a folder with a plan has every file of
+    // it: the old plan goes first (even the same one: `--bin` and the Slurm
+    // settings are not in it), and a plan that fails part-way (a full disk)
+    // leaves none, so the next plan there needs `--force`.
+    if has_plan {
+        std::fs::remove_file(&plan_path).map_err(|e| folder(&plan_path, e.to_string()))?;
+    }
+    std::fs::create_dir_all(dir.join("runs")).map_err(|e| folder(&dir, e.to_string()))?;
+    std::fs::create_dir_all(dir.join("logs")).map_err(|e| folder(&dir, e.to_string()))?;
     for (name, body) in
         [("manifest.tsv", &manifest), ("commands.txt", &commands), ("slurm.sh", &slurm_sh), (PLAN_FILE, &text)]
     {
         report::write_atomic(&dir.join(name), body.as_bytes())?;
     }
     Ok(dir)
-}
-
-/// Whether `dir` holds nothing but what an interrupted [`write`] leaves
-/// before its last file, `plan.yaml`: the other plan files, and empty
-/// `runs/` and `logs/` folders. Planning again there is harmless.
-fn only_plan_residue(dir: &Path) -> Result<bool, Error> {
-    let entries = std::fs::read_dir(dir).map_err(|e| folder(dir, e.to_string()))?;
-    for e in entries {
-        let e = e.map_err(|e| folder(dir, e.to_string()))?;
-        let name = e.file_name();
-        let file = ["manifest.tsv", "commands.txt", "slurm.sh"].iter().any(|f| name == *f);
-        let empty = |p: &Path| std::fs::read_dir(p).is_ok_and(|mut d| d.next().is_none());
-        let empty_dir =
-            (name == "runs" || name == "logs") && e.file_type().is_ok_and(|t| t.is_dir()) && empty(&e.path());
-        if !(file && e.file_type().is_ok_and(|t| t.is_file()) || empty_dir) {
-            return Ok(false);
-        }
-    }
-    Ok(true)
 }
 
 /// Read a planned sweep folder.
