@@ -47,17 +47,18 @@ pub enum Kind {
         replicas: usize,
     },
     /// Not the model: a reference loop of the machine's own, eight
-    /// independent integer chains in each of two halves, run by `threads`
-    /// threads. It keeps a core's execution units about as busy as the
-    /// synchronous kernel does, and touches no memory, so its 2 / 1-thread
-    /// ratio is what this machine's two cores give execution-bound code
-    /// (two virtual CPUs on one physical core give far less than 2×).
-    /// Reported beside the thread-scaling targets, not as one.
+    /// independent scalar integer chains in each of two halves ([`churn`]),
+    /// run by `threads` threads. It keeps a core's execution units busy,
+    /// as the synchronous kernel does, and touches no memory, so its
+    /// 2 / 1-thread ratio is what this machine's two cores give
+    /// execution-bound code (two virtual CPUs on one physical core, or one
+    /// disturbed by another tenant, give far less than 2×). Reported
+    /// beside the thread-scaling targets, not as one.
     Machine,
 }
 
 /// Iterations of each of the [`Kind::Machine`] loop's two halves per step
-/// (its "site-updates" are iterations; a step takes about a fixture step).
+/// (its "site-updates" are these iterations).
 pub const MACHINE_ITERS: usize = SITES / 2;
 
 /// The scene of [`Kind::Scene`]: the fixture's model with only the three
@@ -235,15 +236,17 @@ pub enum Work {
     },
 }
 
-/// `iters` rounds of xorshift on eight independent chains: no memory, no
-/// branches, several operations ready every cycle.
+/// `iters` rounds of a widening 64 × 64 → 128-bit multiply, folded by an
+/// xor, on each of eight independent chains: no memory, no branches, and
+/// scalar code (no vector unit has that multiply, so the compiler keeps it
+/// in general registers, as it does the kernel's draws), several
+/// instructions ready every cycle.
 #[inline(never)]
 fn churn(x: &mut [u64; 8], iters: usize) {
     for _ in 0..iters {
         for v in x.iter_mut() {
-            *v ^= *v << 13;
-            *v ^= *v >> 7;
-            *v ^= *v << 17;
+            let p = u128::from(*v) * 0xbf58_476d_1ce4_e5b9;
+            *v = (p as u64) ^ ((p >> 64) as u64);
         }
     }
 }

@@ -1106,7 +1106,7 @@ fn bench_machine_reference_is_the_same_work_on_both_thread_counts() {
     let d: Vec<&str> = o.stdout.lines().map(|l| l.rsplit('\t').next().unwrap()).collect();
     assert_eq!((d.len(), d[0]), (2, d[1]), "{}", o.describe());
     let one = ripples(&["bench", "--cases", "machine/1-thread", "--count-steps", "1"]);
-    assert_ne!(one.stdout.rsplit('\t').next(), Some(d[0]), "one step and two steps gave the same state");
+    assert_ne!(one.stdout.trim_end().rsplit('\t').next(), Some(d[0]), "one step and two steps gave the same state");
 
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("m.json");

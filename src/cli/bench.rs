@@ -4,7 +4,7 @@
 
 use super::InputError;
 use clap::Args;
-use ripples::bench::{self, CASES, Case};
+use ripples::bench::{self, CASES, Case, Kind};
 use serde::Serialize;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -72,7 +72,10 @@ pub struct Timing {
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     if a.list {
         for c in CASES {
-            say!("{:<30} N = {:>7}, {} thread(s)", c.name, c.sites(), c.threads);
+            match c.kind {
+                Kind::Machine => say!("{:<30} reference loop (not the model), {} thread(s)", c.name, c.threads),
+                _ => say!("{:<30} N = {:>7}, {} thread(s)", c.name, c.sites(), c.threads),
+            }
         }
         return Ok(());
     }
