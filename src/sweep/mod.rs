@@ -318,8 +318,8 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
     };
     // Every cell is checked once, with its first seed (a seed cannot make a
     // scene invalid), and its resolved scene must be no other cell's.
-    let first_of = |values: &[String]| -> Result<Loaded, Error> {
-        let mut first = sets_of(values);
+    let first_of = |values: &[String], sets: &[String]| -> Result<Loaded, Error> {
+        let mut first = sets.to_vec();
         first.push(format!("seed={}", f.seeds.from));
         check_cell(src, &base, &first, &fixed, &axes, values)
     };
@@ -328,7 +328,7 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
     for cell in 0..cells as usize {
         let values = values_of(cell);
         let sets = sets_of(&values);
-        let loaded = first_of(&values)?;
+        let loaded = first_of(&values, &sets)?;
         let resolved = loaded.resolved_yaml();
         match scenes.entry(xxhash_rust::xxh3::xxh3_64(resolved.as_bytes())) {
             std::collections::hash_map::Entry::Vacant(e) => {
@@ -336,7 +336,7 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
             }
             std::collections::hash_map::Entry::Occupied(e) => {
                 let earlier = values_of(*e.get());
-                if first_of(&earlier)?.resolved_yaml() == resolved {
+                if first_of(&earlier, &sets_of(&earlier))?.resolved_yaml() == resolved {
                     return Err(same_scene(src, &axes, &earlier, &values));
                 }
             }
