@@ -61,3 +61,28 @@ impl Bundled {
         serde_yaml::from_str::<crate::scene::schema::Scene>(self.text).map(|s| s.description).unwrap_or_default()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::model::Kind;
+
+    /// `compare --models` runs a scene under another kind with the
+    /// parameters that kind's module states; they must be its bundled
+    /// scene's, which the documentation and the figures name.
+    #[test]
+    fn each_kinds_comparison_parameters_are_its_bundled_scenes() {
+        for kind in Kind::ALL {
+            let facts = kind.facts();
+            let b = super::find(facts.scene).expect("the kind's scene is bundled");
+            let k = crate::scene::load(&b.source(), &[]).expect("bundled scenes load").run.kernel;
+            let c = facts.comparison;
+            assert_eq!(k.model.model_kind(), kind, "{}", facts.scene);
+            assert_eq!(
+                (k.model, k.effects, k.sampler, k.hop, k.avalanche),
+                (c.model, c.effects, c.sampler, c.hop, c.avalanche),
+                "{}",
+                facts.scene
+            );
+        }
+    }
+}

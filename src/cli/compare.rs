@@ -225,16 +225,18 @@ fn guard(loaded: &scene::Loaded, orders: &[Order], every: u64, replicas: u64, th
 }
 
 fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
-    use ripples::compare::models::{self, HMAX, KINDS, SIGMA};
+    use ripples::compare::models::{self, HMAX, SIGMA};
+    use ripples::model::Kind;
     if let Some(m) = scene::first_repeat(&a.models) {
         return Err(InputError(format!("--models: {m} is listed twice")).into());
     }
     let mut kinds = Vec::new();
     for m in &a.models {
-        let Some(&k) = KINDS.iter().find(|k| **k == m.as_str()) else {
-            return Err(InputError(format!("--models: unknown model {m:?}; allowed: {}", KINDS.join(", "))).into());
+        let Some(k) = Kind::from_name(m) else {
+            let allowed = Kind::names().join(", ");
+            return Err(InputError(format!("--models: unknown model {m:?}; allowed: {allowed}")).into());
         };
-        kinds.push(k);
+        kinds.push(k.name());
     }
     let threads = super::run::threads(a.threads)?;
     if let Some(p) = &a.plot {

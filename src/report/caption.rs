@@ -10,8 +10,7 @@
 //! scene. Items are joined by [`SEP`]; a figure too narrow for the line
 //! wraps it at those separators.
 
-use crate::model::{KernelSpec, ModelParams};
-use crate::update::Sampler;
+use crate::model::KernelSpec;
 
 /// Between the items of a parameter line (the place to wrap it).
 pub const SEP: &str = " · ";
@@ -53,53 +52,21 @@ fn set<T: std::fmt::Display>(name: &str, values: &[T]) -> String {
     format!("{name} ∈ {{{}}}", v.join(", "))
 }
 
-/// The model's key parameters, as items: `R`, `S`, `β_e`, `β_d` for BFS;
-/// `q`, `l₀`, `b`, `D` (and processes switched off) for Nishimori–Ouchi
-/// and SCA; then the avalanche slope when avalanches run, a sampler other
-/// than the exact binomial, and BFS processes switched off. `varied`
-/// replaces the varied parameter's value by its set.
+/// The model's key parameters, as items, as its module describes them
+/// ([`crate::model::describe`]); `varied` replaces the varied parameter's
+/// value by its set.
 pub fn model_items(kernel: &KernelSpec, varied: Varied) -> Vec<String> {
-    let mut out = Vec::new();
-    match kernel.model {
-        ModelParams::Bfs(p) => {
-            out.push(format!("R = {}", p.window));
-            out.push(match varied {
-                Varied::Shift(s) => set("S", s),
-                _ => format!("S = {}", p.shift),
-            });
-            out.push(format!("β_e = {}", p.beta_erosion));
-            out.push(match varied {
-                Varied::BetaDeposition(b) => set("β_d", b),
-                _ => format!("β_d = {}", p.beta_deposition),
-            });
-            let e = kernel.effects;
-            for (on, name) in [(e.deposition, "deposition"), (e.erosion, "erosion"), (e.transport, "transport")] {
-                if !on {
-                    out.push(format!("no {name}"));
-                }
-            }
-            match kernel.sampler {
-                Sampler::Binomial => {}
-                Sampler::PerGrain => out.push("deposition per grain".into()),
-                Sampler::Grain16 => out.push("precision grain16".into()),
-            }
-        }
-        ModelParams::NishimoriOuchi(p) | ModelParams::Sca(p) => {
-            out.push(format!("q = {}", p.q));
-            out.push(format!("l₀ = {}", p.l0));
-            out.push(format!("b = {}", p.b));
-            out.push(format!("D = {}", p.d));
-            if !p.saltation {
-                out.push("no saltation".into());
-            }
-            if !p.creep {
-                out.push("no creep".into());
-            }
-        }
-    }
-    if let Some(a) = kernel.avalanche {
-        out.push(format!("avalanche slope {}{}", a.slope, if a.lee_only { " (lee faces)" } else { "" }));
-    }
+    let d = crate::model::describe(kernel);
+    let mut out: Vec<String> = d
+        .params
+        .iter()
+        .map(|(symbol, value)| match (varied, *symbol) {
+            (Varied::Shift(s), "S") => set("S", s),
+            (Varied::BetaDeposition(b), "β_d") => set("β_d", b),
+            _ => format!("{symbol} = {value}"),
+        })
+        .collect();
+    out.extend(d.notes);
     out
 }
 

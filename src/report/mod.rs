@@ -681,45 +681,9 @@ pub fn ensemble_memory(scene: &Loaded, replicas: u64, at_once: u64) -> Memory {
     }
 }
 
-/// The stepper's buffers and tables.
+/// The stepper's buffers and tables, as the model layer states them.
 fn kernel_bytes(scene: &Loaded) -> u64 {
-    use crate::model::ModelParams::Bfs;
-    use crate::update::Order;
-    let k = &scene.run.kernel;
-    let n = k.sites as u64;
-    let geo = |p: &crate::model::bfs::BfsParams| crate::model::bfs::Geometry::new(n as usize, p.window, p.shift);
-    let kernel = match (k.model, k.order) {
-        // The delay lines, window sums and transport carry, for the most
-        // blocks any thread count gives.
-        (Bfs(p), Order::Synchronous) => {
-            crate::model::bfs::synchronous_buffer_bytes(&geo(&p), k.effects, (k.hop % n) as usize, None)
-        }
-        // The draws' streams (two states per chunk; the powers' table is a
-        // static).
-        (Bfs(_), Order::Ascending | Order::Descending) => crate::rng::Draws::bytes(n as usize),
-        // The draws' streams, the permutation and, for wide windows, the
-        // Fenwick tree.
-        (Bfs(p), Order::Random) => {
-            let tree = crate::model::bfs::random_order_uses_tree(&geo(&p));
-            crate::rng::Draws::bytes(n as usize) + 4 * n + if tree { 8 * (n + 1) } else { 0 }
-        }
-        // Nishimori–Ouchi: the draws, plus sends and targets (synchronous)
-        // or the permutation (random).
-        (_, Order::Synchronous) => 24 * n,
-        (_, Order::Ascending | Order::Descending) => 8 * n,
-        (_, Order::Random) => 12 * n,
-    };
-    // The avalanche queue (u32 per site) and its flags.
-    let kernel = kernel + k.avalanche.map_or(0, |_| 5 * n);
-    // BFS's two acceptance tables.
-    kernel
-        + match k.model {
-            Bfs(p) => {
-                crate::metropolis::AcceptTable::bytes_for_window(p.window)
-                    + crate::metropolis::ThresholdTable::bytes_for_window(p.window)
-            }
-            _ => 0,
-        }
+    crate::model::buffer_bytes(&scene.run.kernel)
 }
 
 /// Scratch of one observation: the smoothed profile of the segmentation,

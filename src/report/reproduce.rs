@@ -287,9 +287,10 @@ fn deposition(dir: &Path, threads: usize) -> Result<Figure, Error> {
 /// h_max(t) of BFS, Nishimori–Ouchi and SCA on the `nishimori-ouchi`
 /// scene's bed, each model with its bundled parameters.
 fn models(dir: &Path, threads: usize, replicas: usize) -> Result<Vec<Figure>, Error> {
-    use crate::compare::models::{self, HMAX, KINDS, SIGMA};
+    use crate::compare::models::{self, HMAX, SIGMA};
     let base = bundled("nishimori-ouchi");
-    let runs = models::compare(&base.run, &KINDS, replicas, 250, threads).expect("the bundled scene suits every kind");
+    let runs = models::compare(&base.run, &crate::model::Kind::names(), replicas, 250, threads)
+        .expect("the bundled scene suits every kind");
     let mut csv = String::from("model,step,replica,sigma,h_max\n");
     for r in &runs {
         for (i, rep) in r.replicas.iter().enumerate() {

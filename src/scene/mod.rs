@@ -9,7 +9,7 @@ mod profile;
 pub mod schema;
 mod validate;
 
-pub use validate::{mass_excess, mass_limit};
+pub use crate::model::bfs::{mass_excess, mass_limit};
 
 pub use error::SceneError;
 
@@ -126,7 +126,7 @@ pub fn load(src: &Source, sets: &[String]) -> Result<Loaded, SceneError> {
     let validate::Converted { run, output, on, profile_xxh3 } = validate::convert(&scene, src, !sets.is_empty())?;
     // The resolved scene lists the effects that are on, defaults included.
     scene.effects = Some(on.list());
-    if scene.model.kind == schema::ModelKind::Bfs {
+    if scene.model.kind.facts().flowing {
         scene.transport.get_or_insert_default();
         scene.update.deposition.get_or_insert_default();
     }

@@ -179,7 +179,7 @@ pub struct Scene {
     #[serde(default, deserialize_with = "null_is_default")]
     pub update: Update,
     /// The processes that run; default: the model kind's own
-    /// ([`ModelKind::effects`]). Resolved scenes list them.
+    /// ([`crate::model::Facts::default_effects`]). Resolved scenes list them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub effects: Option<Vec<Effect>>,
     /// BFS only; resolved BFS scenes always list it.
@@ -225,32 +225,28 @@ pub enum ModelKind {
 }
 
 impl ModelKind {
-    pub fn name(self) -> &'static str {
+    /// The kind in core form; its facts (parameters, effects) are stated by
+    /// its module in the model layer.
+    pub fn core(self) -> crate::model::Kind {
+        use crate::model::Kind;
         match self {
-            ModelKind::Bfs => "bfs",
-            ModelKind::NishimoriOuchi => "nishimori_ouchi",
-            ModelKind::Sca => "sca",
+            ModelKind::Bfs => Kind::Bfs,
+            ModelKind::NishimoriOuchi => Kind::NishimoriOuchi,
+            ModelKind::Sca => Kind::Sca,
         }
+    }
+
+    pub fn facts(self) -> &'static crate::model::Facts {
+        self.core().facts()
+    }
+
+    pub fn name(self) -> &'static str {
+        self.facts().name
     }
 
     /// The parameter fields of each kind (all required).
     pub fn fields(self) -> &'static [&'static str] {
-        match self {
-            ModelKind::Bfs => &["window", "shift", "beta_erosion", "beta_deposition"],
-            ModelKind::NishimoriOuchi | ModelKind::Sca => &["q", "l0", "b", "d"],
-        }
-    }
-
-    /// The effects a kind may switch on, and those on by default.
-    pub fn effects(self) -> (&'static [Effect], &'static [Effect]) {
-        use Effect::*;
-        match self {
-            ModelKind::Bfs => {
-                (&[Deposition, Erosion, Transport, Tracers, Avalanche], &[Deposition, Erosion, Transport])
-            }
-            ModelKind::NishimoriOuchi => (&[Saltation, Creep, Avalanche], &[Saltation, Creep]),
-            ModelKind::Sca => (&[Saltation, Creep, Avalanche], &[Saltation, Creep, Avalanche]),
-        }
+        self.facts().params
     }
 }
 
@@ -451,6 +447,20 @@ pub enum Effect {
 }
 
 impl Effect {
+    pub const ALL: [Effect; 7] = [
+        Effect::Deposition,
+        Effect::Erosion,
+        Effect::Transport,
+        Effect::Tracers,
+        Effect::Saltation,
+        Effect::Creep,
+        Effect::Avalanche,
+    ];
+
+    pub fn from_name(name: &str) -> Option<Effect> {
+        Effect::ALL.into_iter().find(|e| e.name() == name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Effect::Deposition => "deposition",

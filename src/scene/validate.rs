@@ -4,7 +4,7 @@ use super::schema::{self, Effect, InitialKind, QuantityName, Scene};
 use super::{SceneError, Source, locate};
 use crate::engine::RunSpec;
 use crate::init::{Bump, BumpShape, Profile};
-use crate::model::bfs::BfsParams;
+use crate::model::bfs::{BfsParams, mass_excess};
 use crate::model::{Avalanche, KernelSpec, ModelParams, NoParams};
 use crate::observe::Quantity;
 use crate::report::OutputSpec;
@@ -48,9 +48,9 @@ pub struct Converted {
 pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<Converted, SceneError> {
     let cx = Ctx { src, overridden };
     let sites = s.lattice.sites.0;
-    let bfs = s.model.kind == schema::ModelKind::Bfs;
+    let flowing_layer = s.model.kind.facts().flowing;
     for (set, path) in [(s.transport.is_some(), "transport"), (s.update.deposition.is_some(), "update.deposition")] {
-        if set && !bfs {
+        if set && !flowing_layer {
             return Err(cx.err(
                 path,
                 format!(
@@ -60,7 +60,7 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<Converted, S
             ));
         }
     }
-    let binomial_bfs = bfs && s.update.deposition.unwrap_or_default() == schema::Sampler::Binomial;
+    let binomial_bfs = flowing_layer && s.update.deposition.unwrap_or_default() == schema::Sampler::Binomial;
     if !s.update.precision.is_exact() && !binomial_bfs {
         return Err(cx.err(
             "update.precision",
@@ -112,7 +112,7 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<Converted, S
     let quantities = quantities(&cx, &s.observe.quantities)?;
     let (profile, profile_xxh3) = profile(&cx, &s.initial, sites)?;
     let flowing = s.initial.flowing;
-    if flowing > 0 && !matches!(model, ModelParams::Bfs(_)) {
+    if flowing > 0 && !model.facts().flowing {
         return Err(cx.err(
             "initial.flowing",
             format!("{flowing}: model kind {} has no flowing grains; allowed: 0", s.model.kind.name()),
@@ -125,7 +125,7 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<Converted, S
                 format!("{flowing}: the profile file sets the flowing layer (its `flowing` column); allowed: 0"),
             ));
         }
-        if per_site.iter().any(|&f| f > 0) && !matches!(model, ModelParams::Bfs(_)) {
+        if per_site.iter().any(|&f| f > 0) && !model.facts().flowing {
             return Err(cx.err(
                 "initial.path",
                 format!(
@@ -135,12 +135,7 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<Converted, S
             ));
         }
     }
-    let window = match model {
-        ModelParams::Bfs(p) => p.window,
-        // No window sums: only the heights themselves must stay in range.
-        _ => 1,
-    };
-    check_mass(&cx, sites, window, profile.max_height(), flowing.max(profile.max_flowing()))?;
+    check_mass(&cx, sites, model.mass_window(), profile.max_height(), flowing.max(profile.max_flowing()))?;
     if s.output.spacetime_every.is_some() && !s.output.spacetime {
         return Err(
             cx.err("output.spacetime_every", "is set but output.spacetime is false; set spacetime: true or remove it")
@@ -207,15 +202,21 @@ impl On {
 
 fn effects(cx: &Ctx, s: &Scene) -> Result<On, SceneError> {
     let kind = s.model.kind;
-    let (allowed, default) = kind.effects();
-    let Some(list) = &s.effects else { return Ok(On(default.to_vec())) };
+    let facts = kind.facts();
+    let Some(list) = &s.effects else {
+        return Ok(On(facts.default_effects.iter().map(|n| Effect::from_name(n).expect("a scene effect")).collect()));
+    };
     let mut seen = Vec::new();
     for &x in list {
-        if !allowed.contains(&x) {
-            let names: Vec<&str> = allowed.iter().map(|e| e.name()).collect();
+        if !facts.effects.contains(&x.name()) {
             return Err(cx.err(
                 "effects",
-                format!("{} is not an effect of model kind {}; allowed: {}", x.name(), kind.name(), names.join(", ")),
+                format!(
+                    "{} is not an effect of model kind {}; allowed: {}",
+                    x.name(),
+                    kind.name(),
+                    facts.effects.join(", ")
+                ),
             ));
         }
         if seen.contains(&x) {
@@ -223,11 +224,8 @@ fn effects(cx: &Ctx, s: &Scene) -> Result<On, SceneError> {
         }
         seen.push(x);
     }
-    if kind == schema::ModelKind::Sca && !seen.contains(&Effect::Avalanche) {
-        return Err(cx.err(
-            "effects",
-            "the sca model is saltation and creep with avalanches: it needs `avalanche` in effects (without it, use kind nishimori_ouchi)",
-        ));
+    if let Some((_, why)) = facts.required_effects.iter().find(|(e, _)| !seen.iter().any(|x| x.name() == *e)) {
+        return Err(cx.err("effects", *why));
     }
     Ok(On(seen))
 }
@@ -440,28 +438,6 @@ fn read_profile(
     Ok(((h, flowing), hash))
 }
 
-/// Every integer the kernel forms (window sums, `2R·h`, the energy numerators
-/// `k`) stays below 2^63 when the total mass `M` satisfies
-/// `(2R + 2(⌊R/N⌋ + 1))·M + R ≤ i64::MAX`. `M` is bounded from the scene by
-/// `N · (largest initial height + initial flowing grains per site)`.
-pub fn mass_limit(sites: u64, window: u64) -> u128 {
-    let factor = 2 * window as u128 + 2 * (window / sites + 1) as u128;
-    (i64::MAX as u128 - window as u128) / factor
-}
-
 fn check_mass(cx: &Ctx, sites: u64, window: u64, max_h: u64, flowing: u64) -> Result<(), SceneError> {
     mass_excess(sites, window, max_h, flowing).map_or(Ok(()), |m| Err(cx.err("initial", m)))
-}
-
-/// Why a bed of `sites` sites, heights up to `max_h` and `flowing` grains
-/// per site is too massive for window `window`; `None` when it is not.
-pub fn mass_excess(sites: u64, window: u64, max_h: u64, flowing: u64) -> Option<String> {
-    let bound = sites as u128 * (max_h as u128 + flowing as u128);
-    let limit = mass_limit(sites, window);
-    (bound > limit).then(|| {
-        format!(
-            "the total mass could reach {bound} grains (sites × (largest height + flowing)), above the limit {limit} \
-             for window {window} on {sites} sites (window sums and 2R·h must stay below 2^63); lower the heights or the window"
-        )
-    })
 }

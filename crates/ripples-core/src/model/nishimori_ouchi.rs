@@ -32,7 +32,7 @@
 use crate::lattice::State;
 use crate::model::Stepper;
 use crate::rng::{CHUNK, Lane, fill, stream, unit};
-use crate::update::Order;
+use crate::update::{Effects, Order, Sampler};
 use rand::seq::SliceRandom;
 
 /// Nishimori–Ouchi parameters in core form (validated by the scene layer).
@@ -67,6 +67,69 @@ impl NoParams {
 fn round(x: f64, draw: u64) -> u64 {
     let f = libm::floor(x);
     f as u64 + (unit(draw) < x - f) as u64
+}
+
+/// The parameters of the bundled `nishimori-ouchi` and `sca` scenes.
+const BUNDLED: NoParams = NoParams { q: 1.0, l0: 20.0, b: 1.0, d: 0.1, saltation: true, creep: true };
+
+/// Nishimori–Ouchi as the scene layer and the comparison of kinds see it.
+pub const FACTS: super::Facts = super::Facts {
+    name: "nishimori_ouchi",
+    params: &["q", "l0", "b", "d"],
+    effects: &["saltation", "creep", "avalanche"],
+    default_effects: &["saltation", "creep"],
+    required_effects: &[],
+    flowing: false,
+    comparison: super::Comparison {
+        model: super::ModelParams::NishimoriOuchi(BUNDLED),
+        effects: NO_BFS_EFFECTS,
+        sampler: Sampler::Binomial,
+        hop: 1,
+        avalanche: None,
+    },
+    scene: "nishimori-ouchi",
+};
+
+/// The SCA-style model: these saltation and creep rules with avalanches.
+pub const SCA_FACTS: super::Facts = super::Facts {
+    name: "sca",
+    default_effects: &["saltation", "creep", "avalanche"],
+    required_effects: &[(
+        "avalanche",
+        "the sca model is saltation and creep with avalanches: it needs `avalanche` in effects (without it, use kind nishimori_ouchi)",
+    )],
+    comparison: super::Comparison {
+        model: super::ModelParams::Sca(BUNDLED),
+        avalanche: Some(super::Avalanche { slope: 3, lee_only: false }),
+        ..FACTS.comparison
+    },
+    scene: "sca",
+    ..FACTS
+};
+
+/// BFS's processes, all off: this model's are in [`NoParams`].
+const NO_BFS_EFFECTS: Effects = Effects { deposition: false, erosion: false, transport: false };
+
+/// The stepper's buffers (see [`super::buffer_bytes`]): the draws, plus
+/// sends and targets (synchronous) or the permutation (random).
+pub fn buffer_bytes(spec: &super::KernelSpec) -> u64 {
+    let n = spec.sites as u64;
+    match spec.order {
+        Order::Synchronous => 24 * n,
+        Order::Ascending | Order::Descending => 8 * n,
+        Order::Random => 12 * n,
+    }
+}
+
+/// `q`, `l₀`, `b`, `D`, then the processes switched off.
+pub fn describe(p: &NoParams) -> super::Description {
+    let params = vec![("q", p.q.to_string()), ("l₀", p.l0.to_string()), ("b", p.b.to_string()), ("D", p.d.to_string())];
+    let notes = [(p.saltation, "no saltation"), (p.creep, "no creep")]
+        .into_iter()
+        .filter(|&(on, _)| !on)
+        .map(|(_, note)| note.to_owned())
+        .collect();
+    super::Description { params, notes }
 }
 
 pub struct NishimoriOuchi {

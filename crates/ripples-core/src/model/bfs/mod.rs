@@ -397,6 +397,97 @@ pub fn stepper(
     }
 }
 
+/// BFS as the scene layer and the comparison of kinds see it.
+pub const FACTS: super::Facts = super::Facts {
+    name: "bfs",
+    params: &["window", "shift", "beta_erosion", "beta_deposition"],
+    effects: &["deposition", "erosion", "transport", "tracers", "avalanche"],
+    default_effects: &["deposition", "erosion", "transport"],
+    required_effects: &[],
+    flowing: true,
+    comparison: super::Comparison {
+        model: super::ModelParams::Bfs(BfsParams {
+            window: 32,
+            shift: 8,
+            beta_erosion: 1.0,
+            beta_deposition: 1.0,
+            defect: Defect::None,
+        }),
+        effects: Effects::ALL,
+        sampler: Sampler::Binomial,
+        hop: 1,
+        avalanche: None,
+    },
+    scene: "ripple-evolution",
+};
+
+/// The stepper's buffers and tables for `spec` (see [`super::buffer_bytes`]).
+pub fn buffer_bytes(spec: &super::KernelSpec, p: &BfsParams) -> u64 {
+    let n = spec.sites as u64;
+    let geo = Geometry::new(spec.sites, p.window, p.shift);
+    let buffers = match spec.order {
+        // The delay lines, window sums and transport carry, for the most
+        // blocks any thread count gives.
+        Order::Synchronous => synchronous_buffer_bytes(&geo, spec.effects, (spec.hop % n) as usize, None),
+        // The draws' streams (two states per chunk; the powers' table is a
+        // static).
+        Order::Ascending | Order::Descending => crate::rng::Draws::bytes(spec.sites),
+        // The draws' streams, the permutation and, for wide windows, the
+        // Fenwick tree.
+        Order::Random => {
+            let tree = random_order_uses_tree(&geo);
+            crate::rng::Draws::bytes(spec.sites) + 4 * n + if tree { 8 * (n + 1) } else { 0 }
+        }
+    };
+    // The two acceptance tables.
+    buffers + AcceptTable::bytes_for_window(p.window) + ThresholdTable::bytes_for_window(p.window)
+}
+
+/// `R`, `S`, `β_e`, `β_d`, then the processes switched off and a sampler
+/// other than the exact binomial.
+pub fn describe(spec: &super::KernelSpec, p: &BfsParams) -> super::Description {
+    let params = vec![
+        ("R", p.window.to_string()),
+        ("S", p.shift.to_string()),
+        ("β_e", p.beta_erosion.to_string()),
+        ("β_d", p.beta_deposition.to_string()),
+    ];
+    let e = spec.effects;
+    let mut notes: Vec<String> = [(e.deposition, "deposition"), (e.erosion, "erosion"), (e.transport, "transport")]
+        .into_iter()
+        .filter(|&(on, _)| !on)
+        .map(|(_, name)| format!("no {name}"))
+        .collect();
+    match spec.sampler {
+        Sampler::Binomial => {}
+        Sampler::PerGrain => notes.push("deposition per grain".into()),
+        Sampler::Grain16 => notes.push("precision grain16".into()),
+    }
+    super::Description { params, notes }
+}
+
+/// Every integer the kernel forms (window sums, `2R·h`, the energy numerators
+/// `k`) stays below 2^63 when the total mass `M` satisfies
+/// `(2R + 2(⌊R/N⌋ + 1))·M + R ≤ i64::MAX`. `M` is bounded from the scene by
+/// `N · (largest initial height + initial flowing grains per site)`.
+pub fn mass_limit(sites: u64, window: u64) -> u128 {
+    let factor = 2 * window as u128 + 2 * (window / sites + 1) as u128;
+    (i64::MAX as u128 - window as u128) / factor
+}
+
+/// Why a bed of `sites` sites, heights up to `max_h` and `flowing` grains
+/// per site is too massive for window `window`; `None` when it is not.
+pub fn mass_excess(sites: u64, window: u64, max_h: u64, flowing: u64) -> Option<String> {
+    let bound = sites as u128 * (max_h as u128 + flowing as u128);
+    let limit = mass_limit(sites, window);
+    (bound > limit).then(|| {
+        format!(
+            "the total mass could reach {bound} grains (sites × (largest height + flowing)), above the limit {limit} \
+             for window {window} on {sites} sites (window sums and 2R·h must stay below 2^63); lower the heights or the window"
+        )
+    })
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;

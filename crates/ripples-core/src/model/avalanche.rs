@@ -28,6 +28,12 @@ pub struct Avalanche {
     pub lee_only: bool,
 }
 
+/// The relaxation's buffers on `sites` sites: its queue (a `u32` per
+/// site) and its flags.
+pub fn buffer_bytes(sites: usize) -> u64 {
+    5 * sites as u64
+}
+
 /// The queue and its membership flags, allocated once.
 pub struct Relaxer {
     slope: u64,

@@ -1,54 +1,42 @@
 //! Model kinds side by side on one scene: the scene's lattice, initial
 //! bed, steps, seed and update order, run under each model — with the
-//! scene's own parameters for the scene's kind and the bundled scene's
-//! parameters for the others (`ripple-evolution` for BFS, `nishimori-ouchi`
-//! and `sca`). Replica `r` has the same seed under every model, so the
+//! scene's own parameters for the scene's kind and, for the others, the
+//! parameters each kind's module states for comparison
+//! ([`crate::model::Facts::comparison`], those of its bundled scene). Replica `r` has the same seed under every model, so the
 //! initial beds are identical.
 
 use crate::engine::RunSpec;
 use crate::ensemble::{self, Replica};
 use crate::lattice::State;
+use crate::model::Kind;
+use crate::model::bfs::mass_excess;
 use crate::observe::ripples::{Segmentation, stats as ripple_stats};
 use crate::stats::{self, Summary};
 
-/// The model kinds, by scene name.
-pub const KINDS: [&str; 3] = ["bfs", "nishimori_ouchi", "sca"];
-
-/// The bundled scene whose parameters a kind borrows.
-fn defaults_scene(kind: &str) -> Option<&'static str> {
-    match kind {
-        "bfs" => Some(crate::bundled::DEFAULT),
-        "nishimori_ouchi" => Some("nishimori-ouchi"),
-        "sca" => Some("sca"),
-        _ => None,
-    }
-}
-
-/// `base` run under model `kind`; an error for an unknown kind, or when
-/// the bed is too massive for BFS's window sums.
+/// `base` run under model `kind` (a scene name); an error for an unknown
+/// kind, or when the bed is too massive for BFS's window sums.
 pub fn variant(base: &RunSpec, kind: &str) -> Result<RunSpec, String> {
     let mut s = base.clone();
     if base.kernel.model.kind() != kind {
-        let name =
-            defaults_scene(kind).ok_or_else(|| format!("unknown model {kind:?}; allowed: {}", KINDS.join(", ")))?;
-        let b = crate::bundled::find(name).expect("model scenes are bundled");
-        let k = crate::scene::load(&b.source(), &[]).expect("bundled scenes are valid").run.kernel;
-        s.kernel.model = k.model;
-        s.kernel.effects = k.effects;
-        s.kernel.avalanche = k.avalanche;
-        s.kernel.sampler = k.sampler;
-        s.kernel.hop = k.hop;
-        // Flowing grains and tracers belong to BFS.
-        if kind != "bfs" {
+        let k = Kind::from_name(kind)
+            .ok_or_else(|| format!("unknown model {kind:?}; allowed: {}", Kind::names().join(", ")))?;
+        let c = k.facts().comparison;
+        s.kernel.model = c.model;
+        s.kernel.effects = c.effects;
+        s.kernel.avalanche = c.avalanche;
+        s.kernel.sampler = c.sampler;
+        s.kernel.hop = c.hop;
+        if !k.facts().flowing {
             s.flowing = 0;
+        }
+        // Tracers follow BFS's flowing grains.
+        if k != Kind::Bfs {
             s.tracers = None;
         }
         // The loader's bound for the scene's own kind does not cover BFS.
-        if let crate::model::ModelParams::Bfs(p) = s.kernel.model {
-            let excess = crate::scene::mass_excess(s.kernel.sites as u64, p.window, s.profile.max_height(), s.flowing);
-            if let Some(why) = excess {
-                return Err(format!("bfs: {why}"));
-            }
+        let excess = mass_excess(s.kernel.sites as u64, c.model.mass_window(), s.profile.max_height(), s.flowing);
+        if let Some(why) = excess {
+            return Err(format!("{kind}: {why}"));
         }
     }
     Ok(s)
@@ -108,7 +96,7 @@ fn describe(model: &crate::model::ModelParams, avalanche: Option<crate::model::A
     s
 }
 
-/// Run `base` under each of `kinds` (names from [`KINDS`]).
+/// Run `base` under each of `kinds` (names from [`Kind::names`]).
 /// Every variant is built before any runs, so a bad one costs nothing.
 pub fn compare(
     base: &RunSpec,
