@@ -236,3 +236,56 @@ mod tests {
         assert!(missing.is_empty(), "without help text: {missing:?}");
     }
 }
+
+/// Write a suite's work (`verify --plan-only`, `reproduce --plan-only`)
+/// as a sweep: one process per task, one Slurm array element per task.
+pub fn plan_suite(
+    name: &str,
+    suite: ripples::sweep::Suite,
+    tasks: Vec<(String, Vec<String>)>,
+    dir: &std::path::Path,
+    force: bool,
+) -> anyhow::Result<()> {
+    let plan = ripples::sweep::suite_plan(name, suite, tasks);
+    let bin = std::env::current_exe()?.display().to_string();
+    let dir = ripples::sweep::write(&plan, dir, &bin, ripples::sweep::Slurm { per_element: 1, max_running: 64 }, force)
+        .map_err(sweep::wrap)?;
+    say!("planned {} tasks of {name} in {}", plan.tasks.len(), dir.display());
+    print_hints(&dir)?;
+    Ok(())
+}
+
+/// How to run a planned folder, as commands to paste.
+fn print_hints(dir: &std::path::Path) -> anyhow::Result<()> {
+    let q = |p: std::path::PathBuf| ripples::sweep::shell_quote(&p.display().to_string());
+    let d = q(dir.to_path_buf());
+    say!("  here:          ripples sweep run {d}");
+    say!(
+        "  GNU parallel:  parallel -j 2 --joblog {} < {}",
+        q(dir.join("logs/parallel.log")),
+        q(dir.join("commands.txt"))
+    );
+    say!("  Slurm:         sbatch {}", q(dir.join("slurm.sh")));
+    say!("  then:          ripples sweep merge {d}");
+    Ok(())
+}
+
+/// The arguments of this process, without the value of `flag` (the output
+/// path), as a suite task's record names them.
+pub fn args_without_value_of(flag: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    let mut skip = false;
+    for a in std::env::args().skip(1) {
+        if std::mem::take(&mut skip) {
+            continue;
+        }
+        if a == flag {
+            skip = true;
+        } else if a.starts_with(&format!("{flag}=")) {
+            out.push(flag.to_owned());
+            continue;
+        }
+        out.push(a);
+    }
+    out
+}

@@ -61,7 +61,7 @@ pub fn reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
                 (g.to_string(), args.iter().map(|s| s.to_string()).collect())
             })
             .collect();
-        return super::sweep::plan_suite("reproduce", ripples::sweep::Suite::Reproduce, tasks, dir, a.force);
+        return super::plan_suite("reproduce", ripples::sweep::Suite::Reproduce, tasks, dir, a.force);
     }
     let threads = super::run::threads(a.threads)?;
     ripples::report::OutDir::check_target(&a.out, a.force)?;
@@ -81,7 +81,7 @@ pub fn reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
     // What wrote the folder, so a sweep can match it to its task.
     let record = ripples::sweep::SuiteRecord {
         version: ripples::VERSION.to_owned(),
-        args: super::sweep::args_without_value_of("--out"),
+        args: super::args_without_value_of("--out"),
         rows: Vec::new(),
         provenance: None,
     };

@@ -3,7 +3,7 @@
 use super::InputError;
 use clap::{Args, Subcommand};
 use indicatif::ProgressBar;
-use ripples::report::provenance::{self, OtherBuilds, Provenance};
+use ripples::report::provenance::{self, OtherBuilds};
 use ripples::sweep::{self, Shard, Slurm};
 use std::path::PathBuf;
 
@@ -94,7 +94,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             let dir = sweep::write(&plan, &out, &bin, slurm, force).map_err(wrap)?;
             let cells = plan.tasks.last().map_or(0, |t| t.cell + 1);
             say!("planned {} tasks ({cells} cells) of sweep {} in {}", plan.tasks.len(), plan.name, dir.display());
-            print_hints(&dir)?;
+            super::print_hints(&dir)?;
             Ok(())
         }
         SweepCommand::Run { dir, jobs, shard, accept_other_build } => {
@@ -144,7 +144,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
                 }
             }
             let dir = std::fs::canonicalize(&dir)?;
-            let provenance = merge_provenance(&m.accepted, rayon::current_num_threads()).to_yaml();
+            let provenance = sweep::suite::merge_provenance(&m.accepted, rayon::current_num_threads()).to_yaml();
             for (name, body) in
                 [("merged.csv", &m.tasks_csv), ("summary.csv", &m.summary_csv), (provenance::FILE, &provenance)]
             {
@@ -159,58 +159,6 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             Ok(())
         }
     }
-}
-
-/// Write a suite's work (`verify --plan-only`, `reproduce --plan-only`)
-/// as a sweep: one process per task, one Slurm array element per task.
-pub fn plan_suite(
-    name: &str,
-    suite: sweep::Suite,
-    tasks: Vec<(String, Vec<String>)>,
-    dir: &std::path::Path,
-    force: bool,
-) -> anyhow::Result<()> {
-    let plan = sweep::suite_plan(name, suite, tasks);
-    let bin = std::env::current_exe()?.display().to_string();
-    let dir = sweep::write(&plan, dir, &bin, Slurm { per_element: 1, max_running: 64 }, force).map_err(wrap)?;
-    say!("planned {} tasks of {name} in {}", plan.tasks.len(), dir.display());
-    print_hints(&dir)?;
-    Ok(())
-}
-
-/// How to run a planned folder, as commands to paste.
-fn print_hints(dir: &std::path::Path) -> anyhow::Result<()> {
-    let q = |p: std::path::PathBuf| sweep::shell_quote(&p.display().to_string());
-    let d = q(dir.to_path_buf());
-    say!("  here:          ripples sweep run {d}");
-    say!(
-        "  GNU parallel:  parallel -j 2 --joblog {} < {}",
-        q(dir.join("logs/parallel.log")),
-        q(dir.join("commands.txt"))
-    );
-    say!("  Slurm:         sbatch {}", q(dir.join("slurm.sh")));
-    say!("  then:          ripples sweep merge {d}");
-    Ok(())
-}
-
-/// The arguments of this process, without the value of `flag` (the output
-/// path), as a suite task's record names them.
-pub fn args_without_value_of(flag: &str) -> Vec<String> {
-    let mut out = Vec::new();
-    let mut skip = false;
-    for a in std::env::args().skip(1) {
-        if std::mem::take(&mut skip) {
-            continue;
-        }
-        if a == flag {
-            skip = true;
-        } else if a.starts_with(&format!("{flag}=")) {
-            out.push(flag.to_owned());
-            continue;
-        }
-        out.push(a);
-    }
-    out
 }
 
 /// Run a suite plan's tasks as processes of this executable, `jobs` at a
@@ -305,102 +253,39 @@ fn refuse_bad(
 /// Merge a suite plan: verify prints and writes the whole table (and
 /// JUnit), reproduce gathers every figure into `figures/`.
 fn merge_suite(plan: &sweep::Plan, dir: &std::path::Path, other: OtherBuilds) -> anyhow::Result<()> {
-    let mut records = Vec::new();
-    let (mut missing, mut bad, mut other_builds, mut accepted) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for t in &plan.tasks {
-        match sweep::suite_record(plan, dir, t, other) {
-            Ok(r) => {
-                if let Some(why) = sweep::suite_other_build(plan, dir, t, &r) {
-                    eprintln!("note: {}: {why} (accepted: --accept-other-build)", t.id);
-                    accepted.push((t.id.clone(), why));
-                }
-                records.push((t, r))
-            }
-            Err(sweep::Problem::Missing) => missing.push(t.id.clone()),
-            Err(sweep::Problem::Bad(why)) => bad.push((t.id.clone(), why)),
-            Err(sweep::Problem::OtherBuild(why)) => other_builds.push((t.id.clone(), why)),
-        }
+    let c = sweep::suite::collect(plan, dir, other);
+    for (id, why) in &c.accepted {
+        eprintln!("note: {id}: {why} (accepted: --accept-other-build)");
     }
-    refuse_bad(&bad, &other_builds, dir)?;
-    if !missing.is_empty() {
-        anyhow::bail!("missing: {}; run them first (ripples sweep run)", missing.join(" "));
+    refuse_bad(&c.bad, &c.other_builds, dir)?;
+    if !c.missing.is_empty() {
+        anyhow::bail!("missing: {}; run them first (ripples sweep run)", c.missing.join(" "));
     }
     let dir = std::fs::canonicalize(dir)?;
     match plan.suite {
         Some(sweep::Suite::Verify) => {
-            let rows: Vec<ripples::verify::Row> = records
-                .iter()
-                .flat_map(|(_, r)| r.rows.iter())
-                .map(super::verify::row_from_record)
-                .collect::<anyhow::Result<_>>()?;
+            let rows = sweep::suite::rows(&c)?;
             super::verify::print_table(&rows)?;
-            let mut text = String::new();
-            for r in &rows {
-                text.push_str(&format!(
-                    "{}\t{}\t{}\t{}\t{}\n",
-                    r.verdict.name(),
-                    r.law,
-                    r.regime,
-                    r.measured,
-                    r.expected
-                ));
-            }
-            ripples::report::write_atomic(&dir.join("verify.tsv"), text.as_bytes())?;
-            // The suite's time is the sum of its rows' (the tasks ran elsewhere).
-            let secs: f64 = rows.iter().map(|r| r.seconds).sum();
-            let provenance = merge_provenance(&accepted, 1);
-            let junit = super::verify::junit(&rows, secs, &provenance);
-            ripples::report::write_atomic(&dir.join("junit.xml"), junit.as_bytes())?;
-            let mode = if plan.name.ends_with("full") { "full" } else { "quick" };
-            let doc = super::verify::json(&rows, mode, secs, &provenance);
-            ripples::report::write_atomic(&dir.join("verify.json"), serde_json::to_string_pretty(&doc)?.as_bytes())?;
-            ripples::report::write_atomic(&dir.join(provenance::FILE), provenance.to_yaml().as_bytes())?;
+            sweep::suite::write_verify(plan, &dir, &rows, &c.accepted).map_err(wrap)?;
             let failed = rows.iter().filter(|r| r.verdict.fails()).count();
             say!(
                 "{} rows from {} tasks, {failed} failed or undetermined; wrote {}/verify.tsv, junit.xml and verify.json",
                 rows.len(),
-                records.len(),
+                c.records.len(),
                 dir.display()
             );
             if failed == 0 { Ok(()) } else { Err(super::verify::Failed.into()) }
         }
         _ => {
-            let figures = dir.join("figures");
-            let partial = dir.join("figures.partial");
-            let _ = std::fs::remove_dir_all(&partial);
-            std::fs::create_dir_all(&partial)?;
-            let mut n = 0;
-            for (t, _) in &records {
-                for e in std::fs::read_dir(plan.result_path(&dir, t))? {
-                    let e = e?;
-                    let name = e.file_name();
-                    // Each group's provenance is its own; the folder gets the merge's.
-                    if name != sweep::SUITE_RECORD && name != provenance::FILE {
-                        std::fs::copy(e.path(), partial.join(&name))?;
-                        n += 1;
-                    }
-                }
-            }
-            std::fs::write(partial.join(provenance::FILE), merge_provenance(&accepted, 1).to_yaml())?;
-            let _ = std::fs::remove_dir_all(&figures);
-            std::fs::rename(&partial, &figures)?;
-            say!("gathered {n} files of {} figure groups into {}", records.len(), figures.display());
+            let (figures, n) = sweep::suite::gather_figures(plan, &dir, &c).map_err(wrap)?;
+            say!("gathered {n} files of {} figure groups into {}", c.records.len(), figures.display());
             Ok(())
         }
     }
 }
 
-/// The provenance of a merge's output, naming the results of other builds
-/// it accepted. A sweep's results are verified on rayon's pool; a suite
-/// plan's records are read on one thread.
-fn merge_provenance(accepted: &[(String, String)], threads: usize) -> Provenance {
-    let mut p = Provenance::capture(threads);
-    p.accepted_other_builds = accepted.iter().map(|(id, why)| format!("{id}: {why}")).collect();
-    p
-}
-
 /// Sweep errors keep their exit code: bad input is 2.
-fn wrap(e: sweep::Error) -> anyhow::Error {
+pub fn wrap(e: sweep::Error) -> anyhow::Error {
     if e.is_input() { InputError(e.to_string()).into() } else { e.into() }
 }
 

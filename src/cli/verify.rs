@@ -89,7 +89,7 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
             })
             .collect();
         let name = if a.full { "verify-full" } else { "verify-quick" };
-        return super::sweep::plan_suite(name, ripples::sweep::Suite::Verify, tasks, dir, a.force);
+        return super::plan_suite(name, ripples::sweep::Suite::Verify, tasks, dir, a.force);
     }
     let bar = ProgressBar::new(verify::LAWS.len() as u64);
     let start = std::time::Instant::now();
@@ -104,7 +104,7 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     if let Some(path) = &a.rows {
         let record = ripples::sweep::SuiteRecord {
             version: ripples::VERSION.to_owned(),
-            args: super::sweep::args_without_value_of("--rows"),
+            args: super::args_without_value_of("--rows"),
             rows: rows.iter().map(Into::into).collect(),
             provenance: Some(provenance.clone()),
         };
@@ -113,10 +113,10 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     }
     let mode_name = if a.full { "full" } else { "quick" };
     if let Some(path) = &a.junit {
-        ripples::report::write_atomic(path, junit(&rows, secs, &provenance).as_bytes())?;
+        ripples::report::write_atomic(path, ripples::report::verdicts::junit(&rows, secs, &provenance).as_bytes())?;
     }
     if let Some(path) = &a.json {
-        let doc = json(&rows, mode_name, secs, &provenance);
+        let doc = ripples::report::verdicts::json(&rows, mode_name, secs, &provenance);
         ripples::report::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
     }
     let count = |v: verify::Verdict| rows.iter().filter(|r| r.verdict == v).count();
@@ -138,98 +138,6 @@ pub fn print_table(rows: &[Row]) -> anyhow::Result<()> {
         say!("{:<8} {:<18}   expected: {}", "", "", r.expected);
     }
     Ok(())
-}
-
-/// The suite as JUnit XML with the provenance as properties.
-pub fn junit(rows: &[Row], secs: f64, p: &ripples::report::provenance::Provenance) -> String {
-    let props: Vec<(String, String)> = match serde_json::to_value(p) {
-        Ok(serde_json::Value::Object(m)) => m
-            .into_iter()
-            .map(|(k, v)| {
-                let text = match v {
-                    serde_json::Value::String(s) => s,
-                    serde_json::Value::Array(a) => {
-                        a.iter().map(|x| x.as_str().map_or(x.to_string(), str::to_owned)).collect::<Vec<_>>().join(" ")
-                    }
-                    other => other.to_string(),
-                };
-                (format!("provenance.{k}"), text)
-            })
-            .collect(),
-        _ => Vec::new(),
-    };
-    verify::junit(rows, secs, &p.started_utc, &props)
-}
-
-/// The suite as the JSON document of docs/json.md.
-pub fn json(
-    rows: &[Row],
-    mode: &str,
-    secs: f64,
-    provenance: &ripples::report::provenance::Provenance,
-) -> serde_json::Value {
-    use serde_json::json;
-    let count = |v: verify::Verdict| rows.iter().filter(|r| r.verdict == v).count();
-    let mut laws: Vec<&str> = rows.iter().map(|r| r.law).collect();
-    laws.dedup();
-    let rows: Vec<serde_json::Value> = rows
-        .iter()
-        .map(|r| {
-            json!({
-                "law": r.law,
-                "model": r.model(),
-                "regime": r.regime,
-                "params": r.params,
-                "checks": r.checks,
-                "verdict": r.verdict.key(),
-                "reason": r.reason,
-                "measured": r.measured,
-                "expected": r.expected,
-                "seeds": r.seeds,
-                "seconds": r.seconds,
-            })
-        })
-        .collect();
-    json!({
-        "kind": "ripples-verify",
-        "format_version": 1,
-        "mode": mode,
-        "laws": laws,
-        "result": if count(verify::Verdict::Fail) + count(verify::Verdict::Undetermined) == 0 { "pass" } else { "fail" },
-        "counts": {
-            "rows": rows.len(),
-            "pass": count(verify::Verdict::Pass),
-            "fail": count(verify::Verdict::Fail),
-            "finding": count(verify::Verdict::Finding),
-            "undetermined": count(verify::Verdict::Undetermined),
-        },
-        "seconds": secs,
-        "rows": rows,
-        "provenance": provenance,
-    })
-}
-
-/// A row read back from a sweep task's record.
-pub fn row_from_record(r: &ripples::sweep::RowRecord) -> anyhow::Result<Row> {
-    let law = verify::LAWS
-        .iter()
-        .map(|l| l.0)
-        .find(|n| *n == r.law)
-        .ok_or_else(|| anyhow::anyhow!("unknown law {:?}", r.law))?;
-    let verdict =
-        verify::Verdict::parse(&r.verdict).ok_or_else(|| anyhow::anyhow!("unknown verdict {:?}", r.verdict))?;
-    Ok(Row {
-        law,
-        regime: r.regime.clone(),
-        measured: r.measured.clone(),
-        expected: r.expected.clone(),
-        verdict,
-        reason: r.reason.clone(),
-        params: r.params.clone(),
-        checks: r.checks.clone(),
-        seeds: r.seeds.clone(),
-        seconds: r.seconds,
-    })
 }
 
 /// The suite ran and a law failed (exit code 1).

@@ -11,26 +11,19 @@ pub(crate) mod probes;
 pub mod provenance;
 pub mod reproduce;
 pub mod spacetime;
+pub mod verdicts;
 
 pub use ensemble::{EnsembleSummary, execute_ensemble};
 pub use outdir::{OutDir, partial_path};
 
 use crate::engine::{self, Probe, Simulation};
 use crate::lattice::State;
-use crate::observe::Quantity;
 use crate::scene::Loaded;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-/// What a scene asks to record, in core form.
-#[derive(Clone, Debug, PartialEq)]
-pub struct OutputSpec {
-    pub observe_every: u64,
-    pub quantities: Vec<Quantity>,
-    pub profiles_every: Option<u64>,
-    pub spacetime_every: Option<u64>,
-}
+pub use crate::engine::OutputSpec;
 
 #[derive(Debug, thiserror::Error)]
 pub enum Error {

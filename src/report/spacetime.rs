@@ -25,9 +25,8 @@ use std::path::Path;
 /// At most this many columns are recorded: wider lattices are binned by
 /// maximum when recorded, so a record holds at most this many values.
 pub const MAX_COLUMNS: usize = 1024;
-/// At most this many rows are recorded; the scene loader refuses schedules
-/// that would record more (its default gives about 500).
-pub const MAX_ROWS: u64 = 4096;
+/// At most this many rows are recorded (the scene loader refuses more).
+pub use crate::engine::MAX_SPACETIME_ROWS as MAX_ROWS;
 /// At most this many pixel rows are drawn: more records are binned by
 /// maximum when the picture is drawn.
 pub const MAX_IMAGE_ROWS: usize = 1024;

@@ -13,8 +13,8 @@ pub use crate::model::bfs::{mass_excess, mass_limit};
 
 pub use error::SceneError;
 
+use crate::engine::OutputSpec;
 use crate::engine::RunSpec;
-use crate::report::OutputSpec;
 use schema::Scene;
 use std::path::{Path, PathBuf};
 

@@ -2,12 +2,12 @@
 
 use super::schema::{self, Effect, InitialKind, QuantityName, Scene};
 use super::{SceneError, Source, locate};
+use crate::engine::OutputSpec;
 use crate::engine::RunSpec;
 use crate::init::{Bump, BumpShape, Profile};
 use crate::model::bfs::{BfsParams, mass_excess};
 use crate::model::{Avalanche, KernelSpec, ModelParams, NoParams};
 use crate::observe::Quantity;
-use crate::report::OutputSpec;
 use crate::tracers::TracerSpec;
 use crate::update::{Effects, Order, Sampler};
 
@@ -143,15 +143,15 @@ pub fn convert(s: &Scene, src: &Source, overridden: bool) -> Result<Converted, S
     }
     if let Some(every) = s.output.spacetime_every {
         let rows = (s.steps / every.0).saturating_add(2);
-        if rows > crate::report::spacetime::MAX_ROWS {
+        if rows > crate::engine::MAX_SPACETIME_ROWS {
             return Err(cx.err(
                 "output.spacetime_every",
                 format!(
                     "{} gives {rows} space–time records over {} steps; allowed: at most {} (spacetime_every ≥ {})",
                     every.0,
                     s.steps,
-                    crate::report::spacetime::MAX_ROWS,
-                    s.steps.div_ceil(crate::report::spacetime::MAX_ROWS - 2)
+                    crate::engine::MAX_SPACETIME_ROWS,
+                    s.steps.div_ceil(crate::engine::MAX_SPACETIME_ROWS - 2)
                 ),
             ));
         }

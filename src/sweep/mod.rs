@@ -15,6 +15,7 @@
 pub mod file;
 mod merge;
 pub mod status;
+pub mod suite;
 
 pub use merge::{Merged, Problem, merge, suite_other_build, suite_record};
 

@@ -5,6 +5,7 @@
 use crate::init::{self, Profile};
 use crate::lattice::State;
 use crate::model::{self, KernelSpec, Stepper};
+use crate::observe::Quantity;
 use crate::tracers::{TracerSpec, Tracers};
 use std::sync::Arc;
 
@@ -19,6 +20,20 @@ pub struct RunSpec {
     /// Passive tracers, when the scene asks for them.
     pub tracers: Option<TracerSpec>,
 }
+
+/// What a scene asks to record, in core form; the probes that record it
+/// are the boundary's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OutputSpec {
+    pub observe_every: u64,
+    pub quantities: Vec<Quantity>,
+    pub profiles_every: Option<u64>,
+    pub spacetime_every: Option<u64>,
+}
+
+/// At most this many space–time rows are recorded; the scene loader
+/// refuses schedules that would record more (its default gives about 500).
+pub const MAX_SPACETIME_ROWS: u64 = 4096;
 
 /// Something that looks at the state on a schedule (observables, profiles,
 /// space–time rows). Called at step 0, at multiples of `every`, and at the
@@ -47,10 +62,7 @@ pub fn tracer_hop(k: &KernelSpec) -> usize {
     if k.effects.transport { (k.hop % k.sites as u64) as usize } else { 0 }
 }
 
-/// A rayon pool of exactly `threads` workers (`0` means all cores).
-pub fn pool(threads: usize) -> Result<Arc<rayon::ThreadPool>, rayon::ThreadPoolBuildError> {
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build().map(Arc::new)
-}
+pub use crate::threads::pool;
 
 impl Simulation {
     pub fn new(spec: &RunSpec, pool: Arc<rayon::ThreadPool>) -> Simulation {
@@ -139,4 +151,55 @@ pub fn run(spec: &RunSpec, threads: usize) -> Result<State, rayon::ThreadPoolBui
     let mut sim = Simulation::new(spec, pool(threads)?);
     sim.run_to(spec.steps, &mut [], &mut |_| true);
     Ok(sim.state)
+}
+
+#[cfg(test)]
+mod tracer_tests {
+    use super::{RunSpec, Simulation, pool};
+    use crate::init::Profile;
+    use crate::model::bfs::BfsParams;
+    use crate::model::{KernelSpec, ModelParams};
+    use crate::update::{Effects, Order, Sampler};
+
+    /// On a perfectly flat, frozen bed `P_dep = e^{−β_d}` everywhere, so the
+    /// decay length of ρ(l) is `−1/ln(1 − e^{−β_d})` exactly; 2000 tracers
+    /// over 3000 steps recover it within 2 % for β_d = 0.5, 1, 2, 3.
+    #[test]
+    fn flat_bed_deposition_length_matches_theory() {
+        for bd in [0.5, 1.0, 2.0, 3.0] {
+            let spec = RunSpec {
+                kernel: KernelSpec {
+                    seed: 9,
+                    sites: 512,
+                    model: ModelParams::Bfs(BfsParams {
+                        window: 32,
+                        shift: 8,
+                        beta_erosion: 1.0,
+                        beta_deposition: bd,
+                        defect: Default::default(),
+                    }),
+                    order: Order::Synchronous,
+                    sampler: Sampler::Binomial,
+                    effects: Effects { deposition: false, erosion: false, transport: true },
+                    hop: 1,
+                    avalanche: None,
+                },
+                steps: 3000,
+                profile: Profile::Flat { height: 20, noise: 0 },
+                flowing: 0,
+                tracers: Some(crate::tracers::TracerSpec { count: 2000, max_distance: 100_000 }),
+            };
+            let mut sim = Simulation::new(&spec, pool(1).unwrap());
+            sim.run_to(spec.steps, &mut [], &mut |_| true);
+            let t = sim.tracers.unwrap();
+            let (n, travelled): (f64, f64) =
+                t.hist.iter().enumerate().fold((0.0, 0.0), |(n, s), (l, &c)| (n + c as f64, s + (l as f64) * c as f64));
+            let p = n / travelled; // MLE of a geometric on l = 1, 2, …
+            let lambda = -1.0 / (1.0 - p).ln();
+            let theory = -1.0 / (1.0 - (-bd).exp()).ln();
+            assert!(n > 50_000.0, "β_d = {bd}: only {n} deposits");
+            assert!((lambda / theory - 1.0).abs() < 0.02, "β_d = {bd}: λ = {lambda}, theory {theory}");
+            assert_eq!(t.hist[0], 0, "every distance is at least one hop");
+        }
+    }
 }

@@ -20,6 +20,7 @@ pub mod model;
 pub mod observe;
 pub mod rng;
 pub mod stats;
+pub mod threads;
 pub mod tracers;
 pub mod update;
 pub mod verify;

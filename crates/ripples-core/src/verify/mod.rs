@@ -115,7 +115,7 @@ impl Row {
             return "bfs";
         }
         let first = self.regime.split_whitespace().next().unwrap_or("");
-        ["nishimori_ouchi", "sca", "bfs"].into_iter().find(|k| *k == first).unwrap_or("bfs")
+        crate::model::Kind::from_name(first).map_or("bfs", |k| k.name())
     }
 }
 

@@ -626,7 +626,7 @@ mod tests {
                         // One chunk per thread suffices here, so that small
                         // lattices are swept in many blocks too.
                         let layout = Layout::with_min_chunks(&k.geo, effects, threads, 1);
-                        let pool = crate::engine::pool(threads).unwrap();
+                        let pool = crate::threads::pool(threads).unwrap();
                         let mut st = Synchronous::<BinomialDeposit>::with_layout(k.clone(), pool, layout);
                         let r = Reach::of(&k.geo);
                         let narrow = 4 * (r.back + r.fwd) <= sites;
@@ -678,7 +678,7 @@ mod tests {
         {
             let p = BfsParams { window, shift: 8, beta_erosion: 1.0, beta_deposition: 1.0, defect: Default::default() };
             let k = Kernel::new(1, 1 << 16, &p, effects, 1);
-            let st = Synchronous::<BinomialDeposit>::new(k.clone(), crate::engine::pool(threads).unwrap());
+            let st = Synchronous::<BinomialDeposit>::new(k.clone(), crate::threads::pool(threads).unwrap());
             let held: usize = st
                 .lags
                 .iter()
@@ -727,7 +727,7 @@ mod tests {
                 }
                 for threads in [1, 2] {
                     let k = Kernel::new(9, sites, &p, Effects::ALL, hop as u64);
-                    let pool = crate::engine::pool(threads).unwrap();
+                    let pool = crate::threads::pool(threads).unwrap();
                     let layout = Layout::with_min_chunks(&k.geo, k.effects, threads, 1);
                     assert_eq!(layout.blocks, if threads == 1 { 1 } else { sites.div_ceil(CHUNK) });
                     let mut fused = Synchronous::<BinomialDeposit>::with_layout(k.clone(), pool.clone(), layout);
