@@ -3,7 +3,7 @@
 //! layout the library promises, and `compare --models --plot` writes its
 //! figure (or refuses before the work).
 
-mod common;
+use crate::common;
 
 use common::process::{ok, ripples};
 use ripples::engine::{Simulation, pool};

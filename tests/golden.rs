@@ -2,11 +2,11 @@
 //!
 //! A mismatch means the values of existing scenes changed. That is allowed
 //! only with a reason in the commit and a value-breaking CHANGELOG entry.
-//! Regenerate with `INSTA_UPDATE=always cargo test --release --test golden`
+//! Regenerate with `INSTA_UPDATE=always cargo test --release --test tests golden::`
 //! (or `cargo insta review`). With `CI=true` a mismatch fails and nothing
 //! is written.
 
-mod common;
+use crate::common;
 
 use ripples::observe::{Quantity, measure};
 use serde::Serialize;

@@ -3,9 +3,9 @@
 //! wrap, the slope bound after every step, determinism and thread
 //! independence, over random small scenes.
 //!
-//! Run more cases with e.g. `PROPTEST_CASES=5000 cargo test --release --test models`.
+//! Run more cases with e.g. `PROPTEST_CASES=5000 cargo test --release --test tests models::`.
 
-mod common;
+use crate::common;
 
 use common::simulate;
 use proptest::prelude::*;

@@ -4,7 +4,7 @@
 //! loop with its probe, makes no allocation in 20 steps after its first.
 //! (On several threads rayon's scheduler may allocate; our code does not.)
 
-mod common;
+use crate::common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;

@@ -2,9 +2,9 @@
 //! bounds, determinism and thread independence.
 //!
 //! The default case count keeps `cargo test` quick; run more with e.g.
-//! `PROPTEST_CASES=5000 cargo test --release --test properties`.
+//! `PROPTEST_CASES=5000 cargo test --release --test tests properties::`.
 
-mod common;
+use crate::common;
 
 use common::simulate;
 use proptest::prelude::*;

@@ -1,6 +1,6 @@
 //! The scene layer: bundled scenes, defaults, overrides, initial profiles.
 
-mod common;
+use crate::common;
 
 use ripples::init::Profile;
 use ripples::scene::{self, Source};

@@ -11,7 +11,7 @@
 //! The sweep folders are temporary folders of this machine: the jobs run
 //! here, as the submitting user.
 
-mod common;
+use crate::common;
 use common::process::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

@@ -8,7 +8,7 @@
 //! `CI=true` or `RIPPLES_REQUIRE_RUNNERS=1` and is skipped (with a message)
 //! otherwise, or with `RIPPLES_REQUIRE_RUNNERS=0`.
 
-mod common;
+use crate::common;
 use common::process::*;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

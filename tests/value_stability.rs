@@ -4,7 +4,7 @@
 //! Changing an expected value below is a value-breaking change: it needs a
 //! CHANGELOG entry.
 
-mod common;
+use crate::common;
 
 use rand::Rng;
 use ripples::binomial;

@@ -204,39 +204,6 @@ fn list_scenes() -> anyhow::Result<()> {
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::Cli;
-    use clap::CommandFactory;
-
-    /// Every subcommand, positional argument and option says what it is in
-    /// `--help` (an argument without a doc comment shows an empty line).
-    #[test]
-    fn every_argument_and_subcommand_has_help_text() {
-        fn walk(cmd: &clap::Command, path: &str, missing: &mut Vec<String>) {
-            for arg in cmd.get_arguments() {
-                let id = arg.get_id().as_str();
-                if id == "help" || id == "version" {
-                    continue;
-                }
-                if arg.get_help().is_none_or(|h| h.to_string().trim().is_empty()) {
-                    missing.push(format!("{path} {id}"));
-                }
-            }
-            for sub in cmd.get_subcommands() {
-                let here = format!("{path} {}", sub.get_name());
-                if sub.get_about().is_none_or(|h| h.to_string().trim().is_empty()) && sub.get_name() != "help" {
-                    missing.push(here.clone());
-                }
-                walk(sub, &here, missing);
-            }
-        }
-        let mut missing = Vec::new();
-        walk(&Cli::command(), "ripples", &mut missing);
-        assert!(missing.is_empty(), "without help text: {missing:?}");
-    }
-}
-
 /// Write a suite's work (`verify --plan-only`, `reproduce --plan-only`)
 /// as a sweep: one process per task, one Slurm array element per task.
 pub fn plan_suite(
@@ -288,4 +255,37 @@ pub fn args_without_value_of(flag: &str) -> Vec<String> {
         out.push(a);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    /// Every subcommand, positional argument and option says what it is in
+    /// `--help` (an argument without a doc comment shows an empty line).
+    #[test]
+    fn every_argument_and_subcommand_has_help_text() {
+        fn walk(cmd: &clap::Command, path: &str, missing: &mut Vec<String>) {
+            for arg in cmd.get_arguments() {
+                let id = arg.get_id().as_str();
+                if id == "help" || id == "version" {
+                    continue;
+                }
+                if arg.get_help().is_none_or(|h| h.to_string().trim().is_empty()) {
+                    missing.push(format!("{path} {id}"));
+                }
+            }
+            for sub in cmd.get_subcommands() {
+                let here = format!("{path} {}", sub.get_name());
+                if sub.get_about().is_none_or(|h| h.to_string().trim().is_empty()) && sub.get_name() != "help" {
+                    missing.push(here.clone());
+                }
+                walk(sub, &here, missing);
+            }
+        }
+        let mut missing = Vec::new();
+        walk(&Cli::command(), "ripples", &mut missing);
+        assert!(missing.is_empty(), "without help text: {missing:?}");
+    }
 }
