@@ -75,7 +75,7 @@ impl Quantity {
     }
 
     /// Whether the quantity needs the ripple segmentation.
-    fn segmented(self) -> bool {
+    pub fn segmented(self) -> bool {
         matches!(
             self,
             Quantity::Ripples
