@@ -1,10 +1,10 @@
 //! The run folder's files: atomic writes, output paths checked before the
 //! work, `digest.txt`, `final.csv` and the tracer files.
 
+use super::{Error, io};
 use crate::lattice::State;
 use std::io::Write;
 use std::path::Path;
-use super::{Error, io};
 
 /// The run folder's digest file: see [`Digests`].
 pub const DIGEST_FILE: &str = "digest.txt";

@@ -1,8 +1,8 @@
 //! The memory guard: what a run will hold, estimated before anything is
 //! allocated, against the limit `memory_limit` finds.
 
-use crate::scene::Loaded;
 use super::{Error, memory_limit, spacetime};
+use crate::scene::Loaded;
 
 /// The resource guard: refuse (as bad input) a scene whose estimate exceeds
 /// the memory limit ([`memory_limit::limit`]).

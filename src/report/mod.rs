@@ -26,5 +26,4 @@ pub use memory::*;
 pub use outdir::{OutDir, partial_path};
 pub use run::*;
 
-
 pub use crate::engine::OutputSpec;

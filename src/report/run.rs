@@ -1,13 +1,15 @@
 //! `execute` and `resume`: a loaded scene wired to a run, its probes and
 //! its run folder.
 
+use super::files::{final_csv, tracer_fit, tracers_csv, write_file};
+use super::{
+    DIGEST_FILE, Digests, Error, OutDir, caption, checkpoint, io, observables_hash, probes, provenance, spacetime,
+};
 use crate::engine::{self, Probe, Simulation};
 use crate::lattice::State;
 use crate::scene::Loaded;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use super::files::{final_csv, tracer_fit, tracers_csv, write_file};
-use super::{DIGEST_FILE, Digests, Error, OutDir, caption, checkpoint, io, observables_hash, probes, provenance, spacetime};
 
 /// How to run a loaded scene.
 pub struct RunOptions<'a> {

@@ -1,5 +1,6 @@
 //! Observables of a state, computed only when a scene asks for them.
 
+mod fft;
 pub mod islands;
 pub mod ripples;
 pub mod velocity;

@@ -15,6 +15,8 @@
 //! math library. No function panics or returns NaN on any input (empty,
 //! one-site, flat or `u64::MAX`-high profiles included).
 
+use super::fft::{C, dft};
+
 /// Parameters of [`segment`].
 ///
 /// **Smoothing.** Extrema are located on the periodic moving average of `h`
@@ -368,11 +370,8 @@ pub fn summarize(h: &[u64], ripples: &[Ripple]) -> RippleStats {
 /// `k = 0..=N/2` (`S(0) = 0`). Empty for an empty profile.
 ///
 /// Cost O(N log N): a radix-2 FFT when `N` is a power of two, otherwise
-/// Bluestein's chirp-z transform on a power-of-two size `M < 4N`
-/// (`N = 65536` takes a few milliseconds). Hand-written rather than taken
-/// from an FFT crate so that the values are bitwise platform-independent:
-/// twiddles and chirps come from `libm`, and the butterflies are a fixed
-/// sequence of IEEE operations (no runtime SIMD dispatch).
+/// Bluestein's chirp-z transform on a power-of-two size `M < 4N`; both in
+/// [`super::fft`], bitwise platform-independent.
 pub fn structure_factor(h: &[u64]) -> Vec<f64> {
     let n = h.len();
     if n == 0 {
@@ -402,118 +401,6 @@ pub fn dominant_wavenumber(h: &[u64]) -> Option<usize> {
         }
     }
     Some(best)
-}
-
-// ---------------------------------------------------------------------------
-// A small deterministic FFT.
-
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct C {
-    re: f64,
-    im: f64,
-}
-
-impl C {
-    const ZERO: C = C { re: 0.0, im: 0.0 };
-
-    #[inline]
-    fn mul(self, o: C) -> C {
-        C { re: self.re * o.re - self.im * o.im, im: self.re * o.im + self.im * o.re }
-    }
-    #[inline]
-    fn add(self, o: C) -> C {
-        C { re: self.re + o.re, im: self.im + o.im }
-    }
-    #[inline]
-    fn sub(self, o: C) -> C {
-        C { re: self.re - o.re, im: self.im - o.im }
-    }
-    #[inline]
-    fn conj(self) -> C {
-        C { re: self.re, im: -self.im }
-    }
-    #[inline]
-    fn norm2(self) -> f64 {
-        self.re * self.re + self.im * self.im
-    }
-    /// `e^{iθ}` with libm.
-    #[inline]
-    fn cis(theta: f64) -> C {
-        let (s, c) = libm::sincos(theta);
-        C { re: c, im: s }
-    }
-}
-
-/// In-place forward FFT (`e^{−2πi jk/n}`), `n` a power of two.
-fn fft_pow2(a: &mut [C]) {
-    let n = a.len();
-    if n <= 1 {
-        return;
-    }
-    let bits = n.trailing_zeros();
-    for i in 0..n {
-        let j = i.reverse_bits() >> (usize::BITS - bits);
-        if i < j {
-            a.swap(i, j);
-        }
-    }
-    let tw: Vec<C> = (0..n / 2).map(|j| C::cis(-std::f64::consts::TAU * j as f64 / n as f64)).collect();
-    let mut len = 2;
-    while len <= n {
-        let half = len / 2;
-        let stride = n / len;
-        for start in (0..n).step_by(len) {
-            for j in 0..half {
-                let u = a[start + j];
-                let v = a[start + j + half].mul(tw[j * stride]);
-                a[start + j] = u.add(v);
-                a[start + j + half] = u.sub(v);
-            }
-        }
-        len *= 2;
-    }
-}
-
-/// Forward DFT of any length (radix-2 or Bluestein).
-fn dft(mut x: Vec<C>) -> Vec<C> {
-    let n = x.len();
-    if n.is_power_of_two() {
-        fft_pow2(&mut x);
-        return x;
-    }
-    // Bluestein: jk = (j² + k² − (k − j)²) / 2, so with the chirp
-    // c_j = e^{−iπ j²/N}, X_k = c_k Σ_j (x_j c_j) conj(c_{k−j}).
-    // j² is reduced mod 2N first so the angle stays in [0, 2π).
-    let chirp: Vec<C> = (0..n)
-        .map(|j| {
-            let r = ((j as u128 * j as u128) % (2 * n as u128)) as f64;
-            C::cis(-std::f64::consts::PI * r / n as f64)
-        })
-        .collect();
-    let m = (2 * n - 1).next_power_of_two();
-    let mut a = vec![C::ZERO; m];
-    for j in 0..n {
-        a[j] = x[j].mul(chirp[j]);
-    }
-    let mut b = vec![C::ZERO; m];
-    b[0] = chirp[0].conj();
-    for j in 1..n {
-        b[j] = chirp[j].conj();
-        b[m - j] = chirp[j].conj();
-    }
-    fft_pow2(&mut a);
-    fft_pow2(&mut b);
-    // Inverse FFT of a·b through conjugation: ifft(z) = conj(fft(conj z)) / m.
-    for (u, v) in a.iter_mut().zip(&b) {
-        *u = u.mul(*v).conj();
-    }
-    fft_pow2(&mut a);
-    let scale = 1.0 / m as f64;
-    x.iter_mut().enumerate().for_each(|(k, out)| {
-        let conv = a[k].conj();
-        *out = chirp[k].mul(C { re: conv.re * scale, im: conv.im * scale });
-    });
-    x
 }
 
 #[cfg(test)]
@@ -546,31 +433,6 @@ pub(crate) mod tests {
     fn add_noise(h: &mut [u64], salt: u64, a: u64) {
         for (i, x) in h.iter_mut().enumerate() {
             *x = (*x as i64 + noise(i, salt, a)) as u64;
-        }
-    }
-
-    fn naive_dft(x: &[C]) -> Vec<C> {
-        let n = x.len();
-        (0..n)
-            .map(|k| {
-                x.iter().enumerate().fold(C::ZERO, |acc, (j, &v)| {
-                    let r = ((j * k) % n) as f64;
-                    acc.add(v.mul(C::cis(-std::f64::consts::TAU * r / n as f64)))
-                })
-            })
-            .collect()
-    }
-
-    #[test]
-    fn fft_matches_naive_dft() {
-        for n in [1usize, 2, 3, 5, 8, 12, 64, 100, 127, 160] {
-            let x: Vec<C> = (0..n).map(|i| C { re: noise(i, 1, 50) as f64, im: noise(i, 2, 50) as f64 }).collect();
-            let fast = dft(x.clone());
-            let slow = naive_dft(&x);
-            for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
-                let err = a.sub(*b).norm2().sqrt();
-                assert!(err < 1e-8 * (n as f64).max(1.0) * 50.0, "n={n} k={k}: {a:?} vs {b:?}");
-            }
         }
     }
 
