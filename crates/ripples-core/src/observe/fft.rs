@@ -117,6 +117,11 @@ pub(super) fn dft(mut x: Vec<C>) -> Vec<C> {
 mod tests {
     use super::*;
 
+    /// Deterministic pseudo-noise in `−50..=50`.
+    fn noise(i: usize, salt: u64) -> f64 {
+        (crate::rng::mix64(i as u64 ^ salt.wrapping_mul(0x9e37_79b9_7f4a_7c15)) % 101) as f64 - 50.0
+    }
+
     fn naive_dft(x: &[C]) -> Vec<C> {
         let n = x.len();
         (0..n)
@@ -134,8 +139,8 @@ mod tests {
         for n in [1usize, 2, 3, 5, 8, 12, 64, 100, 127, 160] {
             let x: Vec<C> = (0..n)
                 .map(|i| C {
-                    re: super::super::ripples::tests::noise(i, 1, 50) as f64,
-                    im: super::super::ripples::tests::noise(i, 2, 50) as f64,
+                    re: noise(i, 1),
+                    im: noise(i, 2),
                 })
                 .collect();
             let fast = dft(x.clone());
