@@ -1,9 +1,11 @@
 //! One step of every benchmark case (`ripples::bench::CASES`: each update
 //! order and sampler, R = 2 … 1024, N = 2^16 and 2^20 on 1 and 2 threads,
 //! the comparison models, the full scene path, a 64-replica ensemble on
-//! 1 and 2 threads, and the machine's own reference loop on 1 and 2
-//! threads) on the reference fixture, a developed ripple bed
-//! (N = 2^16, R = 32, S = 8, β_e = β_d = 1, shallow bed after 1500 steps).
+//! 1 and 2 threads, the machine's own reference loop on 1 and 2 threads,
+//! and per regime the straightforward implementation beside the kernel)
+//! on the fixtures of three regimes (N = 2^16, R = 32, S = 8,
+//! β_e = β_d = 1): the shallow developed bed (the reference), a growing
+//! bed and a deep developed bed (`ripples::bench::Regime`).
 //! Throughput is in site-updates per second (all replicas of an ensemble).
 //! `ripples bench` times the same cases without criterion; `ci/perf-check`
 //! counts their instructions.
@@ -14,17 +16,17 @@
 //! the same bed by both, not on one that drifts through the whole run.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use ripples::bench::{CASES, fixture, measured_steps};
+use ripples::bench::{CASES, Fixtures, measured_steps};
 use std::time::Instant;
 
 fn step(c: &mut Criterion) {
-    let fixture = fixture();
+    let fixtures = Fixtures::for_cases(CASES, |_| None);
     let mut g = c.benchmark_group("step");
     for case in CASES {
         g.throughput(Throughput::Elements(case.site_updates_per_step() as u64));
         g.bench_function(case.name, |b| {
             b.iter_custom(|steps| {
-                let mut work = case.work(&fixture).expect("bench case");
+                let mut work = case.work(fixtures.of(case.regime)).expect("bench case");
                 let t = Instant::now();
                 measured_steps(&mut work, steps);
                 t.elapsed()

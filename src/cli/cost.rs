@@ -284,12 +284,12 @@ fn chart(rows: &[PrecisionRow]) -> Chart {
 /// The exact kernel and each approximation on the bench fixture, timed in
 /// this run (best of 5 interleaved samples, as `ripples bench` compares them).
 fn kernel_speeds() -> anyhow::Result<Vec<(&'static str, f64)>> {
-    let fixture = ripples::bench::fixture();
     let names: Vec<(&'static str, &str)> = std::iter::once(("exact", "synchronous"))
         .chain(cost::APPROXIMATIONS.iter().map(|a| (a.name, a.bench_case)))
         .collect();
     let cases: Vec<_> =
         names.iter().map(|(_, c)| ripples::bench::find(c).expect("a bench case per approximation")).collect();
-    let t = super::bench::time(&cases, &fixture, 5)?;
+    let fixtures = ripples::bench::Fixtures::for_cases(&cases, |_| None);
+    let t = ripples::bench::timing::time(&cases, &fixtures, 5)?;
     Ok(names.iter().zip(t).map(|((name, _), t)| (*name, t.ns_per_site_update_min)).collect())
 }

@@ -1,11 +1,19 @@
-//! The benchmark cases: the reference fixture (a developed ripple bed) and
-//! the kernels that `benches/step.rs` times with criterion, `ripples bench`
-//! times by itself and `ci/perf-check` counts instructions of. One
-//! definition for all three, so they measure the same thing.
+//! The benchmark cases: the fixtures of three regimes (a shallow developed
+//! bed, a growing bed, a deep developed bed), the kernels that
+//! `benches/step.rs` times with criterion, `ripples bench` times by itself
+//! and `ci/perf-check` counts instructions of, and a straightforward
+//! implementation of the same rules ([`baseline`]) timed beside them. One
+//! definition for all three tools, so they measure the same thing.
 //!
-//! Reference regime: `N = 2^16`, `R = 32`, `S = 8`,
-//! `β_e = β_d = 1`, a shallow bed (`20 ± 2` grains) after 1500 synchronous
-//! steps, when the instability has grown into ripples.
+//! Every fixture is `N = 2^16`, `R = 32`, `S = 8`, `β_e = β_d = 1`, made by
+//! a fixed run of the model ([`Regime`]); the reference regime is the
+//! shallow bed (`20 ± 2` grains after 1500 synchronous steps, when the
+//! instability has grown into ripples). [`targets`] turns the timings of a
+//! run into its performance targets, [`timing`] takes them.
+
+pub mod baseline;
+pub mod targets;
+pub mod timing;
 
 use crate::engine::{Probe, RunSpec, Simulation, pool};
 use crate::ensemble::{combined_digest, one_thread, replica_seed};
@@ -16,12 +24,118 @@ use crate::model::{Avalanche, KernelSpec, ModelParams, NoParams};
 use crate::report::probes::Observables;
 use crate::update::{Effects, Order, Sampler};
 
-/// Sites of the fixture.
+/// Sites of every fixture.
 pub const SITES: usize = 1 << 16;
-/// Steps from the flat bed to the fixture.
+/// Steps from the flat bed to the shallow (reference) fixture.
 pub const FIXTURE_STEPS: u64 = 1500;
-/// The fixture's seed.
+/// The fixtures' seed.
 pub const FIXTURE_SEED: u64 = 1;
+
+/// The beds the cases run on. Each is made by a fixed run of the model
+/// (synchronous, exact binomial, seed [`FIXTURE_SEED`], `R = 32`, `S = 8`,
+/// `β_e = β_d = 1`) from a flat bed with `± 2` grains of noise; the growing
+/// and deep beds are run on `2^14` sites and laid four times side by side
+/// (a periodic bed stays periodic; the ripples are far shorter than
+/// `2^14` sites), which makes them four times cheaper to build.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Regime {
+    /// 20 grains after 1500 steps: developed ripples with bedrock between
+    /// them (on this bed 64 % of the sites carry no flowing grains and 63 %
+    /// are bare), the cheap regime.
+    Shallow,
+    /// 50 grains after 1000 steps: the instability growing, no site bare
+    /// and flowing grains at most sites, where runs from a flat bed spend
+    /// their first thousands of steps.
+    Growing,
+    /// 1000 grains after 2000 steps: ripples formed on a bed that never
+    /// reaches bedrock, with tens of flowing grains per site.
+    Deep,
+}
+
+/// How a regime's fixture is made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Recipe {
+    pub height: u64,
+    pub steps: u64,
+    /// Sites of the run; the fixture is `SITES / run_sites` copies of it.
+    pub run_sites: usize,
+}
+
+impl Regime {
+    pub const ALL: [Regime; 3] = [Regime::Shallow, Regime::Growing, Regime::Deep];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Regime::Shallow => "shallow",
+            Regime::Growing => "growing",
+            Regime::Deep => "deep",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Regime> {
+        Regime::ALL.into_iter().find(|r| r.name() == name)
+    }
+
+    pub fn recipe(self) -> Recipe {
+        match self {
+            Regime::Shallow => Recipe { height: 20, steps: FIXTURE_STEPS, run_sites: SITES },
+            Regime::Growing => Recipe { height: 50, steps: 1000, run_sites: SITES / 4 },
+            Regime::Deep => Recipe { height: 1000, steps: 2000, run_sites: SITES / 4 },
+        }
+    }
+
+    /// One line for tables and `bench --json`.
+    pub fn describe(self) -> String {
+        let r = self.recipe();
+        let tiled = if r.run_sites == SITES { String::new() } else { format!(" on {} sites tiled", r.run_sites) };
+        format!(
+            "{}: N = {SITES}, R = 32, S = 8, beta_e = beta_d = 1, flat {} +- 2 after {} synchronous steps{tiled}, seed {FIXTURE_SEED}",
+            self.name(),
+            r.height,
+            r.steps
+        )
+    }
+
+    /// The regime's fixture, built by its run (about 1.5 s for the shallow
+    /// bed, less for the others).
+    pub fn fixture(self) -> State {
+        let r = self.recipe();
+        let spec = RunSpec {
+            kernel: bfs_kernel(r.run_sites, Synchronous, Binomial, 32),
+            steps: r.steps,
+            profile: Profile::Flat { height: r.height, noise: 2 },
+            flowing: 0,
+            tracers: None,
+        };
+        let s = crate::engine::run(&spec, 1).expect("a one-thread pool");
+        tile(&s, SITES / r.run_sites)
+    }
+}
+
+/// The fixtures a set of cases runs on, built once each.
+#[derive(Clone, Debug, Default)]
+pub struct Fixtures {
+    states: Vec<(Regime, State)>,
+}
+
+impl Fixtures {
+    /// Every regime the cases need, built by its run unless given.
+    pub fn for_cases(cases: &[Case], mut given: impl FnMut(Regime) -> Option<State>) -> Fixtures {
+        let mut f = Fixtures::default();
+        for c in cases {
+            if f.states.iter().all(|(r, _)| *r != c.regime) {
+                let s = given(c.regime).unwrap_or_else(|| c.regime.fixture());
+                f.states.push((c.regime, s));
+            }
+        }
+        f
+    }
+
+    /// The fixture of `regime`; panics unless [`Fixtures::for_cases`] built it.
+    pub fn of(&self, regime: Regime) -> &State {
+        &self.states.iter().find(|(r, _)| *r == regime).expect("a fixture for every case's regime").1
+    }
+}
 
 /// What a case runs on the fixture.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -55,6 +169,9 @@ pub enum Kind {
     /// disturbed by another tenant, give far less than 2×). Reported
     /// beside the thread-scaling targets, not as one.
     Machine,
+    /// The straightforward implementation of the synchronous step
+    /// ([`baseline::Baseline`]), what the kernel's speed is measured against.
+    Baseline,
 }
 
 /// Iterations of each of the [`Kind::Machine`] loop's two halves per step
@@ -81,10 +198,20 @@ pub struct Case {
     pub threads: usize,
     /// Copies of the fixture laid side by side (`N = tiles · 2^16`).
     pub tiles: usize,
+    /// The bed it starts from.
+    pub regime: Regime,
 }
 
 const fn bfs(name: &'static str, order: Order, sampler: Sampler, window: u64, threads: usize, tiles: usize) -> Case {
-    Case { name, kind: Kind::Bfs { order, sampler, window }, threads, tiles }
+    Case { name, kind: Kind::Bfs { order, sampler, window }, threads, tiles, regime: Regime::Shallow }
+}
+
+const fn on(regime: Regime, c: Case) -> Case {
+    Case { regime, ..c }
+}
+
+const fn simple(name: &'static str, kind: Kind, threads: usize) -> Case {
+    Case { name, kind, threads, tiles: 1, regime: Regime::Shallow }
 }
 
 use Order::*;
@@ -102,13 +229,57 @@ pub const CASES: &[Case] = &[
     bfs("synchronous/R=1024", Synchronous, Binomial, 1024, 1, 1),
     bfs("synchronous/N=2^20/1-thread", Synchronous, Binomial, 32, 1, 16),
     bfs("synchronous/N=2^20/2-threads", Synchronous, Binomial, 32, 2, 16),
-    Case { name: "nishimori-ouchi", kind: Kind::NishimoriOuchi { avalanche: false }, threads: 1, tiles: 1 },
-    Case { name: "sca", kind: Kind::NishimoriOuchi { avalanche: true }, threads: 1, tiles: 1 },
-    Case { name: "scene/effects-only", kind: Kind::Scene, threads: 1, tiles: 1 },
-    Case { name: "ensemble/64/1-thread", kind: Kind::Ensemble { replicas: 64 }, threads: 1, tiles: 1 },
-    Case { name: "ensemble/64/2-threads", kind: Kind::Ensemble { replicas: 64 }, threads: 2, tiles: 1 },
-    Case { name: "machine/1-thread", kind: Kind::Machine, threads: 1, tiles: 1 },
-    Case { name: "machine/2-threads", kind: Kind::Machine, threads: 2, tiles: 1 },
+    simple("nishimori-ouchi", Kind::NishimoriOuchi { avalanche: false }, 1),
+    simple("sca", Kind::NishimoriOuchi { avalanche: true }, 1),
+    simple("scene/effects-only", Kind::Scene, 1),
+    simple("ensemble/64/1-thread", Kind::Ensemble { replicas: 64 }, 1),
+    simple("ensemble/64/2-threads", Kind::Ensemble { replicas: 64 }, 2),
+    simple("machine/1-thread", Kind::Machine, 1),
+    simple("machine/2-threads", Kind::Machine, 2),
+    simple("baseline", Kind::Baseline, 1),
+    on(Regime::Growing, bfs("growing/synchronous", Synchronous, Binomial, 32, 1, 1)),
+    on(Regime::Growing, simple("growing/baseline", Kind::Baseline, 1)),
+    on(Regime::Growing, bfs("growing/N=2^20/1-thread", Synchronous, Binomial, 32, 1, 16)),
+    on(Regime::Growing, bfs("growing/N=2^20/2-threads", Synchronous, Binomial, 32, 2, 16)),
+    on(Regime::Deep, bfs("deep/synchronous", Synchronous, Binomial, 32, 1, 1)),
+    on(Regime::Deep, simple("deep/baseline", Kind::Baseline, 1)),
+    on(Regime::Deep, bfs("deep/N=2^20/1-thread", Synchronous, Binomial, 32, 1, 16)),
+    on(Regime::Deep, bfs("deep/N=2^20/2-threads", Synchronous, Binomial, 32, 2, 16)),
+];
+
+/// Per regime, the cases its figures compare: the kernel on one thread,
+/// the baseline, and `N = 2^20` on one and two threads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RegimeCases {
+    pub regime: Regime,
+    pub kernel: &'static str,
+    pub baseline: &'static str,
+    pub one_thread: &'static str,
+    pub two_threads: &'static str,
+}
+
+pub const REGIME_CASES: [RegimeCases; 3] = [
+    RegimeCases {
+        regime: Regime::Shallow,
+        kernel: "synchronous",
+        baseline: "baseline",
+        one_thread: "synchronous/N=2^20/1-thread",
+        two_threads: "synchronous/N=2^20/2-threads",
+    },
+    RegimeCases {
+        regime: Regime::Growing,
+        kernel: "growing/synchronous",
+        baseline: "growing/baseline",
+        one_thread: "growing/N=2^20/1-thread",
+        two_threads: "growing/N=2^20/2-threads",
+    },
+    RegimeCases {
+        regime: Regime::Deep,
+        kernel: "deep/synchronous",
+        baseline: "deep/baseline",
+        one_thread: "deep/N=2^20/1-thread",
+        two_threads: "deep/N=2^20/2-threads",
+    },
 ];
 
 pub fn find(name: &str) -> Option<Case> {
@@ -167,7 +338,9 @@ impl Case {
                 k.avalanche = avalanche.then_some(Avalanche { slope: 3, lee_only: false });
                 k
             }
-            Kind::Scene | Kind::Ensemble { .. } | Kind::Machine => bfs_kernel(self.sites(), Synchronous, Binomial, 32),
+            Kind::Scene | Kind::Ensemble { .. } | Kind::Machine | Kind::Baseline => {
+                bfs_kernel(self.sites(), Synchronous, Binomial, 32)
+            }
         }
     }
 
@@ -198,6 +371,7 @@ impl Case {
                     .collect(),
                 pool: pool(self.threads)?,
             },
+            Kind::Baseline => Work::Baseline(Box::new(baseline::Baseline::new(s, 32, 8, 1.0, 1.0, FIXTURE_SEED))),
             Kind::Machine => Work::Machine {
                 halves: [[1, 2, 3, 4, 5, 6, 7, 8], [9, 10, 11, 12, 13, 14, 15, 16]],
                 pool: (self.threads > 1).then(|| pool(self.threads)).transpose()?,
@@ -234,6 +408,7 @@ pub enum Work {
         halves: [[u64; 8]; 2],
         pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     },
+    Baseline(Box<baseline::Baseline>),
 }
 
 /// `iters` rounds of a widening 64 × 64 → 128-bit multiply, folded by an
@@ -255,6 +430,7 @@ impl Work {
     fn advance(&mut self, steps: u64) {
         match self {
             Work::Sim(sim) => (0..steps).for_each(|_| sim.step()),
+            Work::Baseline(b) => (0..steps).for_each(|_| b.step()),
             Work::Scene { sim, obs } => {
                 let until = sim.state.step + steps;
                 sim.run_to(until, &mut [obs as &mut dyn Probe], &mut |_| true);
@@ -281,20 +457,35 @@ impl Work {
             Work::Sim(sim) | Work::Scene { sim, .. } => sim.state.digest(),
             Work::Ensemble { sims, .. } => combined_digest(&sims.iter().map(|s| s.state.digest()).collect::<Vec<_>>()),
             Work::Machine { halves, .. } => combined_digest(&halves.concat()),
+            Work::Baseline(b) => b.state.digest(),
         }
     }
 }
 
-/// The reference fixture, built by running the model (about 1.5 s).
+/// The reference (shallow) fixture, built by running the model (about 1.5 s).
 pub fn fixture() -> State {
-    let spec = RunSpec {
-        kernel: bfs_kernel(SITES, Synchronous, Binomial, 32),
-        steps: FIXTURE_STEPS,
-        profile: Profile::Flat { height: 20, noise: 2 },
-        flowing: 0,
-        tracers: None,
-    };
-    crate::engine::run(&spec, 1).expect("a one-thread pool")
+    Regime::Shallow.fixture()
+}
+
+/// Whether `s` can be a fixture: `2^16` sites, within the scene loader's
+/// mass limit for the largest case (the fixture tiled to the most sites,
+/// the widest window), beyond which the kernels' integers could wrap.
+pub fn check_fixture(s: &State) -> Result<(), String> {
+    if s.sites() != SITES {
+        return Err(format!("{} sites; the fixture has {SITES}", s.sites()));
+    }
+    let mass: u128 = s.h.iter().chain(&s.n).map(|&x| x as u128).sum();
+    let (tiles, window) = largest_case();
+    let limit = crate::scene::mass_limit((SITES * tiles) as u64, window);
+    if mass * tiles as u128 > limit {
+        return Err(format!(
+            "the fixture holds {mass} grains, {} when tiled for the largest case, above the limit \
+             {limit} for window {window} on {} sites (window sums must stay below 2^63)",
+            mass * tiles as u128,
+            SITES * tiles
+        ));
+    }
+    Ok(())
 }
 
 /// `copies` copies of `s` side by side (a periodic bed stays periodic).
