@@ -23,6 +23,54 @@ const INVERSION_MEAN: f64 = 10.0;
 /// taken only when the outcome is random (not for `n = 0`, `p = 0`, `p = 1`).
 #[inline]
 pub fn sample(n: u64, a: Accept, draw: impl FnOnce() -> u64) -> u64 {
+    sample_with(n, a, || None, draw)
+}
+
+/// Constants of the inversion search for one probability of the rarer
+/// outcome `s`, tabulated by a caller that samples the same `s` often (the
+/// BFS deposition tables, per energy numerator): `ln(1 − s)`, the ratio
+/// `s / (1 − s)`, and `P(X = 0) = (1 − s)^n` for `n < f0.len()`. Each is
+/// computed by the search's own expression ([`SearchRow::fill`]), so a
+/// sample taken with a row is the sample taken without, draw for draw.
+#[derive(Clone, Copy, Debug)]
+pub struct SearchRow<'a> {
+    pub log_q: f64,
+    pub ratio: f64,
+    pub f0: &'a [f64],
+}
+
+impl SearchRow<'_> {
+    /// `(ln(1 − s), s / (1 − s))` for `0 < s <= 0.5`, and `f0[n] = P(X = 0)`
+    /// for `n` trials.
+    pub fn fill(s: f64, f0: &mut [f64]) -> (f64, f64) {
+        let log_q = libm::log1p(-s);
+        for (n, f) in f0.iter_mut().enumerate() {
+            *f = libm::exp(n as f64 * log_q);
+        }
+        (log_q, s / (1.0 - s))
+    }
+
+    /// `(P(X = 0), s / (1 − s))` for `n` trials.
+    #[inline]
+    fn start(&self, n: u64) -> (f64, f64) {
+        let f = match self.f0.get(n as usize) {
+            Some(&f) => f,
+            None => libm::exp(n as f64 * self.log_q),
+        };
+        (f, self.ratio)
+    }
+}
+
+/// [`sample`], with the search's constants for the rarer outcome's
+/// probability from `row` when it gives them (asked only when the search
+/// runs). The same outcome as [`sample`] for every draw.
+#[inline]
+pub fn sample_with<'a>(
+    n: u64,
+    a: Accept,
+    row: impl FnOnce() -> Option<SearchRow<'a>>,
+    draw: impl FnOnce() -> u64,
+) -> u64 {
     if n == 0 || a.p == 0.0 {
         return 0;
     }
@@ -32,7 +80,7 @@ pub fn sample(n: u64, a: Accept, draw: impl FnOnce() -> u64) -> u64 {
     let draw = draw();
     // Sample the rarer outcome; both p and q are accurate (see Accept).
     let (s, flip) = if a.p <= 0.5 { (a.p, false) } else { (a.q, true) };
-    let k = if (n as f64) * s < INVERSION_MEAN { inversion(n, s, unit(draw)) } else { btrs(n, s, draw) };
+    let k = if (n as f64) * s < INVERSION_MEAN { inversion(n, s, unit(draw), row) } else { btrs(n, s, draw) };
     if flip { n - k } else { k }
 }
 
@@ -46,22 +94,34 @@ const SHORTCUT_MARGIN: f64 = 1e-13;
 /// can: `(1 − s)^n ≥ 1 − n·s` (Bernoulli), so a draw below
 /// `(1 − n·s)(1 − margin)` is below the computed `P(X = 0)` and the search
 /// would stop at once. The result is the search's, draw for draw.
+/// A row, when given, holds the search's constants for `s`.
 #[inline]
-fn inversion(n: u64, s: f64, u: f64) -> u64 {
+fn inversion<'a>(n: u64, s: f64, u: f64, row: impl FnOnce() -> Option<SearchRow<'a>>) -> u64 {
     let ns = n as f64 * s;
     if ns <= 0.5 && u < (1.0 - ns) * (1.0 - SHORTCUT_MARGIN) {
         return 0;
     }
-    inversion_search(n, s, u)
+    match row() {
+        Some(r) => {
+            let (f, ratio) = r.start(n);
+            search_from(n, s, u, f, ratio)
+        }
+        None => inversion_search(n, s, u),
+    }
 }
 
 /// Sequential search of the CDF. `s <= 0.5`, `n·s < 10`.
 #[inline(never)]
 fn inversion_search(n: u64, s: f64, u: f64) -> u64 {
+    let f = libm::exp(n as f64 * libm::log1p(-s)); // P(X = 0)
+    search_from(n, s, u, f, s / (1.0 - s))
+}
+
+/// The search from `P(X = 0) = f` with the ratio `s / (1 − s)`.
+#[inline(never)]
+fn search_from(n: u64, s: f64, u: f64, mut f: f64, ratio: f64) -> u64 {
     let nf = n as f64;
-    let mut f = libm::exp(nf * libm::log1p(-s)); // P(X = 0)
     let mut cdf = f;
-    let ratio = s / (1.0 - s);
     let mean = nf * s;
     let mut k: u64 = 0;
     while u >= cdf && k < n {
@@ -203,7 +263,7 @@ mod tests {
                 }
             }
             for u in us.into_iter().filter(|u| (0.0..1.0).contains(u)) {
-                let k = inversion(n, s, u);
+                let k = inversion(n, s, u, || None);
                 assert_eq!(k, inversion_search(n, s, u), "n {n} s {s} u {u}");
                 decided += (k == 0 && n as f64 * s <= 0.5 && u < bound) as u32;
             }

@@ -241,7 +241,7 @@ impl Deposit for BinomialDeposit {
         if n == 0 {
             return 0;
         }
-        binomial::sample(n, rule.p_dep(h, sum), draw)
+        rule.dep.sample(n, rule.k_dep(h, sum), draw)
     }
 }
 
