@@ -1418,6 +1418,49 @@ fn bench_refuses_an_unknown_case_and_a_wrong_fixture() {
     assert!(o.stderr.contains("2 sites; the fixture has 65536"), "{}", o.describe());
 }
 
+/// The regimes' fixtures written by `--write-fixtures` are the ones the
+/// bench builds (the same states after a counted step), and a timed run of
+/// a regime's kernel and baseline prints their ratio and carries it in the
+/// JSON.
+#[test]
+fn bench_regimes_round_trip_and_print_the_baseline_ratio() {
+    let dir = tempfile::tempdir().unwrap();
+    let fx = dir.path().join("fixtures");
+    ripples(&["bench", "--write-fixtures", s(&fx)]).assert_success();
+    for r in ["shallow", "growing", "deep"] {
+        assert!(fx.join(format!("{r}.csv")).is_file(), "{r}");
+    }
+    let cases = "growing/synchronous,deep/synchronous";
+    let built = ripples(&["bench", "--cases", cases, "--count-steps", "1"]);
+    let read = ripples(&["bench", "--fixtures", s(&fx), "--cases", cases, "--count-steps", "1"]);
+    built.assert_success();
+    assert_eq!(built.stdout, read.stdout, "{}", read.describe());
+    let json = dir.path().join("b.json");
+    let o = ripples(&[
+        "bench",
+        "--fixtures",
+        s(&fx),
+        "--cases",
+        "growing/synchronous,growing/baseline",
+        "--samples",
+        "3",
+        "--json",
+        s(&json),
+    ]);
+    o.assert_success();
+    let row = o.stdout.lines().find(|l| l.starts_with("growing ")).unwrap_or_else(|| panic!("{}", o.describe()));
+    assert!(row.contains('×'), "{row}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let g = &v["regimes"][0];
+    assert_eq!((g["regime"].as_str(), g["baseline_case"].as_str()), (Some("growing"), Some("growing/baseline")), "{v}");
+    let (k, b) = (g["kernel_ns_per_site_update"].as_f64().unwrap(), g["baseline_ns_per_site_update"].as_f64().unwrap());
+    assert!(k > 0.0 && b > k, "the baseline is the slower one: {g}");
+    assert!(
+        v["targets"].as_array().unwrap().iter().any(|t| t["name"] == "growing: baseline / kernel, 1 thread"),
+        "{v}"
+    );
+}
+
 /// An order or a bench case listed twice is refused, as a model kind
 /// listed twice is (it used to run the variant twice, as its own reference).
 #[test]
