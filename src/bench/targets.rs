@@ -27,7 +27,7 @@ pub struct Timing {
 /// A case's row from its samples (seconds per step, in the order taken):
 /// the median (type 7, as the targets' medians) and the best, and every
 /// sample in ns per site-update, still in round order.
-pub fn timing(c: &Case, steps: u64, taken: &[f64]) -> Timing {
+pub fn row(c: &Case, steps: u64, taken: &[f64]) -> Timing {
     let n = c.site_updates_per_step() as f64;
     let median = crate::stats::quantile(taken, 0.5).unwrap_or(f64::NAN);
     let best = taken.iter().copied().fold(f64::INFINITY, f64::min);
@@ -252,7 +252,7 @@ pub fn target(name: &str, best: f64, per_round: &[f64], limit: f64, at_most: boo
 
 #[cfg(test)]
 mod tests {
-    use super::{Timing, machine_reference, regimes, target, targets, timing};
+    use super::{Timing, machine_reference, regimes, row, target, targets};
 
     /// The verdict is the side of the limit the whole interval lies on, for
     /// both kinds of target; an interval holding the limit, or none at all,
@@ -278,7 +278,7 @@ mod tests {
     fn case(name: &'static str, ns: &[f64]) -> Timing {
         // One site-update per step, so seconds are ns / 1e9.
         let taken: Vec<f64> = ns.iter().map(|x| x * 1e-9).collect();
-        let mut t = timing(&crate::bench::find(name).expect("a case"), 1, &taken);
+        let mut t = row(&crate::bench::find(name).expect("a case"), 1, &taken);
         t.samples_ns_per_site_update = ns.to_vec(); // exactly, for the arithmetic below
         t
     }
@@ -303,7 +303,7 @@ mod tests {
     fn a_row_keeps_its_samples_in_round_order() {
         let c = crate::bench::find("synchronous").unwrap();
         let n = c.site_updates_per_step() as f64;
-        let t = timing(&c, 4, &[3.0 * n * 1e-9, 1.0 * n * 1e-9, 2.0 * n * 1e-9, 9.0 * n * 1e-9]);
+        let t = row(&c, 4, &[3.0 * n * 1e-9, 1.0 * n * 1e-9, 2.0 * n * 1e-9, 9.0 * n * 1e-9]);
         let close = |a: f64, b: f64| (a - b).abs() < 1e-9;
         assert!(close(t.ns_per_site_update, 2.5) && close(t.ns_per_site_update_min, 1.0), "median and best");
         let order: Vec<f64> = t.samples_ns_per_site_update.iter().map(|x| x.round()).collect();

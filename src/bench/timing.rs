@@ -1,7 +1,7 @@
 //! Timing the cases: the only part of `bench` that reads the clock (as
 //! `cost` and `compare` do, to report what runs cost).
 
-use super::targets::{Timing, timing};
+use super::targets::{Timing, row};
 use super::{BuildError, Case, Fixtures, measured_steps};
 use std::time::{Duration, Instant};
 
@@ -32,5 +32,5 @@ pub fn time(cases: &[Case], fixtures: &Fixtures, samples: u64) -> Result<Vec<Tim
             per.push(t.elapsed().as_secs_f64() / *steps as f64);
         }
     }
-    Ok(cases.iter().zip(works).map(|(c, (steps, taken))| timing(c, steps, &taken)).collect())
+    Ok(cases.iter().zip(works).map(|(c, (steps, taken))| row(c, steps, &taken)).collect())
 }

@@ -61,6 +61,66 @@ impl SearchRow<'_> {
     }
 }
 
+/// Most numerators with a search row ([`SearchRows`]), and the trials each
+/// row tabulates `P(X = 0)` for: at most `ROWS · ROW_TRIALS` values (1 MiB).
+const ROWS: usize = 1024;
+const ROW_TRIALS: usize = 128;
+
+/// Rows stop where `p < 2^-64`: below it `n·p < 2^-57` for every tabulated
+/// `n`, so the shortcut decides all but about one draw in 10^13 without
+/// the search.
+const ROW_MIN_P: f64 = 1.0 / 18_446_744_073_709_551_616.0;
+
+/// [`SearchRow`]s of the acceptances `Accept::of(k, β/R)` of the first
+/// numerators `k` of one parity (from `k = parity`, while `p ≥ 2^-64`, at
+/// most [`ROWS`]), flat; other numerators have none and the search computes
+/// its constants itself.
+#[derive(Clone, Debug)]
+pub struct SearchRows {
+    parity: i64,
+    /// `(ln(1 − s), s / (1 − s))` per numerator.
+    consts: std::sync::Arc<[(f64, f64)]>,
+    /// `P(X = 0)` for `n < ROW_TRIALS`, `ROW_TRIALS` per numerator.
+    f0: std::sync::Arc<[f64]>,
+}
+
+impl SearchRows {
+    pub fn build(beta_over_r: f64, parity: i64) -> SearchRows {
+        let parity = parity & 1;
+        let k = |m: usize| 2 * m as i64 + parity;
+        let len = (0..ROWS).take_while(|&m| Accept::of(k(m), beta_over_r).p >= ROW_MIN_P).count();
+        let mut f0 = vec![0.0; len * ROW_TRIALS];
+        let consts = f0
+            .chunks_mut(ROW_TRIALS)
+            .enumerate()
+            .map(|(m, row)| {
+                let a = Accept::of(k(m), beta_over_r);
+                // The rarer outcome's probability, as `sample` takes it
+                // (rows of certain or impossible moves are never read).
+                let s = if a.p <= 0.5 { a.p } else { a.q };
+                SearchRow::fill(s, row)
+            })
+            .collect();
+        SearchRows { parity, consts, f0: f0.into() }
+    }
+
+    /// The row of numerator `k`, if it has one.
+    #[inline]
+    pub fn get(&self, k: i64) -> Option<SearchRow<'_>> {
+        if k <= 0 || (k ^ self.parity) & 1 != 0 {
+            return None;
+        }
+        let m = (k >> 1) as usize;
+        let &(log_q, ratio) = self.consts.get(m)?;
+        Some(SearchRow { log_q, ratio, f0: &self.f0[m * ROW_TRIALS..(m + 1) * ROW_TRIALS] })
+    }
+
+    /// Bytes held at most (for memory estimates, without building them).
+    pub fn bytes_max() -> u64 {
+        (ROWS * (16 + 8 * ROW_TRIALS)) as u64
+    }
+}
+
 /// [`sample`], with the search's constants for the rarer outcome's
 /// probability from `row` when it gives them (asked only when the search
 /// runs). The same outcome as [`sample`] for every draw.
@@ -278,6 +338,37 @@ mod tests {
             let bound = (1.0 - n as f64 * s) * (1.0 - SHORTCUT_MARGIN);
             assert!(bound < p0, "n {n} s {s}: bound {bound} above P(X = 0) {p0}");
         }
+    }
+
+    /// Sampling with the tabulated search rows gives `binomial::sample`'s
+    /// outcome for every draw: over random numerators (inside and past the
+    /// rows), trial counts inside and past the tabulated ones, and draws
+    /// spread over `[0, 1)` and packed at its top end, where the search runs
+    /// longest; for both parities and several `β/R`.
+    #[test]
+    fn sampling_with_the_rows_is_the_plain_sampler() {
+        let mut g = crate::rng::stream(17, 0, 0, crate::rng::Lane::Deposition);
+        let mut searched = 0u64;
+        assert_eq!(SearchRows::build(1.0 / 32.0, 0).consts.len(), 710, "p >= 2^-64 up to k = 1418");
+        for (b, window, parity) in [(1.0 / 32.0, 32, 0), (1.0 / 33.0, 33, 1), (0.3 / 1024.0, 1024, 0), (2.0, 2, 0)] {
+            let t = crate::metropolis::AcceptTable::for_window(b, window, parity);
+            let rows = SearchRows::build(b, parity);
+            let top = rows.consts.len() as i64 + 200;
+            for _ in 0..750_000 {
+                let k = 2 * (g.next_u64() % top as u64) as i64 + parity - 4;
+                let n = 1 + g.next_u64() % (ROW_TRIALS as u64 + 40);
+                let d = g.next_u64();
+                let d = if d & 1 == 0 { d } else { d | (0xffff_f000 << 32) };
+                let a = t.get(k);
+                assert_eq!(
+                    sample_with(n, a, || rows.get(k), || d),
+                    sample(n, a, || d),
+                    "k {k} n {n} draw {d} beta/R {b}"
+                );
+                searched += (a.q != 0.0 && a.p != 0.0 && n as f64 * a.p.min(a.q) > 0.5) as u64;
+            }
+        }
+        assert!(searched > 100_000, "the search must run: {searched}");
     }
 
     #[test]

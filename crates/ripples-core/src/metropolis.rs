@@ -5,8 +5,6 @@
 //! `exp(-β k / R)` is a float. It is evaluated with the pure-Rust `libm` so
 //! that results do not depend on the platform's math library.
 
-use crate::binomial;
-
 /// Acceptance probability `p` and its complement `q = 1 - p`, both computed
 /// to full relative precision (`q` through `expm1`, which matters when `p`
 /// is within rounding of 1 and a binomial samples the failures).
@@ -72,96 +70,33 @@ fn len_for_window(window: u64) -> usize {
 const MIN_LEN: usize = 4096;
 const MAX_LEN: usize = 1 << 17;
 
-/// Most numerators with a binomial search row ([`AcceptTable::sample`]),
-/// and the trials each row tabulates `P(X = 0)` for: at most
-/// `ROWS · ROW_TRIALS` values (1 MiB).
-const ROWS: usize = 1024;
-const ROW_TRIALS: usize = 128;
-
-/// Rows stop where `p < 2^-64`: below it `n·p < 2^-57` for every tabulated
-/// `n`, so the sampler's shortcut decides all but about one draw in 10^13
-/// without the search.
-const ROW_MIN_P: f64 = 1.0 / 18_446_744_073_709_551_616.0;
-
 /// [`Accept::of`] for a fixed `β/R`, tabulated (16 bytes per entry). Every
 /// entry is computed by the formula itself, so the table changes the speed
 /// of the kernel, never its values; other `k` fall back to the formula.
-/// For the first numerators (while `p ≥ 2^-64`, at most [`ROWS`]) it also
-/// holds the binomial inversion search's constants
-/// ([`binomial::SearchRow`]), so the search runs without its `log1p` and
-/// `exp` for up to [`ROW_TRIALS`] trials.
 #[derive(Clone, Debug)]
 pub struct AcceptTable {
     beta_over_r: f64,
     table: Parity<Accept>,
-    rows: SearchRows,
-}
-
-/// [`binomial::SearchRow`]s of the first numerators of one parity, flat.
-#[derive(Clone, Debug)]
-struct SearchRows {
-    parity: i64,
-    /// `(ln(1 − s), s / (1 − s))` per numerator.
-    consts: std::sync::Arc<[(f64, f64)]>,
-    /// `P(X = 0)` for `n < ROW_TRIALS`, `ROW_TRIALS` per numerator.
-    f0: std::sync::Arc<[f64]>,
-}
-
-impl SearchRows {
-    fn build(beta_over_r: f64, parity: i64) -> SearchRows {
-        let parity = parity & 1;
-        let k = |m: usize| 2 * m as i64 + parity;
-        let len = (0..ROWS).take_while(|&m| Accept::of(k(m), beta_over_r).p >= ROW_MIN_P).count();
-        let mut f0 = vec![0.0; len * ROW_TRIALS];
-        let consts = f0
-            .chunks_mut(ROW_TRIALS)
-            .enumerate()
-            .map(|(m, row)| {
-                let a = Accept::of(k(m), beta_over_r);
-                // The rarer outcome's probability, as the sampler takes it
-                // (rows of certain or impossible moves are never read).
-                let s = if a.p <= 0.5 { a.p } else { a.q };
-                binomial::SearchRow::fill(s, row)
-            })
-            .collect();
-        SearchRows { parity, consts, f0: f0.into() }
-    }
-
-    #[inline]
-    fn get(&self, k: i64) -> Option<binomial::SearchRow<'_>> {
-        if k <= 0 || (k ^ self.parity) & 1 != 0 {
-            return None;
-        }
-        let m = (k >> 1) as usize;
-        let &(log_q, ratio) = self.consts.get(m)?;
-        Some(binomial::SearchRow { log_q, ratio, f0: &self.f0[m * ROW_TRIALS..(m + 1) * ROW_TRIALS] })
-    }
 }
 
 impl AcceptTable {
     /// The table for window `R`, for numerators `k ≡ parity (mod 2)`.
     pub fn for_window(beta_over_r: f64, window: u64, parity: i64) -> AcceptTable {
-        let table = Parity::build(len_for_window(window), parity, |k| Accept::of(k, beta_over_r));
-        AcceptTable { beta_over_r, table, rows: SearchRows::build(beta_over_r, parity) }
+        AcceptTable {
+            beta_over_r,
+            table: Parity::build(len_for_window(window), parity, |k| Accept::of(k, beta_over_r)),
+        }
     }
 
-    /// Bytes of [`AcceptTable::for_window`]'s table and rows at most (for
-    /// memory estimates, without building it).
+    /// Bytes of [`AcceptTable::for_window`]'s table (for memory estimates,
+    /// without building it).
     pub fn bytes_for_window(window: u64) -> u64 {
-        Parity::<Accept>::bytes(len_for_window(window)) + (ROWS * (16 + 8 * ROW_TRIALS)) as u64
+        Parity::<Accept>::bytes(len_for_window(window))
     }
 
     #[inline]
     pub fn get(&self, k: i64) -> Accept {
         if k <= 0 { Accept::CERTAIN } else { self.table.get(k).unwrap_or_else(|| Accept::of(k, self.beta_over_r)) }
-    }
-
-    /// Successes of `n` trials at the acceptance of numerator `k`, from one
-    /// draw: [`binomial::sample`] of [`AcceptTable::get`], with the search's
-    /// constants from the rows (the same outcome for every draw).
-    #[inline]
-    pub fn sample(&self, n: u64, k: i64, draw: impl FnOnce() -> u64) -> u64 {
-        binomial::sample_with(n, self.get(k), || self.rows.get(k), draw)
     }
 }
 
@@ -212,7 +147,6 @@ impl ThresholdTable {
 mod tests {
     use super::*;
     use crate::rng::unit;
-    use rand::Rng;
 
     #[test]
     fn the_tables_are_the_formulas() {
@@ -232,33 +166,8 @@ mod tests {
                 }
             }
         }
-        assert_eq!(AcceptTable::bytes_for_window(1024), (16 << 17) + ROWS as u64 * (16 + 8 * ROW_TRIALS as u64));
+        assert_eq!(AcceptTable::bytes_for_window(1024), 16 << 17);
         assert_eq!(ThresholdTable::bytes_for_window(2), 8 * 4096);
-    }
-
-    /// Sampling with the tabulated search rows gives `binomial::sample`'s
-    /// outcome for every draw: over random numerators (inside and past the
-    /// rows), trial counts inside and past the tabulated ones, and draws
-    /// spread over `[0, 1)` and packed at its top end, where the search runs
-    /// longest; for both parities and several `β/R`.
-    #[test]
-    fn sampling_with_the_rows_is_the_plain_sampler() {
-        let mut g = crate::rng::stream(17, 0, 0, crate::rng::Lane::Deposition);
-        let mut searched = 0u64;
-        for (b, window, parity) in [(1.0 / 32.0, 32, 0), (1.0 / 33.0, 33, 1), (0.3 / 1024.0, 1024, 0), (2.0, 2, 0)] {
-            let t = AcceptTable::for_window(b, window, parity);
-            let top = 2 * t.rows.consts.len() as i64 + 200;
-            for _ in 0..750_000 {
-                let k = 2 * (g.next_u64() % top as u64) as i64 + parity - 4;
-                let n = 1 + g.next_u64() % (ROW_TRIALS as u64 + 40);
-                let d = g.next_u64();
-                let d = if d & 1 == 0 { d } else { d | (0xffff_f000 << 32) };
-                let a = t.get(k);
-                assert_eq!(t.sample(n, k, || d), binomial::sample(n, a, || d), "k {k} n {n} draw {d} beta/R {b}");
-                searched += (a.q != 0.0 && a.p != 0.0 && n as f64 * a.p.min(a.q) > 0.5) as u64;
-            }
-        }
-        assert!(searched > 100_000, "the search must run: {searched}");
     }
 
     /// The integer test is `unit(draw) < p` at the edges of the draw's grid.

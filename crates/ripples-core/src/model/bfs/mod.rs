@@ -154,6 +154,8 @@ pub struct Rule {
     er_s: i64,
     er_c: i64,
     dep: AcceptTable,
+    /// The binomial search's constants for the deposition acceptances.
+    dep_rows: binomial::SearchRows,
     ero: ThresholdTable,
     /// Change of `k_dep` per grain the site itself deposits: `2R − 2·self_count`.
     dep_step: i64,
@@ -177,6 +179,7 @@ impl Rule {
             // Numerators have the parity of their constant (the `h` and `Σ`
             // coefficients are even).
             dep: AcceptTable::for_window(p.beta_deposition / p.window as f64, p.window, dep_c),
+            dep_rows: binomial::SearchRows::build(p.beta_deposition / p.window as f64, dep_c),
             ero: ThresholdTable::for_window(p.beta_erosion / p.window as f64, p.window, half),
             dep_step: dep_h - dep_s * geo.self_count as i64,
             self_count: geo.self_count,
@@ -241,7 +244,8 @@ impl Deposit for BinomialDeposit {
         if n == 0 {
             return 0;
         }
-        rule.dep.sample(n, rule.k_dep(h, sum), draw)
+        let k = rule.k_dep(h, sum);
+        binomial::sample_with(n, rule.dep.get(k), || rule.dep_rows.get(k), draw)
     }
 }
 
@@ -439,8 +443,11 @@ pub fn buffer_bytes(spec: &super::KernelSpec, p: &BfsParams) -> u64 {
             crate::rng::Draws::bytes(spec.sites) + 4 * n + if tree { 8 * (n + 1) } else { 0 }
         }
     };
-    // The two acceptance tables.
-    buffers + AcceptTable::bytes_for_window(p.window) + ThresholdTable::bytes_for_window(p.window)
+    // The two acceptance tables and the binomial search's rows.
+    buffers
+        + AcceptTable::bytes_for_window(p.window)
+        + ThresholdTable::bytes_for_window(p.window)
+        + binomial::SearchRows::bytes_max()
 }
 
 /// `R`, `S`, `β_e`, `β_d`, then the processes switched off and a sampler
