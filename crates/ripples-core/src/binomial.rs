@@ -23,6 +23,114 @@ const INVERSION_MEAN: f64 = 10.0;
 /// taken only when the outcome is random (not for `n = 0`, `p = 0`, `p = 1`).
 #[inline]
 pub fn sample(n: u64, a: Accept, draw: impl FnOnce() -> u64) -> u64 {
+    sample_with(n, a, || None, draw)
+}
+
+/// Constants of the inversion search for one probability of the rarer
+/// outcome `s`, tabulated by a caller that samples the same `s` often (the
+/// BFS deposition tables, per energy numerator): `ln(1 − s)`, the ratio
+/// `s / (1 − s)`, and `P(X = 0) = (1 − s)^n` for `n < f0.len()`. Each is
+/// computed by the search's own expression ([`SearchRow::fill`]), so a
+/// sample taken with a row is the sample taken without, draw for draw.
+#[derive(Clone, Copy, Debug)]
+pub struct SearchRow<'a> {
+    pub log_q: f64,
+    pub ratio: f64,
+    pub f0: &'a [f64],
+}
+
+impl SearchRow<'_> {
+    /// `(ln(1 − s), s / (1 − s))` for `0 < s <= 0.5`, and `f0[n] = P(X = 0)`
+    /// for `n` trials.
+    pub fn fill(s: f64, f0: &mut [f64]) -> (f64, f64) {
+        let log_q = libm::log1p(-s);
+        for (n, f) in f0.iter_mut().enumerate() {
+            *f = libm::exp(n as f64 * log_q);
+        }
+        (log_q, s / (1.0 - s))
+    }
+
+    /// `(P(X = 0), s / (1 − s))` for `n` trials.
+    #[inline]
+    fn start(&self, n: u64) -> (f64, f64) {
+        let f = match self.f0.get(n as usize) {
+            Some(&f) => f,
+            None => libm::exp(n as f64 * self.log_q),
+        };
+        (f, self.ratio)
+    }
+}
+
+/// Most numerators with a search row ([`SearchRows`]), and the trials each
+/// row tabulates `P(X = 0)` for: at most `ROWS · ROW_TRIALS` values (1 MiB).
+const ROWS: usize = 1024;
+const ROW_TRIALS: usize = 128;
+
+/// Rows stop where `p < 2^-64`: below it `n·p < 2^-57` for every tabulated
+/// `n`, so the shortcut decides all but about one draw in 10^13 without
+/// the search.
+const ROW_MIN_P: f64 = 1.0 / 18_446_744_073_709_551_616.0;
+
+/// [`SearchRow`]s of the acceptances `Accept::of(k, β/R)` of the first
+/// numerators `k` of one parity (from `k = parity`, while `p ≥ 2^-64`, at
+/// most [`ROWS`]), flat; other numerators have none and the search computes
+/// its constants itself.
+#[derive(Clone, Debug)]
+pub struct SearchRows {
+    parity: i64,
+    /// `(ln(1 − s), s / (1 − s))` per numerator.
+    consts: std::sync::Arc<[(f64, f64)]>,
+    /// `P(X = 0)` for `n < ROW_TRIALS`, `ROW_TRIALS` per numerator.
+    f0: std::sync::Arc<[f64]>,
+}
+
+impl SearchRows {
+    pub fn build(beta_over_r: f64, parity: i64) -> SearchRows {
+        let parity = parity & 1;
+        let k = |m: usize| 2 * m as i64 + parity;
+        let len = (0..ROWS).take_while(|&m| Accept::of(k(m), beta_over_r).p >= ROW_MIN_P).count();
+        let mut f0 = vec![0.0; len * ROW_TRIALS];
+        let consts = f0
+            .chunks_mut(ROW_TRIALS)
+            .enumerate()
+            .map(|(m, row)| {
+                let a = Accept::of(k(m), beta_over_r);
+                // The rarer outcome's probability, as `sample` takes it
+                // (rows of certain or impossible moves are never read).
+                let s = if a.p <= 0.5 { a.p } else { a.q };
+                SearchRow::fill(s, row)
+            })
+            .collect();
+        SearchRows { parity, consts, f0: f0.into() }
+    }
+
+    /// The row of numerator `k`, if it has one.
+    #[inline]
+    pub fn get(&self, k: i64) -> Option<SearchRow<'_>> {
+        if k <= 0 || (k ^ self.parity) & 1 != 0 {
+            return None;
+        }
+        let m = (k >> 1) as usize;
+        let &(log_q, ratio) = self.consts.get(m)?;
+        Some(SearchRow { log_q, ratio, f0: &self.f0[m * ROW_TRIALS..(m + 1) * ROW_TRIALS] })
+    }
+
+    /// Bytes held at most (for memory estimates, without building them).
+    pub fn bytes_max() -> u64 {
+        (ROWS * (16 + 8 * ROW_TRIALS)) as u64
+    }
+}
+
+/// [`sample`], with the search's constants for the rarer outcome's
+/// probability from `row` when it gives them (asked only when the search
+/// runs). The same outcome as [`sample`] for every draw.
+#[inline]
+pub fn sample_with<'a>(
+    n: u64,
+    a: Accept,
+    row: impl FnOnce() -> Option<SearchRow<'a>>,
+    draw: impl FnOnce() -> u64,
+) -> u64 {
     if n == 0 || a.p == 0.0 {
         return 0;
     }
@@ -32,7 +140,7 @@ pub fn sample(n: u64, a: Accept, draw: impl FnOnce() -> u64) -> u64 {
     let draw = draw();
     // Sample the rarer outcome; both p and q are accurate (see Accept).
     let (s, flip) = if a.p <= 0.5 { (a.p, false) } else { (a.q, true) };
-    let k = if (n as f64) * s < INVERSION_MEAN { inversion(n, s, unit(draw)) } else { btrs(n, s, draw) };
+    let k = if (n as f64) * s < INVERSION_MEAN { inversion(n, s, unit(draw), row) } else { btrs(n, s, draw) };
     if flip { n - k } else { k }
 }
 
@@ -46,22 +154,34 @@ const SHORTCUT_MARGIN: f64 = 1e-13;
 /// can: `(1 − s)^n ≥ 1 − n·s` (Bernoulli), so a draw below
 /// `(1 − n·s)(1 − margin)` is below the computed `P(X = 0)` and the search
 /// would stop at once. The result is the search's, draw for draw.
+/// A row, when given, holds the search's constants for `s`.
 #[inline]
-fn inversion(n: u64, s: f64, u: f64) -> u64 {
+fn inversion<'a>(n: u64, s: f64, u: f64, row: impl FnOnce() -> Option<SearchRow<'a>>) -> u64 {
     let ns = n as f64 * s;
     if ns <= 0.5 && u < (1.0 - ns) * (1.0 - SHORTCUT_MARGIN) {
         return 0;
     }
-    inversion_search(n, s, u)
+    match row() {
+        Some(r) => {
+            let (f, ratio) = r.start(n);
+            search_from(n, s, u, f, ratio)
+        }
+        None => inversion_search(n, s, u),
+    }
 }
 
 /// Sequential search of the CDF. `s <= 0.5`, `n·s < 10`.
 #[inline(never)]
 fn inversion_search(n: u64, s: f64, u: f64) -> u64 {
+    let f = libm::exp(n as f64 * libm::log1p(-s)); // P(X = 0)
+    search_from(n, s, u, f, s / (1.0 - s))
+}
+
+/// The search from `P(X = 0) = f` with the ratio `s / (1 − s)`.
+#[inline(never)]
+fn search_from(n: u64, s: f64, u: f64, mut f: f64, ratio: f64) -> u64 {
     let nf = n as f64;
-    let mut f = libm::exp(nf * libm::log1p(-s)); // P(X = 0)
     let mut cdf = f;
-    let ratio = s / (1.0 - s);
     let mean = nf * s;
     let mut k: u64 = 0;
     while u >= cdf && k < n {
@@ -203,7 +323,7 @@ mod tests {
                 }
             }
             for u in us.into_iter().filter(|u| (0.0..1.0).contains(u)) {
-                let k = inversion(n, s, u);
+                let k = inversion(n, s, u, || None);
                 assert_eq!(k, inversion_search(n, s, u), "n {n} s {s} u {u}");
                 decided += (k == 0 && n as f64 * s <= 0.5 && u < bound) as u32;
             }
@@ -218,6 +338,37 @@ mod tests {
             let bound = (1.0 - n as f64 * s) * (1.0 - SHORTCUT_MARGIN);
             assert!(bound < p0, "n {n} s {s}: bound {bound} above P(X = 0) {p0}");
         }
+    }
+
+    /// Sampling with the tabulated search rows gives `binomial::sample`'s
+    /// outcome for every draw: over random numerators (inside and past the
+    /// rows), trial counts inside and past the tabulated ones, and draws
+    /// spread over `[0, 1)` and packed at its top end, where the search runs
+    /// longest; for both parities and several `β/R`.
+    #[test]
+    fn sampling_with_the_rows_is_the_plain_sampler() {
+        let mut g = crate::rng::stream(17, 0, 0, crate::rng::Lane::Deposition);
+        let mut searched = 0u64;
+        assert_eq!(SearchRows::build(1.0 / 32.0, 0).consts.len(), 710, "p >= 2^-64 up to k = 1418");
+        for (b, window, parity) in [(1.0 / 32.0, 32, 0), (1.0 / 33.0, 33, 1), (0.3 / 1024.0, 1024, 0), (2.0, 2, 0)] {
+            let t = crate::metropolis::AcceptTable::for_window(b, window, parity);
+            let rows = SearchRows::build(b, parity);
+            let top = rows.consts.len() as i64 + 200;
+            for _ in 0..750_000 {
+                let k = 2 * (g.next_u64() % top as u64) as i64 + parity - 4;
+                let n = 1 + g.next_u64() % (ROW_TRIALS as u64 + 40);
+                let d = g.next_u64();
+                let d = if d & 1 == 0 { d } else { d | (0xffff_f000 << 32) };
+                let a = t.get(k);
+                assert_eq!(
+                    sample_with(n, a, || rows.get(k), || d),
+                    sample(n, a, || d),
+                    "k {k} n {n} draw {d} beta/R {b}"
+                );
+                searched += (a.q != 0.0 && a.p != 0.0 && n as f64 * a.p.min(a.q) > 0.5) as u64;
+            }
+        }
+        assert!(searched > 100_000, "the search must run: {searched}");
     }
 
     #[test]
