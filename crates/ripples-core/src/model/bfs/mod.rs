@@ -214,15 +214,14 @@ impl Rule {
 /// A trait so each sampler is a separate monomorphised kernel.
 ///
 /// The draw is a closure, called only when the outcome is random: never
-/// for `n = 0` (no grains deposit none whatever the draw; on the bench
-/// fixture about two sites in three have none), and by the exact samplers
+/// for `n = 0` (no grains deposit none whatever the draw; on a developed
+/// bed most sites have none), and by the exact samplers
 /// not for a certain or impossible deposit either. The kernels compute
 /// draws by position, so skipping one changes no value.
 pub trait Deposit: Send + Sync + 'static {
     /// The sampler's body, for the synchronous pass's tight loop, where
     /// inlining its common path pays (implementations mark it
-    /// `#[inline(always)]`; callgrind on the bench fixture: 122 → 99
-    /// instructions per site-update).
+    /// `#[inline(always)]`).
     fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> u64;
 
     /// The same as an ordinary call, for the sequential visit, where

@@ -16,9 +16,8 @@ use rand::seq::SliceRandom;
 use std::marker::PhantomData;
 
 /// Widest window (sites beyond whole turns of the lattice) the random order
-/// sums directly; wider ones use a Fenwick tree (O(log N) per visit).
-/// On the bench fixture (`R = 32`) the direct sums took the random order
-/// from 351 to 302 instructions per site-update (callgrind).
+/// sums directly (cheaper than the tree's O(log N) per visit for windows
+/// this narrow); wider ones use a Fenwick tree.
 const DIRECT_SUM_MAX: usize = 64;
 
 /// Whether the random order keeps a Fenwick tree for this window (for
@@ -154,12 +153,11 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
 /// idle (bare, no flowing grains) at the start of the sweep is idle at its
 /// visit, and its visit does nothing. A uniformly random order of all sites,
 /// with the idle ones left out, is a uniformly random order of the others;
-/// shuffling only the others draws that order directly. On the bench
-/// fixture 63 % of the sites are idle: the shuffle of the whole lattice had
-/// cost 45 instructions per site, and dropping idle sites from it
-/// afterwards (random reads of `h` and `n`) 16 more (callgrind; 147.6 →
-/// 113.4 instructions per site-update). The selection is one sequential
-/// pass without a branch per site.
+/// shuffling only the others draws that order directly, and on a
+/// developed bed most sites are idle, so the shuffle is much shorter than
+/// the lattice. The selection is one sequential pass without a branch per
+/// site (dropping idle sites after a full shuffle would read `h` and `n` at
+/// random).
 fn active_sites<'a>(perm: &'a mut [u32], s: &State) -> &'a mut [u32] {
     let mut m = 0;
     for (i, (h, n)) in s.h.iter().zip(&s.n).enumerate() {

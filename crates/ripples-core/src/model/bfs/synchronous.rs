@@ -38,10 +38,9 @@ use std::sync::Arc;
 const MAX_BLOCKS: usize = 64;
 
 /// Fewest chunks per thread for a parallel sweep. Handing a step to the
-/// pool's threads costs tens of microseconds on this project's machine
-/// (best of five, 1 → 2 threads: N = 8192 1.00×, 16384 0.93×, 32768
-/// 1.1–1.25×; the bundled scenes' 1024 sites ran twice as slow), so smaller
-/// lattices are swept by the calling thread alone.
+/// pool's threads costs tens of microseconds, more than a small lattice's
+/// sweep saves, so smaller lattices are swept by the calling thread alone
+/// (docs/performance.md has the measurements).
 const MIN_CHUNKS_PER_THREAD: usize = 16;
 
 /// Where the windows of a chunk's sites lie, relative to the chunk: site
@@ -182,9 +181,8 @@ pub struct Synchronous<D> {
     k: Kernel,
     /// `None` for one block (one thread, or a small lattice): the sweeps
     /// then run inline, because handing them to a pool thread and waiting
-    /// for it only adds context switches (measured: about 40 % of an
-    /// ensemble's time went to them). The chunks and their draws are the
-    /// same.
+    /// for it only adds context switches, which dominate an ensemble of
+    /// small runs. The chunks and their draws are the same.
     pool: Option<Arc<rayon::ThreadPool>>,
     layout: Layout,
     lags: Vec<Lag>,
