@@ -137,12 +137,7 @@ mod tests {
     #[test]
     fn fft_matches_naive_dft() {
         for n in [1usize, 2, 3, 5, 8, 12, 64, 100, 127, 160] {
-            let x: Vec<C> = (0..n)
-                .map(|i| C {
-                    re: noise(i, 1),
-                    im: noise(i, 2),
-                })
-                .collect();
+            let x: Vec<C> = (0..n).map(|i| C { re: noise(i, 1), im: noise(i, 2) }).collect();
             let fast = dft(x.clone());
             let slow = naive_dft(&x);
             for (k, (a, b)) in fast.iter().zip(&slow).enumerate() {
