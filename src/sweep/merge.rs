@@ -1,7 +1,8 @@
 //! Gathering task results into one table, in task order: the bytes depend
 //! only on the results, not on the runner or the order tasks finished.
 
-use super::{Plan, Task, result_dir};
+use super::plan::result_dir;
+use super::{Plan, Task};
 use crate::report::provenance::{self, OtherBuilds};
 use crate::report::{DIGEST_FILE, Digests, observables_hash, read_final};
 use crate::scene::{self, Source};
@@ -259,4 +260,20 @@ pub fn suite_record(plan: &Plan, dir: &Path, t: &Task, other: OtherBuilds) -> Re
         )));
     }
     Ok(r)
+}
+
+impl Plan {
+    /// Whether a task's result is there and is this task's (and this
+    /// build's, unless `other` accepts results of other builds): the checks
+    /// of `merge`.
+    pub fn verify(&self, dir: &Path, t: &Task, other: OtherBuilds) -> Result<(), Problem> {
+        match self.suite {
+            None => check(self, dir, t, other).map(|_| ()),
+            Some(_) => suite_record(self, dir, t, other).map(|_| ()),
+        }
+    }
+
+    pub fn done(&self, dir: &Path, t: &Task, other: OtherBuilds) -> bool {
+        self.verify(dir, t, other).is_ok()
+    }
 }
