@@ -6,6 +6,12 @@ use super::{Error, MAX_TASKS, Plan, Task};
 use crate::scene::{self, Loaded, SceneError, Source};
 use std::path::Path;
 
+/// One axis of a sweep: a scene key path and its values (YAML, inline).
+struct Axis {
+    key: String,
+    values: Vec<String>,
+}
+
 /// Sweep files are small; larger ones are refused before parsing.
 const MAX_FILE_BYTES: u64 = 1 << 20;
 
@@ -119,7 +125,7 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
         reserved(src, "set", k)?;
         fixed.push((k.to_owned(), format!("{k}={}", flow(v))));
     }
-    let mut axes: Vec<(String, Vec<String>)> = Vec::new();
+    let mut axes: Vec<Axis> = Vec::new();
     for (k, v) in &f.axes {
         let k = key_of(src, "axes", k)?;
         let values: Vec<String> = match v.as_sequence() {
@@ -142,12 +148,12 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
                 format!("axes.{k}: overlaps `set` key {}; give it in one place", f.0),
             ));
         }
-        if let Some(a) = axes.iter().find(|a| overlaps(&a.0)) {
-            return Err(err(&format!("axes.{k}"), format!("axes.{k}: overlaps axis {}; give it in one place", a.0)));
+        if let Some(a) = axes.iter().find(|a| overlaps(&a.key)) {
+            return Err(err(&format!("axes.{k}"), format!("axes.{k}: overlaps axis {}; give it in one place", a.key)));
         }
-        axes.push((k.to_owned(), values));
+        axes.push(Axis { key: k.to_owned(), values });
     }
-    let cells = axes.iter().try_fold(1u64, |n, a| n.checked_mul(a.1.len() as u64)).unwrap_or(u64::MAX);
+    let cells = axes.iter().try_fold(1u64, |n, a| n.checked_mul(a.values.len() as u64)).unwrap_or(u64::MAX);
     let total = cells.saturating_mul(f.seeds.count.0);
     if total > MAX_TASKS {
         return Err(err(
@@ -172,14 +178,14 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
         let mut rest = cell;
         let mut values = vec![String::new(); axes.len()];
         for (i, a) in axes.iter().enumerate().rev() {
-            values[i] = a.1[rest % a.1.len()].clone();
-            rest /= a.1.len();
+            values[i] = a.values[rest % a.values.len()].clone();
+            rest /= a.values.len();
         }
         values
     };
     let sets_of = |values: &[String]| -> Vec<String> {
         let mut sets: Vec<String> = fixed.iter().map(|f| f.1.clone()).collect();
-        sets.extend(axes.iter().zip(values).map(|(a, v)| format!("{}={v}", a.0)));
+        sets.extend(axes.iter().zip(values).map(|(a, v)| format!("{}={v}", a.key)));
         sets.extend(observe.iter().cloned());
         sets
     };
@@ -209,7 +215,7 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
             }
         }
         if let Some(from) = f.keep.from_step.filter(|&from| from > loaded.run.steps) {
-            let cell: Vec<String> = axes.iter().zip(&values).map(|(a, v)| format!("{}={v}", a.0)).collect();
+            let cell: Vec<String> = axes.iter().zip(&values).map(|(a, v)| format!("{}={v}", a.key)).collect();
             return Err(err(
                 "keep.from_step",
                 format!(
@@ -237,7 +243,7 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
     Ok(Plan {
         name: f.name.0.clone(),
         scene: scene_ref,
-        axes: axes.into_iter().map(|a| a.0).collect(),
+        axes: axes.into_iter().map(|a| a.key).collect(),
         quantities,
         from_step: f.keep.from_step,
         tasks,
@@ -249,9 +255,9 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
 /// `2.0` and `2`, or two values the scene cannot tell apart) would plan the
 /// same runs twice under two ids: the error names the first axis whose
 /// values differ.
-fn same_scene(src: &Source, axes: &[(String, Vec<String>)], a: &[String], b: &[String]) -> Error {
+fn same_scene(src: &Source, axes: &[Axis], a: &[String], b: &[String]) -> Error {
     let i = (0..axes.len()).find(|&i| a[i] != b[i]).unwrap_or(0);
-    let k = &axes[i].0;
+    let k = &axes[i].key;
     SceneError::new(
         &src.origin,
         at(src, &format!("axes.{k}")),
@@ -282,7 +288,7 @@ fn check_cell(
     base: &Source,
     sets: &[String],
     fixed: &[(String, String)],
-    axes: &[(String, Vec<String>)],
+    axes: &[Axis],
     values: &[String],
 ) -> Result<Loaded, Error> {
     let e = match scene::load(base, sets) {
@@ -295,10 +301,10 @@ fn check_cell(
         if fixed.iter().any(|f| f.0 == key) {
             return Some(format!("set.{key}"));
         }
-        axes.iter().any(|a| a.0 == key).then(|| format!("axes.{key}"))
+        axes.iter().any(|a| a.key == key).then(|| format!("axes.{key}"))
     };
     let path = culprit(&e.origin).unwrap_or_else(|| "scene".into());
-    let cell: Vec<String> = axes.iter().zip(values).map(|(a, v)| format!("{}={v}", a.0)).collect();
+    let cell: Vec<String> = axes.iter().zip(values).map(|(a, v)| format!("{}={v}", a.key)).collect();
     let what = if cell.is_empty() { String::new() } else { format!(" (cell {})", cell.join(", ")) };
     Err(SceneError::new(&src.origin, at(src, &path), format!("{path}{what}: {e}")).into())
 }
