@@ -85,9 +85,8 @@ impl Baseline {
 mod tests {
     use super::*;
     use crate::init::{Profile, build};
-    use crate::model::bfs::BfsParams;
-    use crate::model::{KernelSpec, ModelParams};
-    use crate::update::{Effects, Order, Sampler};
+
+    use crate::update::Order;
 
     /// Mean flowing grains per site, the share of bare sites and the
     /// roughness (standard deviation of `h`).
@@ -110,22 +109,7 @@ mod tests {
         let sites = 1 << 13;
         for (height, steps) in [(6u64, 400u64), (50, 300)] {
             let init = build(&Profile::Flat { height, noise: 2 }, 0, sites, 3);
-            let spec = KernelSpec {
-                seed: 5,
-                sites,
-                model: ModelParams::Bfs(BfsParams {
-                    window: 32,
-                    shift: 8,
-                    beta_erosion: 1.0,
-                    beta_deposition: 1.0,
-                    defect: Default::default(),
-                }),
-                order: Order::Synchronous,
-                sampler: Sampler::Binomial,
-                effects: Effects::ALL,
-                hop: 1,
-                avalanche: None,
-            };
+            let spec = crate::model::Kind::Bfs.facts().comparison.kernel(5, sites, Order::Synchronous);
             let mut sim = crate::engine::Simulation::from_state(init.clone(), &spec, crate::ensemble::one_thread());
             let mut base = Baseline::new(init.clone(), 32, 8, 1.0, 1.0, 9);
             for _ in 0..steps {

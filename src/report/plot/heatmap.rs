@@ -54,14 +54,14 @@ pub(super) const HEAT_UNIT: f64 = 1.0;
 /// Everything a heat map's layout measures, computed once for drawing and
 /// for [`heatmap_layout`].
 pub(super) struct HeatPlan {
-    pub(super) layout: HeatmapLayout,
-    pub(super) xa: Axis,
-    pub(super) ya: Axis,
-    pub(super) ba: Axis,
-    pub(super) xtk: Ticks,
-    pub(super) ytk: Ticks,
-    pub(super) btk: Ticks,
-    pub(super) note: Vec<String>,
+    layout: HeatmapLayout,
+    xa: Axis,
+    ya: Axis,
+    ba: Axis,
+    xtk: Ticks,
+    ytk: Ticks,
+    btk: Ticks,
+    note: Vec<String>,
 }
 
 pub(super) fn heat_plan(f: &Fonts, m: &Heatmap) -> HeatPlan {

@@ -81,6 +81,22 @@ pub struct Comparison {
     pub avalanche: Option<Avalanche>,
 }
 
+impl Comparison {
+    /// A kernel of these parameters.
+    pub fn kernel(&self, seed: u64, sites: usize, order: Order) -> KernelSpec {
+        KernelSpec {
+            seed,
+            sites,
+            model: self.model,
+            order,
+            sampler: self.sampler,
+            effects: self.effects,
+            hop: self.hop,
+            avalanche: self.avalanche,
+        }
+    }
+}
+
 impl Kind {
     pub const ALL: [Kind; 3] = [Kind::Bfs, Kind::NishimoriOuchi, Kind::Sca];
 
