@@ -13,13 +13,21 @@ use crate::model::bfs::mass_excess;
 use crate::observe::ripples::{Segmentation, stats as ripple_stats};
 use crate::stats::{self, Summary};
 
-/// `base` run under model `kind` (a scene name); an error for an unknown
-/// kind, or when the bed is too massive for BFS's window sums.
-pub fn variant(base: &RunSpec, kind: &str) -> Result<RunSpec, String> {
+/// Why a scene cannot run under a model kind.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum VariantError {
+    #[error("unknown model {0:?}; allowed: {allowed}", allowed = Kind::names().join(", "))]
+    UnknownKind(String),
+    /// The bed is too massive for the kind's window sums.
+    #[error("{kind}: {why}")]
+    TooMassive { kind: &'static str, why: String },
+}
+
+/// `base` run under model `kind` (a scene name).
+pub fn variant(base: &RunSpec, kind: &str) -> Result<RunSpec, VariantError> {
     let mut s = base.clone();
     if base.kernel.model.kind() != kind {
-        let k = Kind::from_name(kind)
-            .ok_or_else(|| format!("unknown model {kind:?}; allowed: {}", Kind::names().join(", ")))?;
+        let k = Kind::from_name(kind).ok_or_else(|| VariantError::UnknownKind(kind.to_owned()))?;
         let c = k.facts().comparison;
         s.kernel.model = c.model;
         s.kernel.effects = c.effects;
@@ -36,7 +44,7 @@ pub fn variant(base: &RunSpec, kind: &str) -> Result<RunSpec, String> {
         // The loader's bound for the scene's own kind does not cover BFS.
         let excess = mass_excess(s.kernel.sites as u64, c.model.mass_window(), s.profile.max_height(), s.flowing);
         if let Some(why) = excess {
-            return Err(format!("{kind}: {why}"));
+            return Err(VariantError::TooMassive { kind: k.name(), why });
         }
     }
     Ok(s)
@@ -104,7 +112,7 @@ pub fn compare(
     replicas: usize,
     every: u64,
     threads: usize,
-) -> Result<Vec<ModelRun>, String> {
+) -> Result<Vec<ModelRun>, VariantError> {
     let specs = kinds.iter().map(|&k| variant(base, k).map(|s| (k, s))).collect::<Result<Vec<_>, _>>()?;
     Ok(specs
         .into_iter()
