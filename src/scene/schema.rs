@@ -697,3 +697,20 @@ pub struct Output {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub spacetime_every: Option<Every>,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::ModelKind;
+    use crate::model::Kind;
+
+    /// A scene's `model.kind` is read by serde from the variant names; the
+    /// model layer names kinds in `Facts::name`. They must be one name.
+    #[test]
+    fn every_model_kind_parses_from_its_core_name_and_back() {
+        for kind in Kind::ALL {
+            let parsed: ModelKind = serde_yaml::from_str(kind.name()).expect("a model kind");
+            assert_eq!(parsed.core(), kind);
+            assert_eq!(serde_yaml::to_string(&parsed).unwrap().trim(), kind.name());
+        }
+    }
+}
