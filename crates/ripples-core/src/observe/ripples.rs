@@ -690,6 +690,42 @@ pub(crate) mod tests {
         assert_eq!(segment(&h, &Segmentation::default()).len(), 3);
     }
 
+    /// Flat plateaus of `len` sites at the given heights, one after the
+    /// other around the lattice.
+    fn plateaus(levels: &[u64], len: usize) -> Vec<u64> {
+        levels.iter().flat_map(|&l| std::iter::repeat_n(l, len)).collect()
+    }
+
+    #[test]
+    fn hysteresis_needs_a_rise_and_a_fall_of_more_than_the_prominence() {
+        // Plateaus of 10 sites, at least twice the window: a window covers
+        // at most two neighbouring plateaus, so between plateau centres the
+        // smoothed profile moves monotonically from one height to the next
+        // and its only extrema are the plateaus, at exactly their heights
+        // (window sums `w · level`, against a threshold `w · 4`). The walk
+        // starts on the plateau at 0.
+        for width in [1, 5] {
+            let p = Segmentation { width, prominence: 4.0 };
+            let count = |levels: &[u64]| segment(&plateaus(levels, 10), &p).len();
+            // 0 → 10 → 3 → R → 0: the crest at 10 is confirmed by the fall
+            // to 3 (7 > 4). The rise from 3 to R = 7 is exactly the
+            // prominence: 3 is not confirmed as a trough, so 7 is not a
+            // second crest and the walk ends back at 0 with one ripple. At
+            // R = 8 the rise is 5 > 4: 3 is a trough and 8 a crest (the fall
+            // from 8 to 0 confirms it), two ripples.
+            assert_eq!(count(&[0, 10, 3, 7]), 1, "width {width}: a rise of exactly 4 grains");
+            assert_eq!(count(&[0, 10, 3, 8]), 2, "width {width}: a rise of 5 grains");
+            // 0 → F → 3 → 10 → 0: the fall from F to 3 decides whether F is
+            // a crest of its own. F = 7 falls exactly 4 grains: one ripple
+            // (crest 10); F = 8 falls 5: two ripples (crests F and 10).
+            assert_eq!(count(&[0, 7, 3, 10]), 1, "width {width}: a fall of exactly 4 grains");
+            assert_eq!(count(&[0, 8, 3, 10]), 2, "width {width}: a fall of 5 grains");
+            // A lone bump: relief 4 gives no ripple, relief 5 one.
+            assert_eq!(count(&[0, 4]), 0, "width {width}: relief of exactly 4 grains");
+            assert_eq!(count(&[0, 5]), 1, "width {width}: relief of 5 grains");
+        }
+    }
+
     #[test]
     fn one_ripple_spanning_the_lattice() {
         for offset in [0, 5, 50, 63] {
