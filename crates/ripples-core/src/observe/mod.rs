@@ -167,3 +167,87 @@ pub fn measure_one(s: &State, q: Quantity) -> Value {
         _ => Value::None,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Quantity::*;
+    use super::Value::{Float, Int};
+    use super::*;
+
+    #[test]
+    fn quantity_names_are_the_column_names() {
+        let names: Vec<&str> = Quantity::ALL.iter().map(|q| q.name()).collect();
+        assert_eq!(
+            names,
+            [
+                "h_max",
+                "crest",
+                "trough",
+                "mean",
+                "roughness",
+                "flowing",
+                "mass",
+                "ripples",
+                "wavelength",
+                "wavelength_spectral",
+                "sigma",
+                "sigma_mean",
+                "repose",
+                "ripple_height"
+            ]
+        );
+    }
+
+    #[test]
+    fn values_as_numbers_and_as_text() {
+        assert_eq!((Int(3).as_f64(), Float(-0.5).as_f64(), Value::None.as_f64()), (Some(3.0), Some(-0.5), None));
+        assert_eq!(format!("{} {} [{}]", Int(3), Float(0.25), Value::None), "3 0.25 []");
+    }
+
+    /// `measure` (one segmentation for all the quantities) and `measure_one`
+    /// (one quantity at a time) agree on every quantity.
+    fn agree(s: &State) {
+        let all = measure(s, &Quantity::ALL);
+        assert_eq!(all.len(), Quantity::ALL.len());
+        for (q, v) in Quantity::ALL.iter().zip(&all) {
+            assert_eq!(measure_one(s, *q), *v, "{q:?}");
+            assert_eq!(measure(s, &[*q]), [*v], "{q:?}");
+        }
+    }
+
+    #[test]
+    fn bed_observables_of_a_small_state() {
+        // h = 1, 3, 5, 7: min 1, max 7, mean 16/4 = 4, squared deviations
+        // 9 + 1 + 1 + 9 = 20, roughness √(20/4) = √5; flowing 0 + 1 + 0 + 2
+        // = 3, mass 16 + 3 = 19.
+        let s = State::new(vec![1, 3, 5, 7], vec![0, 1, 0, 2]);
+        let q = [HMax, Crest, Trough, Mean, Roughness, Flowing, Mass];
+        assert_eq!(measure(&s, &q), [Int(6), Int(7), Int(1), Float(4.0), Float(5f64.sqrt()), Int(3), Int(19)]);
+        agree(&s);
+        // An empty lattice: no heights to measure, nothing flowing.
+        let empty = State::new(vec![], vec![]);
+        let v = measure(&empty, &Quantity::ALL);
+        for (q, v) in Quantity::ALL.iter().zip(&v) {
+            let want = match q {
+                Flowing | Mass | Ripples => Int(0),
+                _ => Value::None,
+            };
+            assert_eq!(*v, want, "{q:?}");
+        }
+        agree(&empty);
+    }
+
+    #[test]
+    fn ripple_observables_of_a_sawtooth() {
+        // Four ripples rising 30 grains over 30 sites and falling over 10
+        // (see ripples::tests::sawtooth_four_ripples): N / count = 40, σ = 3,
+        // height 30, repose atan(30 / 10) in degrees.
+        let h = ripples::tests::sawtooth(4, 30, 10, 1, 10, 0);
+        let s = State::new(h.clone(), vec![0; h.len()]);
+        let q = [Ripples, Wavelength, WavelengthSpectral, Sigma, SigmaMean, RippleHeight];
+        assert_eq!(measure(&s, &q), [Int(4), Float(40.0), Float(40.0), Float(3.0), Float(3.0), Float(30.0)]);
+        let repose = measure_one(&s, Repose).as_f64().unwrap();
+        assert!((repose - 3f64.atan().to_degrees()).abs() < 1e-9, "{repose}");
+        agree(&s);
+    }
+}

@@ -639,3 +639,160 @@ pub fn collisions(cfg: &Config) -> Vec<Row> {
     }
     rows.done()
 }
+
+#[cfg(test)]
+pub(super) mod tests {
+    use super::*;
+
+    /// A replica with the given observation steps and rows, on an empty bed.
+    pub(in crate::verify) fn replica(seed: u64, steps: &[u64], series: Vec<Vec<f64>>) -> Replica {
+        assert_eq!(steps.len(), series.len());
+        Replica { seed, steps: steps.to_vec(), series, last: State::new(vec![0; 4], vec![0; 4]), tracers: None }
+    }
+
+    const NAN: f64 = f64::NAN;
+
+    #[test]
+    fn columns_and_means_over_replicas_leave_undetermined_values_out() {
+        let steps = [0, 10, 20];
+        let reps = [
+            replica(1, &steps, vec![vec![1.0, 5.0], vec![NAN, 6.0], vec![2.0, 7.0]]),
+            replica(2, &steps, vec![vec![3.0, NAN], vec![NAN, 8.0], vec![4.0, 9.0]]),
+        ];
+        assert_eq!(column(&reps, 0, 0), [1.0, 3.0]);
+        assert_eq!(column(&reps, 0, 1), [5.0]);
+        assert!(column(&reps, 1, 0).is_empty());
+        // Means per observation: (1 + 3)/2, none, (2 + 4)/2.
+        let m = mean_series(&reps, 0);
+        assert_eq!(m.len(), 3);
+        assert_eq!((m[0], m[2]), (2.0, 3.0));
+        assert!(m[1].is_nan(), "no replica has a value at t = 10: {m:?}");
+        assert_eq!(mean_series(&reps, 1), [5.0, 7.0, 8.0]);
+        assert_eq!(times(&reps), [0.0, 10.0, 20.0]);
+        assert_eq!(index_of(&reps, 20), 2);
+        assert_eq!(index_of(&reps, 10), 1);
+        assert_eq!(seeds_of(&reps), [1, 2]);
+    }
+
+    #[test]
+    fn the_least_squares_slope_of_known_series() {
+        // t = 0, 1, 2 around 1 and y = 1, 3, 2 around 2: Sxx = 1 + 0 + 1 = 2,
+        // Sxy = (−1)(−1) + 0·1 + 1·0 = 1, slope 1/2.
+        assert_eq!(slope(&[0.0, 1.0, 2.0], &[1.0, 3.0, 2.0]), Some(0.5));
+        // Two points are enough: (5 − 1)/(2 − 0).
+        assert_eq!(slope(&[0.0, 2.0], &[1.0, 5.0]), Some(2.0));
+        // A constant series is a measured zero trend.
+        assert_eq!(slope(&[0.0, 1.0, 2.0], &[7.0, 7.0, 7.0]), Some(0.0));
+        // One point, or all at the same time: no slope.
+        assert_eq!(slope(&[3.0], &[1.0]), None);
+        assert_eq!(slope(&[1.0, 1.0], &[1.0, 2.0]), None);
+        assert_eq!(slope(&[], &[]), None);
+    }
+
+    #[test]
+    fn the_slope_far_from_zero_keeps_its_digits() {
+        // y = 1e10 + 2t at t = 0, 1, 3. Both series are centred before the
+        // products are formed, so the result is 2 up to a few ulps; a
+        // centring on anything but the mean of y leaves products near 1e10
+        // whose rounding (about 1e-6 each) shows in the seventh digit.
+        let t = [0.0, 1.0, 3.0];
+        let y: Vec<f64> = t.iter().map(|&t| 1e10 + 2.0 * t).collect();
+        let s = slope(&t, &y).unwrap();
+        assert!((s - 2.0).abs() < 1e-12, "{s}");
+    }
+
+    #[test]
+    fn per_replica_slopes_from_an_observation_on() {
+        let steps = [0, 10, 20, 30];
+        let reps = [
+            // y = 2t + 1 from t = 10 on (the value at t = 0 is not used).
+            replica(1, &steps, vec![vec![100.0], vec![21.0], vec![41.0], vec![61.0]]),
+            // Constant where determined: slope 0 (the NaN is dropped).
+            replica(2, &steps, vec![vec![0.0], vec![5.0], vec![NAN], vec![5.0]]),
+            // One determined value from t = 10 on: no slope, left out.
+            replica(3, &steps, vec![vec![1.0], vec![NAN], vec![NAN], vec![3.0]]),
+        ];
+        assert_eq!(slopes(&reps, 0, 1), [2.0, 0.0]);
+    }
+
+    #[test]
+    fn identical_values_are_an_exact_estimate_and_others_a_t_interval() {
+        let e = mean_or_exact(&[4.0, 4.0, 4.0], 0.999).unwrap();
+        assert_eq!(e, Estimate { value: 4.0, lo: 4.0, hi: 4.0, level: 0.999 });
+        let xs = [1.0, 2.0, 4.0];
+        assert_eq!(mean_or_exact(&xs, 0.95), stats::mean_ci(&xs, 0.95).map_err(|u| u.reason));
+        assert!(mean_or_exact(&[], 0.95).is_err());
+        // One value is all equal to itself: exact.
+        assert_eq!(mean_or_exact(&[4.0], 0.95).map(|e| (e.lo, e.hi)), Ok((4.0, 4.0)));
+    }
+
+    #[test]
+    fn the_decay_length_pools_the_replicas_histograms() {
+        let spec = bfs(64, 20, 8, 1.0, 1.0, 10);
+        let with = |seed, hist: Vec<u64>| Replica {
+            tracers: Some(crate::tracers::Tracers { pos: vec![], dist: vec![], hist }),
+            ..replica(seed, &[0], vec![vec![0.0]])
+        };
+        let reps = [with(1, vec![0, 50, 20, 9, 4]), with(2, vec![0, 30, 10, 6, 2])];
+        let pooled = crate::tracers::Tracers { pos: vec![], dist: vec![], hist: vec![0, 80, 30, 15, 6] };
+        let f = pooled.fit(1, LEVEL).unwrap();
+        // The last bin is censored: 80 + 30 + 15 deposits are fitted.
+        assert_eq!(decay_length(&reps, &spec), Ok((f.decay_length(), 125)));
+        assert_eq!(f.fit.n, 125);
+        assert_eq!(decay_length(&[], &spec).unwrap_err(), "no replicas");
+        assert_eq!(decay_length(&[replica(3, &[0], vec![vec![0.0]])], &spec).unwrap_err(), "no tracers");
+    }
+
+    /// A collision record of 100 observations: `rows(k)` gives the island
+    /// count and the front and rear masses of observation `k`.
+    fn collision(rows: impl Fn(usize) -> (f64, f64, f64)) -> Replica {
+        let steps: Vec<u64> = (0..100).map(|k| 5 * k as u64).collect();
+        let series = (0..100)
+            .map(|k| {
+                let (count, front, rear) = rows(k);
+                if count == 2.0 { vec![2.0, 0.0, front, rear] } else { vec![count, NAN, NAN, NAN] }
+            })
+            .collect();
+        replica(1, &steps, series)
+    }
+
+    #[test]
+    fn collision_outcomes_at_their_thresholds() {
+        // The last 40 observations (60..100) decide; before them the islands
+        // touch (one island at 30..40) or not.
+        // Merge: one island in at least 90 % of the last 40, 36 of them.
+        let merge = |ones: usize| collision(move |k| if k >= 100 - ones { (1.0, 0.0, 0.0) } else { (3.0, 0.0, 0.0) });
+        assert_eq!(classify(&merge(36)), Outcome::Merge);
+        assert_eq!(classify(&merge(35)), Outcome::Other);
+        // Exchange: two islands in at least 36 of the last 40 (the others
+        // three), touched before, front mass share above 1/2 at the start
+        // and below 1/2 at the end.
+        let exchange = |twos: usize, touch: bool, start: (f64, f64), end: (f64, f64)| {
+            collision(move |k| match k {
+                0 => (2.0, start.0, start.1),
+                30..40 if touch => (1.0, 0.0, 0.0),
+                60..100 if k < 60 + 40 - twos => (3.0, 0.0, 0.0),
+                99 => (2.0, end.0, end.1),
+                _ => (2.0, 50.0, 50.0),
+            })
+        };
+        let (heavy_front, light_front) = ((60.0, 40.0), (40.0, 60.0));
+        assert_eq!(classify(&exchange(36, true, heavy_front, light_front)), Outcome::Exchange);
+        // Each condition alone fails it.
+        assert_eq!(classify(&exchange(35, true, heavy_front, light_front)), Outcome::Other);
+        assert_eq!(classify(&exchange(40, false, heavy_front, light_front)), Outcome::Other);
+        assert_eq!(classify(&exchange(40, true, (50.0, 50.0), light_front)), Outcome::Other);
+        assert_eq!(classify(&exchange(40, true, light_front, light_front)), Outcome::Other);
+        assert_eq!(classify(&exchange(40, true, heavy_front, (50.0, 50.0))), Outcome::Other);
+        assert_eq!(classify(&exchange(40, true, heavy_front, heavy_front)), Outcome::Other);
+        // The end is the last observation with two islands, not the last one.
+        let ended_in_three = collision(|k| match k {
+            0 => (2.0, 60.0, 40.0),
+            30..40 => (1.0, 0.0, 0.0),
+            98 => (2.0, 40.0, 60.0),
+            99 => (3.0, 0.0, 0.0),
+            _ => (2.0, 50.0, 50.0),
+        });
+        assert_eq!(classify(&ended_in_three), Outcome::Exchange);
+    }
+}

@@ -304,7 +304,44 @@ pub fn junit(rows: &[Row], seconds: f64, timestamp: &str, properties: &[(String,
 
 #[cfg(test)]
 mod tests {
-    use super::selects;
+    use super::row::{Check, Measured, Op, judge, undetermined};
+    use super::{Verdict, passed, selects};
+
+    #[test]
+    fn verdict_names_keys_and_which_fail_the_suite() {
+        let table = [
+            (Verdict::Pass, "pass", "pass", false),
+            (Verdict::Fail, "FAIL", "fail", true),
+            (Verdict::Finding, "finding", "finding", false),
+            (Verdict::Undetermined, "UNDETERMINED", "undetermined", true),
+        ];
+        for (v, name, key, fails) in table {
+            assert_eq!((v.name(), v.key(), v.fails()), (name, key, fails), "{v:?}");
+            assert_eq!(Verdict::parse(name), Some(v), "{name}");
+            assert_eq!(Verdict::parse(key), Some(v), "{key}");
+        }
+        assert_eq!(Verdict::parse("Fail"), None);
+        assert_eq!(Verdict::parse(""), None);
+    }
+
+    #[test]
+    fn the_suite_passes_unless_a_row_fails_or_is_undetermined() {
+        let row = |v: f64| {
+            let m = Measured::new().val("x", v, Default::default());
+            let checks = vec![
+                Check::fail("x", Op::ValueAbove { bound: 0.0 }),
+                Check::finding("x", Op::ValueAbove { bound: 1.0 }),
+            ];
+            judge("instability", "r", "x > 0", m, checks)
+        };
+        let (pass, finding, fail) = (row(2.0), row(0.5), row(-1.0));
+        assert_eq!((pass.verdict, finding.verdict, fail.verdict), (Verdict::Pass, Verdict::Finding, Verdict::Fail));
+        let undetermined = undetermined("instability", "r", "too few", "x > 0", vec![], vec![]);
+        assert!(passed(&[]));
+        assert!(passed(&[pass.clone(), finding.clone()]));
+        assert!(!passed(&[pass.clone(), fail]));
+        assert!(!passed(&[undetermined, pass, finding]));
+    }
 
     #[test]
     fn law_filter_is_a_comma_separated_list_of_name_parts() {

@@ -151,3 +151,25 @@ fn slope_bound_at(law: &'static str, regime: String, reps: &[Replica], col: usiz
     let checks = vec![Check::fail("steepest", Op::ValueAtMost { bound: t as f64 })];
     judge(law, regime, format!("never above tan theta_r = {t}"), m, checks)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::verify::laws::tests::replica;
+
+    #[test]
+    fn late_means_average_each_replica_from_an_observation_on() {
+        let nan = f64::NAN;
+        let row = |sigma: f64| vec![0.0, sigma, 0.0, 0.0];
+        let steps = [0, 500, 1000, 1500];
+        let reps = [
+            // (1 + 2 + 3) / 3; the 9 before `from` is not used.
+            replica(1, &steps, vec![row(9.0), row(1.0), row(2.0), row(3.0)]),
+            // No value from `from` on: left out.
+            replica(2, &steps, vec![row(9.0), row(nan), row(nan), row(nan)]),
+            // The NaN is skipped: (4 + 6) / 2.
+            replica(3, &steps, vec![row(0.0), row(4.0), row(nan), row(6.0)]),
+        ];
+        assert_eq!(late_means(&reps, SIGMA, 1), [2.0, 5.0]);
+    }
+}

@@ -386,6 +386,100 @@ mod tests {
         assert!(plain.get("at").is_none(), "{plain}");
     }
 
+    /// Whether `op` holds for the parameter `p`, an estimate 2 [1, 3].
+    fn holds(op: Op) -> bool {
+        Check::fail("p", op).evaluate(&Measured::new().est("p", &e(2.0, 1.0, 3.0), Fmt::Exact))
+    }
+
+    #[test]
+    fn each_comparison_at_its_bound_and_on_either_side() {
+        assert!(holds(Op::LoAtLeast { bound: 1.0 }) && !holds(Op::LoAtLeast { bound: 1.5 }));
+        assert!(!holds(Op::LoAbove { bound: 1.0 }) && holds(Op::LoAbove { bound: 0.5 }));
+        assert!(!holds(Op::HiBelow { bound: 3.0 }) && holds(Op::HiBelow { bound: 3.5 }));
+        assert!(holds(Op::CiWithin { lo: 1.0, hi: 3.0 }) && holds(Op::CiWithin { lo: 0.5, hi: 3.5 }));
+        assert!(!holds(Op::CiWithin { lo: 1.5, hi: 3.0 }) && !holds(Op::CiWithin { lo: 1.0, hi: 2.5 }));
+        assert!(holds(Op::CiContains { value: 1.0 }) && holds(Op::CiContains { value: 3.0 }));
+        assert!(!holds(Op::CiContains { value: 0.5 }) && !holds(Op::CiContains { value: 3.5 }));
+        assert!(holds(Op::ValueAtLeast { bound: 2.0 }) && !holds(Op::ValueAtLeast { bound: 2.5 }));
+        assert!(!holds(Op::ValueAbove { bound: 2.0 }) && holds(Op::ValueAbove { bound: 1.5 }));
+        assert!(holds(Op::ValueAtMost { bound: 2.0 }) && !holds(Op::ValueAtMost { bound: 1.5 }));
+        assert!(!holds(Op::ValueBelow { bound: 2.0 }) && holds(Op::ValueBelow { bound: 2.5 }));
+        // |2 / t − 1| = 1/2 exactly at t = 4 (2/4 = 0.5) and t = 4/3 (4/3 is
+        // rounded, but 2 divided by it rounds to exactly 1.5): both hold.
+        assert!(holds(Op::RelativeWithin { target: 4.0, tolerance: 0.5 }));
+        assert!(holds(Op::RelativeWithin { target: 4.0 / 3.0, tolerance: 0.5 }));
+        // t = 5: |0.4 − 1| = 0.6; t = 1: |2 − 1| = 1.
+        assert!(!holds(Op::RelativeWithin { target: 5.0, tolerance: 0.5 }));
+        assert!(!holds(Op::RelativeWithin { target: 1.0, tolerance: 0.5 }));
+        // A number without an interval fails every interval check.
+        let plain = Measured::new().val("p", 2.0, Fmt::Exact);
+        for op in [
+            Op::LoAtLeast { bound: 0.0 },
+            Op::LoAbove { bound: 0.0 },
+            Op::HiBelow { bound: 10.0 },
+            Op::CiWithin { lo: 0.0, hi: 10.0 },
+            Op::CiContains { value: 2.0 },
+        ] {
+            assert!(!Check::fail("p", op.clone()).evaluate(&plain), "{op:?}");
+        }
+        assert!(Check::fail("p", Op::ValueAtLeast { bound: 2.0 }).evaluate(&plain));
+    }
+
+    #[test]
+    fn increasing_intervals_need_every_parameter_in_order_and_apart() {
+        let m = Measured::new().est("x", &e(1.0, 0.9, 1.1), Fmt::Exact).est("y", &e(2.0, 1.2, 2.1), Fmt::Exact).est(
+            "z",
+            &e(1.5, 1.0, 2.0),
+            Fmt::Exact,
+        );
+        let inc =
+            |names: &[&str], count| Check::increasing(names.iter().map(|&n| n.into()).collect(), count).evaluate(&m);
+        assert!(inc(&["x", "y"], 2));
+        assert!(!inc(&["y", "x"], 2), "decreasing");
+        assert!(!inc(&["x", "z"], 2), "overlapping");
+        assert!(!inc(&["x", "y"], 3), "a parameter short of the count");
+        assert!(!inc(&["x", "w"], 2), "a missing parameter");
+        let only_value = Measured::new().val("x", 1.0, Fmt::Exact).val("y", 2.0, Fmt::Exact);
+        assert!(!Check::increasing(vec!["x".into(), "y".into()], 2).evaluate(&only_value), "no intervals");
+    }
+
+    #[test]
+    fn checks_describe_themselves_with_their_numbers() {
+        let d = |op| Check::fail("p", op).describe();
+        assert_eq!(d(Op::LoAtLeast { bound: 10.0 }), "p: CI lower end >= 10");
+        assert_eq!(d(Op::CiWithin { lo: 0.8, hi: 1.25 }), "p: CI inside [0.8, 1.25]");
+        assert_eq!(d(Op::RelativeWithin { target: 1.5, tolerance: 0.02 }), "p within 2% of 1.5");
+        let inc = Check::increasing(vec!["a".into(), "b".into()], 2);
+        assert_eq!(inc.describe(), "2 intervals increasing and disjoint (a, b)");
+    }
+
+    #[test]
+    fn the_seeds_of_a_row_are_those_it_was_given_in_order() {
+        use crate::verify::laws::tests::replica;
+        let reps = [replica(7, &[0], vec![vec![0.0]]), replica(3, &[0], vec![vec![0.0]])];
+        let m = Measured::new().val("x", 1.0, Fmt::Exact).seeds(&reps).seed_list(&[11, 5]);
+        assert_eq!(m.seeds, [7, 3, 11, 5]);
+        assert_eq!((m.text.as_str(), m.params.len()), ("x 1", 1), "the parameters are kept");
+    }
+
+    #[test]
+    fn each_row_records_the_time_since_the_previous_one() {
+        let row = || undetermined("instability", "r", "why", "x", vec![], vec![]);
+        let mut rows = Rows::new();
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        rows.push(row());
+        rows.push(row());
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        rows.push(row());
+        let rows = rows.done();
+        assert_eq!(rows.len(), 3);
+        assert!(
+            rows[0].seconds >= 0.03 && rows[2].seconds >= 0.03,
+            "{:?}",
+            rows.iter().map(|r| r.seconds).collect::<Vec<_>>()
+        );
+    }
+
     #[test]
     fn the_verdict_is_what_the_checks_say() {
         let m = || Measured::new().est("a", &e(1.0, 0.5, 1.5), Fmt::Exact).val("r2", 0.8, Fmt::Exact);
