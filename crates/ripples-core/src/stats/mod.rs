@@ -404,6 +404,34 @@ mod tests {
     }
 
     #[test]
+    fn the_variance_far_from_zero_keeps_its_digits() {
+        // Values near 1e9 and the same values moved near 0 (x − 1e9 is exact:
+        // both are within a factor 2 of each other) have the same variance.
+        // The two-pass form Σ(x − m)² squares only the small deviations;
+        // forms equal to it in exact arithmetic that do not, such as
+        // Σ(x + m)(x − m) = Σx² − n·m², keep about 6 digits here.
+        let xs: Vec<f64> = [0.1, 0.4, 0.25, 0.7, 0.35].iter().map(|d| 1e9 + d).collect();
+        let ys: Vec<f64> = xs.iter().map(|x| x - 1e9).collect();
+        let (a, b) = (variance(&xs).unwrap(), variance(&ys).unwrap());
+        assert!((a - b).abs() <= 1e-12 * b, "{a} vs {b}");
+    }
+
+    #[test]
+    fn symmetric_intervals_that_overflow_are_undetermined() {
+        assert!(Estimate::symmetric(1.0, 0.5, 0.95).is_ok());
+        // value ± half: the upper end, then the lower end, overflows to ±∞.
+        assert_undetermined(Estimate::symmetric(f64::MAX, f64::MAX, 0.95), "overflow");
+        assert_undetermined(Estimate::symmetric(-f64::MAX, f64::MAX, 0.95), "overflow");
+        assert_undetermined(Estimate::symmetric(f64::INFINITY, 0.0, 0.95), "overflow");
+    }
+
+    #[test]
+    fn non_finite_values_are_counted_and_located() {
+        let e = mean(&[1.0, f64::NAN, 2.0, 3.0, f64::INFINITY]).unwrap_err();
+        assert!(e.reason.starts_with("xs has 2 non-finite value(s) of 5 (first at index 1: NaN)"), "{}", e.reason);
+    }
+
+    #[test]
     fn moments_and_quantiles() {
         assert_eq!(mean(&[1.0, 2.0, 6.0]).unwrap(), 3.0);
         assert_eq!(variance(&[1.0, 2.0, 6.0]).unwrap(), 7.0);
