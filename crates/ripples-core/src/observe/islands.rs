@@ -84,4 +84,44 @@ mod tests {
         assert!(islands(&State::new(vec![0; 5], vec![0; 5]), 2, 0.0).is_empty());
         assert_eq!(islands(&State::new(vec![1; 5], vec![0; 5]), 2, 0.0).len(), 1);
     }
+
+    #[test]
+    fn island_extents_masses_and_the_join_across_the_wrap() {
+        // 14 sites: sand on 1..=3, on 8, flowing grains only on 10, sand on
+        // 11; empty runs of 4 (4..=7), 1 (9) and 3 across the wrap (12, 13, 0).
+        let mut h = vec![0u64; 14];
+        let mut n = vec![0u64; 14];
+        (h[1], h[2], h[3], h[8], h[11]) = (3, 4, 1, 5, 6);
+        n[10] = 2;
+        let s = State::new(h, n);
+        let island = |start, len, mass| Island { start, len, mass };
+        // Gaps under 3 are joined: 8..=11 is one island (mass 5 + 2 + 6), the
+        // gap of 3 across the wrap is not.
+        assert_eq!(islands(&s, 3, 0.0), [island(1, 3, 8), island(8, 4, 13)]);
+        // Gaps under 4 are joined, the one across the wrap too: the island
+        // starts at 8 and runs over 8..=13, 0..=3 (4 + 3 + 3 sites).
+        assert_eq!(islands(&s, 4, 0.0), [island(8, 10, 21)]);
+        // Gaps under 5: everything joins into one run before the wrap.
+        assert_eq!(islands(&s, 5, 0.0), [island(1, 11, 21)]);
+        // Joining no gap, four islands (the flowing grains on 10 are sand).
+        assert_eq!(islands(&s, 1, 0.0), [island(1, 3, 8), island(8, 1, 5), island(10, 1, 2), island(11, 1, 6)]);
+    }
+
+    #[test]
+    fn one_island_with_a_short_gap_and_an_empty_lattice() {
+        // One run and a gap of 1 < min_gap across the wrap: still one island.
+        let s = State::new(vec![1, 1, 1, 0], vec![0; 4]);
+        assert_eq!(islands(&s, 2, 0.0), [Island { start: 0, len: 3, mass: 3 }]);
+        assert!(islands(&State::new(vec![], vec![]), 2, 0.0).is_empty());
+    }
+
+    #[test]
+    fn island_centres_wrap_around_the_lattice() {
+        let centre = |start, len| Island { start, len, mass: 1 }.centre(14);
+        assert_eq!(centre(1, 3), 2.0);
+        assert_eq!(centre(8, 4), 9.5);
+        // 8 + (10 − 1)/2 = 12.5 and 12 + 2 = 14 ≡ 0.
+        assert_eq!(centre(8, 10), 12.5);
+        assert_eq!(centre(12, 5), 0.0);
+    }
 }

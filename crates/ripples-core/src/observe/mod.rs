@@ -238,6 +238,18 @@ mod tests {
     }
 
     #[test]
+    fn the_roughness_far_above_bedrock_keeps_its_digits() {
+        // The same bed, 10^9 grains higher: the deviations from the mean and
+        // so the roughness are the same. The mean is not a whole number, and
+        // squaring the deviations (not x² − m²) keeps the digits.
+        let low = [0u64, 1, 1, 2, 5, 0, 3];
+        let high: Vec<u64> = low.iter().map(|h| h + 1_000_000_000).collect();
+        let r = |h: &[u64]| measure_one(&State::new(h.to_vec(), vec![0; h.len()]), Roughness).as_f64().unwrap();
+        let (a, b) = (r(&high), r(&low));
+        assert!((a - b).abs() <= 1e-12 * b, "{a} vs {b}");
+    }
+
+    #[test]
     fn ripple_observables_of_a_sawtooth() {
         // Four ripples rising 30 grains over 30 sites and falling over 10
         // (see ripples::tests::sawtooth_four_ripples): N / count = 40, σ = 3,
