@@ -103,8 +103,8 @@ mod tests {
         assert_eq!(islands(&s, 4, 0.0), [island(8, 10, 21)]);
         // Gaps under 5: everything joins into one run before the wrap.
         assert_eq!(islands(&s, 5, 0.0), [island(1, 11, 21)]);
-        // Joining no gap, four islands (the flowing grains on 10 are sand).
-        assert_eq!(islands(&s, 1, 0.0), [island(1, 3, 8), island(8, 1, 5), island(10, 1, 2), island(11, 1, 6)]);
+        // Joining no gap, three islands (the flowing grains on 10 are sand).
+        assert_eq!(islands(&s, 1, 0.0), [island(1, 3, 8), island(8, 1, 5), island(10, 2, 8)]);
     }
 
     #[test]
