@@ -785,6 +785,45 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn flat_crests_and_troughs_of_odd_and_even_length_resolve_to_their_middle() {
+        // Two ripples on bedrock (N = 100): rises of 2 grains per site over
+        // 10 sites, flat crests of 20 grains on 20..=30 (11 sites) and 60..=71
+        // (12 sites), falls 16, 12, 8, 4 to 0.
+        let mut h = vec![0u64; 100];
+        for (rise, top, len) in [(10usize, 20usize, 11usize), (50, 60, 12)] {
+            for j in 0..10 {
+                h[rise + j] = 2 * j as u64;
+            }
+            h[top..top + len].fill(20);
+            for (j, x) in h[top + len..top + len + 4].iter_mut().enumerate() {
+                *x = 16 - 4 * j as u64;
+            }
+        }
+        // Windows of 5 sites lie wholly on a crest for the 7 centres 22..=28
+        // and the 8 centres 62..=69: the smoothed crests are their middles,
+        // 25 and 62 + (8 − 1)/2 = 65 (the upwind one of the middle pair). The
+        // smoothed bed is 0 for the 12 centres 37..=48 between the ripples
+        // (trough 37 + 11/2 = 42) and for the 31 centres 78..=99, 0..=8
+        // across the wrap (trough 78 + 30/2 = 93). The raw profile is flat
+        // within 2 sites of each, so the refinement keeps them.
+        let r = segment(&h, &Segmentation::default());
+        let sites: Vec<_> = r.iter().map(|r| (r.trough_up, r.crest, r.trough_down)).collect();
+        assert_eq!(sites, [(93, 25, 42), (42, 65, 93)]);
+    }
+
+    #[test]
+    fn the_walk_starts_in_the_middle_of_a_lowest_stretch_across_the_wrap() {
+        // No smoothing. The lowest stretch is 16..=19, 0..=7 (12 sites, from
+        // 4 sites before index 0 to 7 after it): its middle, 5 sites on from
+        // 16, is site 1, the trough of the one ripple (8..=15, up to 10).
+        let mut h = vec![0u64; 20];
+        h[8..16].copy_from_slice(&[2, 5, 8, 10, 10, 7, 4, 1]);
+        let r = segment(&h, &Segmentation { width: 1, prominence: 4.0 });
+        assert_eq!(r.len(), 1, "{r:?}");
+        assert_eq!((r[0].trough_up, r[0].crest, r[0].trough_down), (1, 11, 1));
+    }
+
+    #[test]
     fn large_lattice_structure_factor_and_count() {
         // N = 65536, wavelength 64 (power-of-two FFT) and N = 65000 (Bluestein).
         let h = sawtooth(1024, 48, 16, 1, 1000, 7);
