@@ -824,6 +824,74 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn refinement_stays_strictly_inside_its_arc() {
+        // Around centre 3, two sites either way, inside the arc (1, 1 + 4):
+        // sites 2, 3 and 4 are candidates; 1 (the arc's start), 5 (its end)
+        // and beyond are not, however high or low.
+        let h = [50, 60, 9, 8, 7, 70, 0, 0];
+        assert_eq!(refine(&h, 3, 2, 1, 4, true), 2);
+        assert_eq!(refine(&h, 3, 2, 1, 4, false), 4);
+        // The whole lattice but the start: everything within reach counts.
+        assert_eq!(refine(&h, 3, 2, 0, 8, true), 5);
+        assert_eq!(refine(&h, 3, 2, 6, 8, true), 5);
+        // Ties keep the nearest site, then the upwind one.
+        let flat = [5, 0, 0, 0, 0, 0, 5, 5];
+        assert_eq!(refine(&flat, 3, 2, 7, 8, false), 3);
+        assert_eq!(refine(&[1, 2, 1, 2, 1], 2, 2, 0, 5, true), 1);
+    }
+
+    /// A ripple with the given stoss and lee (the sites do not matter to
+    /// the summary).
+    fn ripple(stoss: usize, lee: usize, height: f64) -> Ripple {
+        Ripple { crest: 0, height, trough_up: 0, trough_down: 0, stoss, lee }
+    }
+
+    #[test]
+    fn summaries_of_known_ripples() {
+        let h = vec![0u64; 40];
+        // σ = 1, 5, 2, 3 (in that order): sorted 1, 2, 3, 5, median
+        // (2 + 3)/2 = 2.5, mean 11/4.
+        let r = [ripple(4, 4, 1.0), ripple(10, 2, 3.0), ripple(6, 3, 2.0), ripple(9, 3, 6.0)];
+        let s = summarize(&h, &r);
+        assert_eq!((s.count, s.wavelength_count), (4, Some(10.0)));
+        assert_eq!((s.sigma_median, s.sigma_mean, s.height_mean), (Some(2.5), Some(2.75), Some(3.0)));
+        // Odd count: the middle one, 3.
+        let s = summarize(&h, &r[1..]);
+        assert_eq!(s.sigma_median, Some(3.0));
+        // A flat bed has no spectral wavelength.
+        assert_eq!(s.wavelength_spectral, None);
+    }
+
+    #[test]
+    fn structure_factor_known_values() {
+        // 0, 2, 0, 2: deviations ∓1, X_2 = Σ (−1)^j x_j = −4, S(2) = 16/4 = 4,
+        // S(1) = 0 (exact in the radix-2 transform).
+        assert_eq!(structure_factor(&[0, 2, 0, 2]), [0.0, 0.0, 4.0]);
+        // 0, 3 repeated over 6 sites (Bluestein): X_3 = −9, S(3) = 81/6.
+        let s = structure_factor(&[0, 3, 0, 3, 0, 3]);
+        assert_eq!(s.len(), 4);
+        for (k, want) in [(1, 0.0), (2, 0.0), (3, 13.5)] {
+            assert!((s[k] - want).abs() < 1e-9, "S({k}) = {}", s[k]);
+        }
+        // A single grain: |X_k| = 1 for every k ≥ 1, S = 1/4 at k = 1 and 2.
+        // On the exact tie the smaller wavenumber wins.
+        assert_eq!(structure_factor(&[1, 0, 0, 0]), [0.0, 0.25, 0.25]);
+        assert_eq!(dominant_wavenumber(&[1, 0, 0, 0]), Some(1));
+    }
+
+    #[test]
+    fn structure_factor_ignores_a_constant_height() {
+        // h and h + 10^9 have the same deviations from their means (both
+        // means, 2 and 10^9 + 2, are exact), so the same spectrum, to the bit.
+        let h = [0u64, 1, 5, 2, 3, 0, 4, 1];
+        let high: Vec<u64> = h.iter().map(|x| x + 1_000_000_000).collect();
+        assert_eq!(structure_factor(&high), structure_factor(&h));
+        let h = [0u64, 1, 5, 2, 3, 0, 4, 1, 2, 2];
+        let high: Vec<u64> = h.iter().map(|x| x + 1_000_000_000).collect();
+        assert_eq!(structure_factor(&high), structure_factor(&h));
+    }
+
+    #[test]
     fn large_lattice_structure_factor_and_count() {
         // N = 65536, wavelength 64 (power-of-two FFT) and N = 65000 (Bluestein).
         let h = sawtooth(1024, 48, 16, 1, 1000, 7);
