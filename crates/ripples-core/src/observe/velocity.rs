@@ -274,6 +274,10 @@ mod tests {
         assert_eq!(default_max_displacement(64, &[]), 0);
         assert_eq!(default_max_displacement(0, &[0]), 0);
         assert_eq!(default_max_displacement(1, &[0]), 0);
+        // Positions outside the lattice are ignored: one crest on 10 sites
+        // leaves (10 − 1)/2 = 4; counting site 10 as a second crest 2 sites
+        // from 2 (across the wrap) would leave 0.
+        assert_eq!(default_max_displacement(10, &[2, 10]), 4);
     }
 
     #[test]
