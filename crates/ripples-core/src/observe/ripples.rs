@@ -840,6 +840,25 @@ pub(crate) mod tests {
         assert_eq!(refine(&[1, 2, 1, 2, 1], 2, 2, 0, 5, true), 1);
     }
 
+    #[test]
+    fn a_trough_is_refined_only_between_its_own_two_smoothed_crests() {
+        // Width 3, prominence 4 (12 on window sums). The window sums are
+        //   site  0  1  2  3  4  5 6  7  8  9 10 11 12 13 14 15 16 17
+        //   h     0  0 10 30 10  0 0  5 40  0 10  5 40 10  0  0  0  0
+        //   sum   0 10 40 50 40 10 5 45 45 50 15 55 55 50 10  0  0  0
+        // The walk starts at 16 (middle of the lowest stretch 15..=17, 0) and
+        // confirms the crest 3, the trough 6, the crest 9 (50 falls to 15),
+        // the trough 10 (15 rises to 55) and the crest 11 (the plateau
+        // 11..=12 falls to 10 at 14). The trough between the smoothed crests
+        // 9 and 11 can only be site 10, although site 9, one site away, is
+        // lower (0 grains); its ripple's crest is then the highest of 11 and
+        // 12, site 12.
+        let h = [0, 0, 10, 30, 10, 0, 0, 5, 40, 0, 10, 5, 40, 10, 0, 0, 0, 0];
+        let r = segment(&h, &Segmentation { width: 3, prominence: 4.0 });
+        let sites: Vec<_> = r.iter().map(|r| (r.trough_up, r.crest, r.trough_down)).collect();
+        assert_eq!(sites, [(16, 3, 6), (6, 8, 10), (10, 12, 16)]);
+    }
+
     /// A ripple with the given stoss and lee (the sites do not matter to
     /// the summary).
     fn ripple(stoss: usize, lee: usize, height: f64) -> Ripple {
