@@ -212,6 +212,8 @@ mod tests {
             let ss = size_speed(&h1, &h2, dt, &p, Some(19));
             assert_eq!(ss.len(), 4);
             assert!(ss.iter().all(|&(_, v)| v == shift as f64 / 6.0));
+            // No time between the observations: no velocity.
+            assert!(track(h1.len(), &before, &segment(&h2, &p), 0, None).is_empty());
         }
     }
 
