@@ -211,6 +211,9 @@ mod tests {
         assert_undetermined(paired_difference(&[], &[], 0.95), "empty");
         assert_undetermined(paired_difference(&[1.0, f64::NAN], &[1.0, 2.0], 0.95), "non-finite");
         assert_undetermined(variance_reduction(&[1.0, 1.0], &[2.0, 2.0]), "constant");
+        // One constant sample is fine: a − b = 0, −1, −2 varies as b does,
+        // 1 − Var(a − b)/(0 + Var(b)) = 1 − 1/1 = 0.
+        assert_eq!(variance_reduction(&[1.0, 1.0, 1.0], &[1.0, 2.0, 3.0]), Ok(0.0));
         assert_undetermined(variance_reduction(&[1.0], &[2.0]), "at least 2");
         assert_undetermined(welch(&[1.0, 1.0], &[2.0, 2.0, 2.0], 0.95), "constant");
         assert_undetermined(welch(&[1.0], &[2.0, 3.0], 0.95), "at least 2");

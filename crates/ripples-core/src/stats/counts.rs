@@ -282,6 +282,33 @@ mod tests {
     }
 
     #[test]
+    fn geometric_fit_from_a_histogram_is_the_fit_of_its_samples() {
+        // counts[l] samples at distance l: 3 at 1, 2 at 2, 1 at 4.
+        let from_counts = geometric_length_counts(&[0, 3, 2, 0, 1], 0.95).unwrap();
+        assert_eq!(from_counts, geometric_length(&[1, 1, 1, 2, 2, 4], 0.95).unwrap());
+        // n = 6 distances summing to 3 + 4 + 4 = 11.
+        assert_eq!((from_counts.n, from_counts.total), (6, 11));
+        assert_undetermined(geometric_length_counts(&[1, 3, 2], 0.95), "distance 0");
+        assert_undetermined(geometric_length_counts(&[0, 0, 0], 0.95), "no distances");
+        assert_undetermined(geometric_length_counts(&[], 0.95), "no distances");
+    }
+
+    #[test]
+    fn goodness_of_fit_known_bins_and_statistic() {
+        // Distances 1, 2, 2, 3: n = 4, sum 8, p = 1/2. Expected counts with
+        // at least 1 in a bin and in the rest: 2 at l = 1, 1 at l = 2, and the
+        // remaining 1 for l ≥ 3 (its next bin would expect 1/2). Observed
+        // 1, 2, 1: χ² = 1/2 + 1 + 0 = 1.5 on 3 − 2 = 1 degree of freedom.
+        let t = geometric_goodness_of_fit(&[1, 2, 2, 3], 1.0).unwrap();
+        assert_eq!((t.bins, t.df, t.statistic, t.p), (3, 1, 1.5, 0.5));
+        assert_eq!(t.p_value, chi_squared_sf(1.5, 1.0));
+        // Distances 1, 3, 5, 7: p = 1/4. The first bin expects 1 and leaves 3;
+        // the next would expect 3/4 < 1, so the 3 are the tail: two bins, too
+        // few for the test.
+        assert_undetermined(geometric_goodness_of_fit(&[1, 3, 5, 7], 1.0), "2 bin(s)");
+    }
+
+    #[test]
     fn histogram_counts_per_distance() {
         let h = histogram(&[1, 3, 3, 0, 7, 2, 3, 9], 7);
         assert_eq!(h.counts, vec![1, 1, 3, 0, 0, 0, 1]);
