@@ -441,6 +441,25 @@ mod tests {
     }
 
     #[test]
+    fn stirling_remainder_matches_reference_values() {
+        // ln Γ(x) − ((x − 1/2) ln x − x + ln √(2π)) in 40-digit arithmetic.
+        // At x = 20 the first omitted term, 691/(360360 x^11), is 1e-17.
+        close(stirling_remainder(20.0), 0.004166319691996922457, 1e-14);
+        close(stirling_remainder(30.0), 0.002777674929752693604, 1e-14);
+        close(stirling_remainder(100.0), 0.0008333305556349146834, 1e-14);
+    }
+
+    #[test]
+    fn incomplete_beta_outside_its_domain_is_nan() {
+        assert!(beta_inc(0.0, 1.0, 0.5).is_nan());
+        assert!(beta_inc(2.0, -1.0, 0.5).is_nan());
+        assert!(beta_inc(2.0, 3.0, f64::NAN).is_nan());
+        // A NaN complement is NaN too, whatever x is.
+        assert!(beta_inc_xy(2.0, 3.0, 0.0, f64::NAN).is_nan());
+        assert!(beta_inc_xy(2.0, 3.0, f64::NAN, 0.0).is_nan());
+    }
+
+    #[test]
     fn incomplete_beta_and_gamma_identities() {
         for &(a, b, x) in &[(2.0, 3.0, 0.3), (0.5, 0.5, 0.9), (50.0, 20.0, 0.7), (1e4, 3e4, 0.26)] {
             close(beta_inc(a, b, x) + beta_inc(b, a, 1.0 - x), 1.0, 1e-12);
