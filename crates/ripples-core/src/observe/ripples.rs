@@ -552,6 +552,42 @@ pub(crate) mod tests {
         assert_eq!(segment(&h, &Segmentation::default()).len(), 3);
     }
 
+    /// Flat plateaus of `len` sites at the given heights, one after the
+    /// other around the lattice.
+    fn plateaus(levels: &[u64], len: usize) -> Vec<u64> {
+        levels.iter().flat_map(|&l| std::iter::repeat_n(l, len)).collect()
+    }
+
+    #[test]
+    fn hysteresis_needs_a_rise_and_a_fall_of_more_than_the_prominence() {
+        // Plateaus of 10 sites, at least twice the window: a window covers
+        // at most two neighbouring plateaus, so between plateau centres the
+        // smoothed profile moves monotonically from one height to the next
+        // and its only extrema are the plateaus, at exactly their heights
+        // (window sums `w · level`, against a threshold `w · 4`). The walk
+        // starts on the plateau at 0.
+        for width in [1, 5] {
+            let p = Segmentation { width, prominence: 4.0 };
+            let count = |levels: &[u64]| segment(&plateaus(levels, 10), &p).len();
+            // 0 → 10 → 3 → R → 0: the crest at 10 is confirmed by the fall
+            // to 3 (7 > 4). The rise from 3 to R = 7 is exactly the
+            // prominence: 3 is not confirmed as a trough, so 7 is not a
+            // second crest and the walk ends back at 0 with one ripple. At
+            // R = 8 the rise is 5 > 4: 3 is a trough and 8 a crest (the fall
+            // from 8 to 0 confirms it), two ripples.
+            assert_eq!(count(&[0, 10, 3, 7]), 1, "width {width}: a rise of exactly 4 grains");
+            assert_eq!(count(&[0, 10, 3, 8]), 2, "width {width}: a rise of 5 grains");
+            // 0 → F → 3 → 10 → 0: the fall from F to 3 decides whether F is
+            // a crest of its own. F = 7 falls exactly 4 grains: one ripple
+            // (crest 10); F = 8 falls 5: two ripples (crests F and 10).
+            assert_eq!(count(&[0, 7, 3, 10]), 1, "width {width}: a fall of exactly 4 grains");
+            assert_eq!(count(&[0, 8, 3, 10]), 2, "width {width}: a fall of 5 grains");
+            // A lone bump: relief 4 gives no ripple, relief 5 one.
+            assert_eq!(count(&[0, 4]), 0, "width {width}: relief of exactly 4 grains");
+            assert_eq!(count(&[0, 5]), 1, "width {width}: relief of 5 grains");
+        }
+    }
+
     #[test]
     fn one_ripple_spanning_the_lattice() {
         for offset in [0, 5, 50, 63] {
@@ -608,6 +644,132 @@ pub(crate) mod tests {
         assert_eq!(r.len(), 2, "{r:?}");
         assert_eq!(r.iter().map(|r| r.crest).collect::<Vec<_>>(), vec![32, 82]);
         assert_eq!(r.iter().map(|r| r.height).collect::<Vec<_>>(), vec![20.0, 20.0]);
+    }
+
+    #[test]
+    fn flat_crests_and_troughs_of_odd_and_even_length_resolve_to_their_middle() {
+        // Two ripples on bedrock (N = 100): rises of 2 grains per site over
+        // 10 sites, flat crests of 20 grains on 20..=30 (11 sites) and 60..=71
+        // (12 sites), falls 16, 12, 8, 4 to 0.
+        let mut h = vec![0u64; 100];
+        for (rise, top, len) in [(10usize, 20usize, 11usize), (50, 60, 12)] {
+            for j in 0..10 {
+                h[rise + j] = 2 * j as u64;
+            }
+            h[top..top + len].fill(20);
+            for (j, x) in h[top + len..top + len + 4].iter_mut().enumerate() {
+                *x = 16 - 4 * j as u64;
+            }
+        }
+        // Windows of 5 sites lie wholly on a crest for the 7 centres 22..=28
+        // and the 8 centres 62..=69: the smoothed crests are their middles,
+        // 25 and 62 + (8 − 1)/2 = 65 (the upwind one of the middle pair). The
+        // smoothed bed is 0 for the 12 centres 37..=48 between the ripples
+        // (trough 37 + 11/2 = 42) and for the 31 centres 78..=99, 0..=8
+        // across the wrap (trough 78 + 30/2 = 93). The raw profile is flat
+        // within 2 sites of each, so the refinement keeps them.
+        let r = segment(&h, &Segmentation::default());
+        let sites: Vec<_> = r.iter().map(|r| (r.trough_up, r.crest, r.trough_down)).collect();
+        assert_eq!(sites, [(93, 25, 42), (42, 65, 93)]);
+    }
+
+    #[test]
+    fn the_walk_starts_in_the_middle_of_a_lowest_stretch_across_the_wrap() {
+        // No smoothing. The lowest stretch is 16..=19, 0..=7 (12 sites, from
+        // 4 sites before index 0 to 7 after it): its middle, 5 sites on from
+        // 16, is site 1, the trough of the one ripple (8..=15, up to 10).
+        let mut h = vec![0u64; 20];
+        h[8..16].copy_from_slice(&[2, 5, 8, 10, 10, 7, 4, 1]);
+        let r = segment(&h, &Segmentation { width: 1, prominence: 4.0 });
+        assert_eq!(r.len(), 1, "{r:?}");
+        assert_eq!((r[0].trough_up, r[0].crest, r[0].trough_down), (1, 11, 1));
+    }
+
+    #[test]
+    fn refinement_stays_strictly_inside_its_arc() {
+        // Around centre 3, two sites either way, inside the arc (1, 1 + 4):
+        // sites 2, 3 and 4 are candidates; 1 (the arc's start), 5 (its end)
+        // and beyond are not, however high or low.
+        let h = [50, 60, 9, 8, 7, 70, 0, 0];
+        assert_eq!(refine(&h, 3, 2, 1, 4, true), 2);
+        assert_eq!(refine(&h, 3, 2, 1, 4, false), 4);
+        // The whole lattice but the start: everything within reach counts.
+        assert_eq!(refine(&h, 3, 2, 0, 8, true), 5);
+        assert_eq!(refine(&h, 3, 2, 6, 8, true), 5);
+        // Ties keep the nearest site, then the upwind one.
+        let flat = [5, 0, 0, 0, 0, 0, 5, 5];
+        assert_eq!(refine(&flat, 3, 2, 7, 8, false), 3);
+        assert_eq!(refine(&[1, 2, 1, 2, 1], 2, 2, 0, 5, true), 1);
+    }
+
+    #[test]
+    fn a_trough_is_refined_only_between_its_own_two_smoothed_crests() {
+        // Width 3, prominence 4 (12 on window sums). The window sums are
+        //   site  0  1  2  3  4  5 6  7  8  9 10 11 12 13 14 15 16 17
+        //   h     0  0 10 30 10  0 0  5 40  0 10  5 40 10  0  0  0  0
+        //   sum   0 10 40 50 40 10 5 45 45 50 15 55 55 50 10  0  0  0
+        // The walk starts at 16 (middle of the lowest stretch 15..=17, 0) and
+        // confirms the crest 3, the trough 6, the crest 9 (50 falls to 15),
+        // the trough 10 (15 rises to 55) and the crest 11 (the plateau
+        // 11..=12 falls to 10 at 14). The trough between the smoothed crests
+        // 9 and 11 can only be site 10, although site 9, one site away, is
+        // lower (0 grains); its ripple's crest is then the highest of 11 and
+        // 12, site 12.
+        let h = [0, 0, 10, 30, 10, 0, 0, 5, 40, 0, 10, 5, 40, 10, 0, 0, 0, 0];
+        let r = segment(&h, &Segmentation { width: 3, prominence: 4.0 });
+        let sites: Vec<_> = r.iter().map(|r| (r.trough_up, r.crest, r.trough_down)).collect();
+        assert_eq!(sites, [(16, 3, 6), (6, 8, 10), (10, 12, 16)]);
+    }
+
+    /// A ripple with the given stoss and lee (the sites do not matter to
+    /// the summary).
+    fn ripple(stoss: usize, lee: usize, height: f64) -> Ripple {
+        Ripple { crest: 0, height, trough_up: 0, trough_down: 0, stoss, lee }
+    }
+
+    #[test]
+    fn summaries_of_known_ripples() {
+        let h = vec![0u64; 40];
+        // σ = 1, 5, 2, 3 (in that order): sorted 1, 2, 3, 5, median
+        // (2 + 3)/2 = 2.5, mean 11/4.
+        let r = [ripple(4, 4, 1.0), ripple(10, 2, 3.0), ripple(6, 3, 2.0), ripple(9, 3, 6.0)];
+        let s = summarize(&h, &r);
+        assert_eq!((s.count, s.wavelength_count), (4, Some(10.0)));
+        assert_eq!((s.sigma_median, s.sigma_mean, s.height_mean), (Some(2.5), Some(2.75), Some(3.0)));
+        // Odd count: the middle one, 3.
+        let s = summarize(&h, &r[1..]);
+        assert_eq!(s.sigma_median, Some(3.0));
+        // A flat bed has no spectral wavelength.
+        assert_eq!(s.wavelength_spectral, None);
+    }
+
+    #[test]
+    fn structure_factor_known_values() {
+        // 0, 2, 0, 2: deviations ∓1, X_2 = Σ (−1)^j x_j = −4, S(2) = 16/4 = 4,
+        // S(1) = 0 (exact in the radix-2 transform).
+        assert_eq!(structure_factor(&[0, 2, 0, 2]), [0.0, 0.0, 4.0]);
+        // 0, 3 repeated over 6 sites (Bluestein): X_3 = −9, S(3) = 81/6.
+        let s = structure_factor(&[0, 3, 0, 3, 0, 3]);
+        assert_eq!(s.len(), 4);
+        for (k, want) in [(1, 0.0), (2, 0.0), (3, 13.5)] {
+            assert!((s[k] - want).abs() < 1e-9, "S({k}) = {}", s[k]);
+        }
+        // A single grain: |X_k| = 1 for every k ≥ 1, S = 1/4 at k = 1 and 2.
+        // On the exact tie the smaller wavenumber wins.
+        assert_eq!(structure_factor(&[1, 0, 0, 0]), [0.0, 0.25, 0.25]);
+        assert_eq!(dominant_wavenumber(&[1, 0, 0, 0]), Some(1));
+    }
+
+    #[test]
+    fn structure_factor_ignores_a_constant_height() {
+        // h and h + 10^9 have the same deviations from their means (both
+        // means, 2 and 10^9 + 2, are exact), so the same spectrum, to the bit.
+        let h = [0u64, 1, 5, 2, 3, 0, 4, 1];
+        let high: Vec<u64> = h.iter().map(|x| x + 1_000_000_000).collect();
+        assert_eq!(structure_factor(&high), structure_factor(&h));
+        let h = [0u64, 1, 5, 2, 3, 0, 4, 1, 2, 2];
+        let high: Vec<u64> = h.iter().map(|x| x + 1_000_000_000).collect();
+        assert_eq!(structure_factor(&high), structure_factor(&h));
     }
 
     #[test]

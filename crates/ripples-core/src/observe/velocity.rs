@@ -212,6 +212,8 @@ mod tests {
             let ss = size_speed(&h1, &h2, dt, &p, Some(19));
             assert_eq!(ss.len(), 4);
             assert!(ss.iter().all(|&(_, v)| v == shift as f64 / 6.0));
+            // No time between the observations: no velocity.
+            assert!(track(h1.len(), &before, &segment(&h2, &p), 0, None).is_empty());
         }
     }
 
@@ -274,6 +276,10 @@ mod tests {
         assert_eq!(default_max_displacement(64, &[]), 0);
         assert_eq!(default_max_displacement(0, &[0]), 0);
         assert_eq!(default_max_displacement(1, &[0]), 0);
+        // Positions outside the lattice are ignored: one crest on 10 sites
+        // leaves (10 − 1)/2 = 4; counting site 10 as a second crest 2 sites
+        // from 2 (across the wrap) would leave 0.
+        assert_eq!(default_max_displacement(10, &[2, 10]), 4);
     }
 
     #[test]
