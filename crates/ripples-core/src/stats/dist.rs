@@ -452,6 +452,7 @@ mod tests {
     #[test]
     fn incomplete_beta_outside_its_domain_is_nan() {
         assert!(beta_inc(0.0, 1.0, 0.5).is_nan());
+        assert!(beta_inc(2.0, 0.0, 0.5).is_nan());
         assert!(beta_inc(2.0, -1.0, 0.5).is_nan());
         assert!(beta_inc(2.0, 3.0, f64::NAN).is_nan());
         // A NaN complement is NaN too, whatever x is.
