@@ -466,6 +466,10 @@ mod tests {
             close(beta_inc(a, b, x) + beta_inc(b, a, 1.0 - x), 1.0, 1e-12);
         }
         close(beta_inc(1.0, 1.0, 0.37), 0.37, 1e-14);
+        // I_{1/2}(a, a) = 1/2 by symmetry. x = 1/2 is the switch between the
+        // two continued fractions, where they converge slowest: about √a
+        // terms, within the iteration limit 1000 + 10√a.
+        close(beta_inc(1e8, 1e8, 0.5), 0.5, 1e-6);
         close(beta_inc(3.0, 1.0, 0.5), 0.125, 1e-14);
         close(beta_inc(2.0, 3.0, 0.4), 0.5248, 1e-13); // 1 - Σ_{k<2} C(4,k) .4^k .6^(4-k)
         close(beta_inc_inverse(2.0, 3.0, 0.5248), 0.4, 1e-12);
