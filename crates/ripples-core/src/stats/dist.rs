@@ -467,8 +467,8 @@ mod tests {
         }
         close(beta_inc(1.0, 1.0, 0.37), 0.37, 1e-14);
         // I_{1/2}(a, a) = 1/2 by symmetry. x = 1/2 is the switch between the
-        // two continued fractions, where they converge slowest: about √a
-        // terms, within the iteration limit 1000 + 10√a.
+        // two continued fractions, where they converge slowest: here in more
+        // than 1000 terms, within the limit of 1000 + 10√a.
         close(beta_inc(1e8, 1e8, 0.5), 0.5, 1e-6);
         close(beta_inc(3.0, 1.0, 0.5), 0.125, 1e-14);
         close(beta_inc(2.0, 3.0, 0.4), 0.5248, 1e-13); // 1 - Σ_{k<2} C(4,k) .4^k .6^(4-k)
