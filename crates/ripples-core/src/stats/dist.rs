@@ -461,6 +461,33 @@ mod tests {
     }
 
     #[test]
+    fn incomplete_gamma_edges_and_reference_values() {
+        // Outside the domain: NaN (a = −1/2 has a finite ln Γ, so only the
+        // check makes it NaN).
+        for (a, x) in [(f64::NAN, 1.0), (1.0, f64::NAN), (0.0, 1.0), (-0.5, 0.5), (1.0, -1.0)] {
+            let (p, q) = gamma_inc(a, x);
+            assert!(p.is_nan() && q.is_nan(), "{a} {x}: {p} {q}");
+        }
+        assert_eq!(gamma_inc(2.0, 0.0), (0.0, 1.0));
+        assert_eq!(gamma_inc(2.0, f64::INFINITY), (1.0, 0.0));
+        // (P, Q) in 40-digit arithmetic, by the series (x < a + 1) and by the
+        // continued fraction. At a = x = 10^6 the series needs about 8600
+        // terms (they shrink like exp(−k²/2a)), within 1000 + 10√a; there
+        // the prefactor exp(−x + a ln x − ln Γ(a)) holds about 9 digits.
+        for (a, x, p_ref, q_ref, rel) in [
+            (2.5, 1.0, 0.1508549639153903638, 0.8491450360846096362, 1e-14),
+            (1.0, 20.0, 0.9999999979388463776, 2.061153622438557828e-9, 1e-14),
+            (1e4, 1e4, 0.5013298083399552004, 0.4986701916600447996, 1e-10),
+            (1e6, 1e6, 0.5001329807608725912, 0.4998670192391274088, 1e-8),
+            (1e6, 1.002e6, 0.9771959041012301372, 0.02280409589876986276, 1e-8),
+        ] {
+            let (p, q) = gamma_inc(a, x);
+            close(p, p_ref, rel);
+            close(q, q_ref, rel);
+        }
+    }
+
+    #[test]
     fn incomplete_beta_and_gamma_identities() {
         for &(a, b, x) in &[(2.0, 3.0, 0.3), (0.5, 0.5, 0.9), (50.0, 20.0, 0.7), (1e4, 3e4, 0.26)] {
             close(beta_inc(a, b, x) + beta_inc(b, a, 1.0 - x), 1.0, 1e-12);
