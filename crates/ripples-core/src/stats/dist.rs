@@ -425,6 +425,48 @@ mod tests {
     }
 
     #[test]
+    fn student_t_functions_outside_their_domain_are_nan() {
+        let bad = [
+            (f64::NAN, 3.0),
+            (1.0, f64::NAN),
+            (1.0, 0.0),
+            (1.0, -2.0),
+            (f64::INFINITY, 0.0),
+            (f64::INFINITY, f64::NAN),
+        ];
+        for (t, df) in bad {
+            assert!(student_t_cdf(t, df).is_nan(), "cdf {t} {df}");
+            assert!(student_t_two_sided(t, df).is_nan(), "two-sided {t} {df}");
+        }
+        for (q, df) in [(f64::NAN, 3.0), (1.5, 3.0), (-0.5, 3.0), (0.9, 0.0), (0.9, f64::NAN)] {
+            assert!(student_t_quantile(q, df).is_nan(), "quantile {q} {df}");
+        }
+        for (level, df) in [(0.0, 3.0), (1.0, 3.0), (1.5, 3.0), (f64::NAN, 3.0), (0.95, 0.0), (0.95, f64::NAN)] {
+            assert!(student_t_critical(level, df).is_nan(), "critical {level} {df}");
+        }
+        // The edges of the domain.
+        assert_eq!(student_t_cdf(0.0, 3.0), 0.5);
+        assert_eq!(student_t_two_sided(f64::INFINITY, 3.0), 0.0);
+        assert_eq!(student_t_quantile(0.5, 3.0), 0.0);
+    }
+
+    #[test]
+    fn student_t_critical_above_the_expansion_switch_to_the_last_digits() {
+        // Cornish–Fisher to O(1/df²) at df = 1.001·10^7: the first omitted
+        // term is about 3e-21, so the result is the 40-digit reference value
+        // to rounding. The O(1/df²) term itself is 7.7e-15 of it.
+        close(student_t_critical(0.95, 1.001e7), 1.9599642215302153, 1.5e-15);
+    }
+
+    #[test]
+    fn student_t_critical_far_in_the_cauchy_tail() {
+        // df = 1: P(|T| > x) = 1 − (2/π) atan x, so the critical value for
+        // 1 − level = 2^-30 (exact) is cot(π 2^-31) (40-digit arithmetic), far
+        // beyond the bracket the search starts from.
+        close(student_t_critical(1.0 - 2f64.powi(-30), 1.0), 683565275.5764315893, 1e-10);
+    }
+
+    #[test]
     fn ln_beta_paths_agree() {
         // Where ln Γ is small both paths are accurate; they must agree.
         for &(a, b) in &[(20.0, 0.5), (30.0, 2.5), (25.0, 25.0), (0.7, 40.0), (100.0, 3.0)] {
