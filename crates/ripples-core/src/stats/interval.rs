@@ -180,6 +180,10 @@ mod tests {
         assert_eq!(median_rank(5, 0.95), None);
         // The exact boundary 2·P(B < 1) = 2^-5 for n = 6 belongs to the rule.
         assert_eq!(median_rank(6, 1.0 - 1.0 / 32.0), Some(1));
+        // n = 2 at 50 %: 2·P(B < 1) = 2·1/4 = 1/2 ≤ 1/2, so [min, max]; one
+        // value gives no interval at any level.
+        assert_eq!(median_rank(2, 0.5), Some(1));
+        assert_eq!(median_rank(1, 0.01), None);
         // An even count: the median is the mean of the two middle values.
         let e = median_ci(&[4.0, 1.0, 3.0, 2.0, 6.0, 5.0], 0.95).unwrap();
         assert_eq!((e.value, e.lo, e.hi), (3.5, 1.0, 6.0));
@@ -290,6 +294,14 @@ mod tests {
     }
 
     #[test]
+    fn up_to_five_percent_of_the_resamples_may_fail() {
+        assert!(check_failures(100, 5, "failed").is_ok());
+        assert_undetermined(check_failures(100, 6, "failed"), "6 of 100 resamples failed");
+        assert!(check_failures(400, 20, "failed").is_ok());
+        assert!(check_failures(400, 0, "failed").is_ok());
+    }
+
+    #[test]
     fn bootstrap_degenerate_inputs() {
         let m = |s: &[f64]| mean(s).unwrap();
         assert_undetermined(bootstrap_ci(&[], m, 100, 0.95, 0), "empty");
@@ -297,6 +309,8 @@ mod tests {
         assert_undetermined(bootstrap_ci(&[2.0, 2.0, 2.0], m, 100, 0.95, 0), "equal");
         assert_undetermined(bootstrap_ci(&[2.0, f64::NAN], m, 100, 0.95, 0), "non-finite");
         assert_undetermined(bootstrap_ci(&[1.0, 2.0, 3.0], m, 39, 0.95, 0), "too few");
+        // 40 = ⌈2 / (1 − 0.95)⌉ resamples are enough.
+        assert!(bootstrap_ci(&[1.0, 2.0, 3.0], m, 40, 0.95, 0).is_ok());
         assert_undetermined(bootstrap_ci(&[1.0, 2.0, 3.0], |_| f64::NAN, 100, 0.95, 0), "full sample");
         // Undefined on every resample that repeats one value: half of them for n = 2.
         let spread = |s: &[f64]| if s[0] == s[1] { f64::NAN } else { 1.0 };
