@@ -461,9 +461,10 @@ mod tests {
     #[test]
     fn student_t_critical_far_in_the_cauchy_tail() {
         // df = 1: P(|T| > x) = 1 − (2/π) atan x, so the critical value for
-        // 1 − level = 2^-30 (exact) is cot(π 2^-31) (40-digit arithmetic), far
-        // beyond the bracket the search starts from.
-        close(student_t_critical(1.0 - 2f64.powi(-30), 1.0), 683565275.5764315893, 1e-10);
+        // 1 − level = 2^-40 (exact) is cot(π 2^-41) (40-digit arithmetic),
+        // 7·10^11, far beyond the bracket [0, 1] the search starts from (it
+        // doubles the bracket 40 times).
+        close(student_t_critical(1.0 - 2f64.powi(-40), 1.0), 699970842190.2659479, 1e-10);
     }
 
     #[test]
