@@ -72,4 +72,50 @@ mod tests {
         assert_ne!(a, c);
         assert_eq!(below(&mut g, 1), 0);
     }
+
+    // The values below come from an independent implementation (a short
+    // Python script) of the key derivation, SplitMix64's finaliser, PCG-64
+    // MCG (128-bit multiplier 0x2360ed051fc65da44385df649fccf645, XSL RR
+    // output) and Lemire's method. Changing them changes every bootstrap
+    // interval: a value-breaking change.
+
+    #[test]
+    fn generators_are_stable() {
+        let mut g = generator(7, Purpose::Bootstrap);
+        assert_eq!(
+            [g.next_u64(), g.next_u64(), g.next_u64()],
+            [0x5ccd73afd84bdd5d, 0x63794e248216330a, 0x1079da0ceb86bd9e]
+        );
+        let mut g = generator(0, Purpose::ReplicaBootstrap);
+        assert_eq!([g.next_u64(), g.next_u64()], [0x6a2879fa8044bd0e, 0xf4c5d983a0ff8f1c]);
+    }
+
+    #[test]
+    fn indices_are_stable() {
+        let mut g = generator(1, Purpose::Bootstrap);
+        let small: Vec<usize> = (0..12).map(|_| below(&mut g, 10)).collect();
+        assert_eq!(small, [7, 6, 4, 3, 4, 0, 3, 0, 4, 8, 1, 4]);
+    }
+
+    #[cfg(target_pointer_width = "64")]
+    #[test]
+    fn indices_are_stable_when_half_the_draws_are_rejected() {
+        // For n = 2^63 + 1 Lemire's method rejects about half the draws (4
+        // of the 12 drawn here): the rejection path is exercised.
+        let mut g = generator(1, Purpose::Bootstrap);
+        let large: Vec<usize> = (0..8).map(|_| below(&mut g, (1 << 63) + 1)).collect();
+        assert_eq!(
+            large,
+            [
+                6758851715394077901,
+                3834445657619780633,
+                3233143111082849143,
+                153367074052125759,
+                3916053932421513031,
+                7390805617442926830,
+                1437277527405517278,
+                4142152687505204414
+            ]
+        );
+    }
 }
