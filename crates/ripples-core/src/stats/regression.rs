@@ -342,6 +342,58 @@ mod tests {
     }
 
     #[test]
+    fn three_points_are_enough() {
+        // x = 0, 1, 2 around 1, y = 1, 3, 2 around 2: Sxx = 2, Sxy = 1,
+        // Syy = 2, slope 1/2, intercept 2 − 1/2 = 3/2, R² = 1²/(2·2) = 1/4.
+        let f = linear_fit(&[0.0, 1.0, 2.0], &[1.0, 3.0, 2.0], 0.95).unwrap();
+        assert_eq!((f.slope.value, f.intercept.value, f.r_squared, f.n), (0.5, 1.5, 0.25, 3));
+        // y = 2t on t = 1, 2, 4 (and two points the power law cannot use):
+        // exponent 1, prefactor 2, R² = 1 in both units.
+        let p = power_law_fit(&[1.0, 2.0, 4.0, 0.0, 3.0], &[2.0, 4.0, 8.0, 1.0, -1.0], 0.95).unwrap();
+        assert_eq!((p.n_used, p.n_skipped), (3, 2));
+        assert!((p.exponent.value - 1.0).abs() < 1e-12 && (p.prefactor.value - 2.0).abs() < 1e-12, "{p:?}");
+        assert!((p.r_squared - 1.0).abs() < 1e-12 && (p.r_squared_log - 1.0).abs() < 1e-12, "{p:?}");
+        // y = 1 + 2 ln t on t = 1, e, e² (t = 0 and −1 cannot be used).
+        let e = std::f64::consts::E;
+        let l = log_fit(&[0.0, 1.0, e, e * e, -1.0], &[5.0, 1.0, 3.0, 5.0, 0.0], 0.95).unwrap();
+        assert_eq!((l.n_used, l.n_skipped), (3, 2));
+        assert!((l.intercept.value - 1.0).abs() < 1e-12 && (l.slope.value - 2.0).abs() < 1e-12, "{l:?}");
+    }
+
+    #[test]
+    fn the_power_law_residuals_are_in_the_units_of_y() {
+        // y = t² + (0, 1, 0, −1) on t = 1..=4. The log-log line is fitted
+        // first; R² then compares y with A t^b, not ln y with a line.
+        let (t, y) = ([1.0, 2.0, 3.0, 4.0], [1.0, 5.0, 9.0, 15.0]);
+        let p = power_law_fit(&t, &y, 0.95).unwrap();
+        let (a, b) = (p.prefactor.value, p.exponent.value);
+        let sse: f64 = t.iter().zip(&y).map(|(t, y)| (y - a * libm::pow(*t, b)).powi(2)).sum();
+        // Σ(y − 7.5)² = 42.25 + 6.25 + 2.25 + 56.25 = 107.
+        assert!((p.r_squared - (1.0 - sse / 107.0)).abs() < 1e-12, "{p:?} {sse}");
+    }
+
+    #[test]
+    fn both_coarsening_laws_are_fitted_on_the_same_points() {
+        // t = 0 and y = 0 are left out of both fits.
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let y = [1.0, 1.0, 0.0, 2.0, 3.0, 4.0];
+        let c = compare_coarsening(&t, &y, 0.95).unwrap();
+        assert_eq!((c.power.n_used, c.log.n_used), (4, 4));
+        assert_eq!((c.power.n_skipped, c.log.n_skipped), (2, 2));
+    }
+
+    #[test]
+    fn sums_of_squares_that_overflow_or_vanish_make_the_fit_singular() {
+        let y = [1.0, 2.0, 4.0, 3.0];
+        // (x − mean)² overflows to ∞ for x, then for y, near 1e200; for x
+        // spaced 1e-200 apart it underflows to 0.
+        let huge = [-1e200, 0.0, 1e200, 2e200];
+        assert_undetermined(linear_fit(&huge, &y, 0.95), "sums of squares");
+        assert_undetermined(linear_fit(&y, &huge, 0.95), "sums of squares");
+        assert_undetermined(linear_fit(&[0.0, 1e-200, 2e-200, 3e-200], &y, 0.95), "sums of squares");
+    }
+
+    #[test]
     fn fits_degenerate_inputs() {
         let x = [1.0, 2.0, 3.0, 4.0];
         assert_undetermined(linear_fit(&[], &[], 0.95), "0 point");
