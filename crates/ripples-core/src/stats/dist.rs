@@ -425,6 +425,49 @@ mod tests {
     }
 
     #[test]
+    fn student_t_functions_outside_their_domain_are_nan() {
+        let bad = [
+            (f64::NAN, 3.0),
+            (1.0, f64::NAN),
+            (1.0, 0.0),
+            (1.0, -2.0),
+            (f64::INFINITY, 0.0),
+            (f64::INFINITY, f64::NAN),
+        ];
+        for (t, df) in bad {
+            assert!(student_t_cdf(t, df).is_nan(), "cdf {t} {df}");
+            assert!(student_t_two_sided(t, df).is_nan(), "two-sided {t} {df}");
+        }
+        for (q, df) in [(f64::NAN, 3.0), (1.5, 3.0), (-0.5, 3.0), (0.9, 0.0), (0.9, f64::NAN)] {
+            assert!(student_t_quantile(q, df).is_nan(), "quantile {q} {df}");
+        }
+        for (level, df) in [(0.0, 3.0), (1.0, 3.0), (1.5, 3.0), (f64::NAN, 3.0), (0.95, 0.0), (0.95, f64::NAN)] {
+            assert!(student_t_critical(level, df).is_nan(), "critical {level} {df}");
+        }
+        // The edges of the domain.
+        assert_eq!(student_t_cdf(0.0, 3.0), 0.5);
+        assert_eq!(student_t_two_sided(f64::INFINITY, 3.0), 0.0);
+        assert_eq!(student_t_quantile(0.5, 3.0), 0.0);
+    }
+
+    #[test]
+    fn student_t_critical_above_the_expansion_switch_to_the_last_digits() {
+        // Cornish–Fisher to O(1/df²) at df = 1.001·10^7: the first omitted
+        // term is about 3e-21, so the result is the 40-digit reference value
+        // to rounding. The O(1/df²) term itself is 7.7e-15 of it.
+        close(student_t_critical(0.95, 1.001e7), 1.9599642215302153, 1.5e-15);
+    }
+
+    #[test]
+    fn student_t_critical_far_in_the_cauchy_tail() {
+        // df = 1: P(|T| > x) = 1 − (2/π) atan x, so the critical value for
+        // 1 − level = 2^-40 (exact) is cot(π 2^-41) (40-digit arithmetic),
+        // 7·10^11, far beyond the bracket [0, 1] the search starts from (it
+        // doubles the bracket 40 times).
+        close(student_t_critical(1.0 - 2f64.powi(-40), 1.0), 699970842190.2659479, 1e-10);
+    }
+
+    #[test]
     fn ln_beta_paths_agree() {
         // Where ln Γ is small both paths are accurate; they must agree.
         for &(a, b) in &[(20.0, 0.5), (30.0, 2.5), (25.0, 25.0), (0.7, 40.0), (100.0, 3.0)] {
@@ -452,6 +495,7 @@ mod tests {
     #[test]
     fn incomplete_beta_outside_its_domain_is_nan() {
         assert!(beta_inc(0.0, 1.0, 0.5).is_nan());
+        assert!(beta_inc(2.0, 0.0, 0.5).is_nan());
         assert!(beta_inc(2.0, -1.0, 0.5).is_nan());
         assert!(beta_inc(2.0, 3.0, f64::NAN).is_nan());
         // A NaN complement is NaN too, whatever x is.
@@ -460,11 +504,42 @@ mod tests {
     }
 
     #[test]
+    fn incomplete_gamma_edges_and_reference_values() {
+        // Outside the domain: NaN (a = −1/2 has a finite ln Γ, so only the
+        // check makes it NaN).
+        for (a, x) in [(f64::NAN, 1.0), (1.0, f64::NAN), (0.0, 1.0), (-0.5, 0.5), (1.0, -1.0)] {
+            let (p, q) = gamma_inc(a, x);
+            assert!(p.is_nan() && q.is_nan(), "{a} {x}: {p} {q}");
+        }
+        assert_eq!(gamma_inc(2.0, 0.0), (0.0, 1.0));
+        assert_eq!(gamma_inc(2.0, f64::INFINITY), (1.0, 0.0));
+        // (P, Q) in 40-digit arithmetic, by the series (x < a + 1) and by the
+        // continued fraction. At a = x = 10^6 the series needs about 8600
+        // terms (they shrink like exp(−k²/2a)), within 1000 + 10√a; there
+        // the prefactor exp(−x + a ln x − ln Γ(a)) holds about 9 digits.
+        for (a, x, p_ref, q_ref, rel) in [
+            (2.5, 1.0, 0.1508549639153903638, 0.8491450360846096362, 1e-14),
+            (1.0, 20.0, 0.9999999979388463776, 2.061153622438557828e-9, 1e-14),
+            (1e4, 1e4, 0.5013298083399552004, 0.4986701916600447996, 1e-10),
+            (1e6, 1e6, 0.5001329807608725912, 0.4998670192391274088, 1e-8),
+            (1e6, 1.002e6, 0.9771959041012301372, 0.02280409589876986276, 1e-8),
+        ] {
+            let (p, q) = gamma_inc(a, x);
+            close(p, p_ref, rel);
+            close(q, q_ref, rel);
+        }
+    }
+
+    #[test]
     fn incomplete_beta_and_gamma_identities() {
         for &(a, b, x) in &[(2.0, 3.0, 0.3), (0.5, 0.5, 0.9), (50.0, 20.0, 0.7), (1e4, 3e4, 0.26)] {
             close(beta_inc(a, b, x) + beta_inc(b, a, 1.0 - x), 1.0, 1e-12);
         }
         close(beta_inc(1.0, 1.0, 0.37), 0.37, 1e-14);
+        // I_{1/2}(a, a) = 1/2 by symmetry. x = 1/2 is the switch between the
+        // two continued fractions, where they converge slowest: here in more
+        // than 1000 terms, within the limit of 1000 + 10√a.
+        close(beta_inc(1e8, 1e8, 0.5), 0.5, 1e-6);
         close(beta_inc(3.0, 1.0, 0.5), 0.125, 1e-14);
         close(beta_inc(2.0, 3.0, 0.4), 0.5248, 1e-13); // 1 - Σ_{k<2} C(4,k) .4^k .6^(4-k)
         close(beta_inc_inverse(2.0, 3.0, 0.5248), 0.4, 1e-12);
