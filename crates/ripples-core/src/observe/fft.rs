@@ -134,6 +134,36 @@ mod tests {
             .collect()
     }
 
+    /// The bits of the transform, folded: the structure factor's values are
+    /// portable to the last bit, so the transform is pinned, not only
+    /// compared within a tolerance (a chirp angle that is not reduced
+    /// mod 2N stays within the tolerance and changes the last bits).
+    fn digest(x: &[C]) -> u64 {
+        x.iter().fold(0, |acc, c| {
+            crate::rng::mix64(crate::rng::mix64(acc ^ c.re.to_bits()) ^ c.im.to_bits())
+        })
+    }
+
+    #[test]
+    fn transform_values_are_pinned_for_radix_2_and_bluestein_lengths() {
+        let digests: Vec<(usize, u64)> = [64usize, 100, 127, 1000]
+            .into_iter()
+            .map(|n| {
+                let x: Vec<C> = (0..n).map(|i| C { re: noise(i, 3), im: noise(i, 4) }).collect();
+                (n, digest(&dft(x)))
+            })
+            .collect();
+        assert_eq!(
+            digests,
+            [
+                (64, 13014401732741514548),
+                (100, 10455734225304995713),
+                (127, 7055796055070846141),
+                (1000, 1116211792721720728)
+            ]
+        );
+    }
+
     #[test]
     fn fft_matches_naive_dft() {
         for n in [1usize, 2, 3, 5, 8, 12, 64, 100, 127, 160] {
