@@ -357,4 +357,21 @@ mod tests {
         assert_undetermined(wilson(3, 2, 0.95), "successes");
         assert_undetermined(wilson(1, 2, -0.1), "level");
     }
+
+    #[test]
+    fn a_lower_bound_of_p_at_zero_is_undetermined_not_an_infinite_length() {
+        // A lower tail of probability 0 (level 1, which the public functions
+        // refuse) puts p_lo at 0, where 1/p_lo would be an infinite length.
+        assert_undetermined(geometric_from_totals(10, 100, 1.0), "underflows");
+        assert!(geometric_from_totals(10, 100, 0.95).is_ok());
+    }
+
+    #[test]
+    fn the_longest_representable_distances_are_still_bounded() {
+        // Σl = u128::MAX with one sample: b ≈ 3.4e38 in the incomplete beta
+        // function, whose term budget once overflowed here.
+        let f = geometric_from_totals(1, u128::MAX, 0.95).unwrap();
+        assert!(f.p.lo > 0.0 && f.p.lo < f.p.value && f.p.value < f.p.hi, "{:?}", f.p);
+        assert!(f.length.hi.is_finite() && f.length.lo > 1e37, "{:?}", f.length);
+    }
 }

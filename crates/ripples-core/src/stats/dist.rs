@@ -77,9 +77,9 @@ pub(crate) fn beta_inc_xy(a: f64, b: f64, x: f64, y: f64) -> f64 {
 }
 
 /// The continued fraction of `I_x(a, b)` (modified Lentz; Numerical Recipes
-/// `betacf`), `y = 1 - x`. Converges in O(√max(a, b)) terms where it is used.
+/// `betacf`), `y = 1 - x`: O(√max(a, b)) terms where it is used, at most 10^7.
 fn beta_cf(a: f64, b: f64, x: f64, y: f64) -> f64 {
-    let max_iter = 1000 + (10.0 * libm::sqrt(a.max(b))) as usize;
+    let max_iter = 1000 + (10.0 * libm::sqrt(a.max(b))).min(1e7) as usize;
     let (qab, qap, qam) = (a + b, a + 1.0, a - 1.0);
     let mut c = 1.0;
     // 1 - (a+b) x / (a+1); for x near 1 this cancels, so use y instead.
