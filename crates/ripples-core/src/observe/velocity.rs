@@ -297,4 +297,18 @@ mod tests {
         assert!(size_speed(&[0, 9], &[9, 0], 2, &p, None).is_empty());
         assert!(track(0, &[], &[], 1, None).is_empty());
     }
+
+    #[test]
+    fn profiles_of_different_lengths_or_no_time_apart_give_no_pairs() {
+        let p = Segmentation::default();
+        let h = sawtooth(4, 30, 10, 1, 20, 17);
+        let moved = shifted(&h, 3);
+        assert_eq!(size_speed(&h, &moved, 3, &p, None).len(), 4);
+        // The same ripples on a lattice one site longer: not one lattice.
+        let mut longer = moved.clone();
+        longer.push(moved[0]);
+        assert!(size_speed(&h, &longer, 3, &p, None).is_empty());
+        assert!(size_speed(&longer, &h, 3, &p, None).is_empty());
+        assert!(size_speed(&h, &moved, 0, &p, None).is_empty());
+    }
 }
