@@ -374,4 +374,29 @@ mod tests {
         assert!(f.p.lo > 0.0 && f.p.lo < f.p.value && f.p.value < f.p.hi, "{:?}", f.p);
         assert!(f.length.hi.is_finite() && f.length.lo > 1e37, "{:?}", f.length);
     }
+
+    #[test]
+    fn goodness_of_fit_statistic_is_pearsons_sum_to_the_bit() {
+        // Σ (o − e)² / e equals Σ o²/e − n whenever Σ o = Σ e, as here, so
+        // the statistic is pinned to the bit against the sum written out: the
+        // two forms differ only in rounding. p = 12/26 has no short binary
+        // expansion.
+        let samples = [1, 1, 1, 2, 2, 3, 4, 1, 2, 5, 1, 3];
+        let t = geometric_goodness_of_fit(&samples, 1.0).unwrap();
+        let p = 12.0 / 26.0;
+        assert_eq!(t.p, p);
+        // Bins l = 1, 2, 3 and the tail l ≥ 4 (the next bin would expect
+        // less than 1): expected n p (1 − p)^(l−1), the tail the rest.
+        let mut survive = 12.0;
+        let mut expected = Vec::new();
+        for _ in 0..3 {
+            expected.push(survive * p);
+            survive -= survive * p;
+        }
+        expected.push(survive);
+        assert_eq!(t.bins, 4);
+        let observed = [5.0, 3.0, 2.0, 2.0];
+        let pearson: f64 = observed.iter().zip(&expected).map(|(o, e)| (o - e) * (o - e) / e).fold(0.0, |a, x| a + x);
+        assert_eq!(t.statistic.to_bits(), pearson.to_bits(), "{} vs {pearson}", t.statistic);
+    }
 }

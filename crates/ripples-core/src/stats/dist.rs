@@ -555,4 +555,19 @@ mod tests {
         close(p + q, 1.0, 1e-15);
         close(q, libm::exp(-2.0) * (1.0 + 2.0 + 2.0), 1e-13); // Poisson(2) P(N < 3)
     }
+
+    #[test]
+    fn ln_beta_takes_the_stirling_path_from_a_larger_argument_of_20_on() {
+        let direct = |a: f64, b: f64| ln_gamma(a) + ln_gamma(b) - ln_gamma(a + b);
+        let below = libm::nextafter(20.0, 0.0);
+        for small in [0.5, 1.5, 3.25, 7.0] {
+            // Below 20 the value is the direct difference, to the bit.
+            assert_eq!(ln_beta(below, small).to_bits(), direct(below, small).to_bits(), "{small}");
+            assert_eq!(ln_beta(small, below).to_bits(), direct(small, below).to_bits(), "{small}");
+            // From 20 on it is Stirling's, which differs from the direct
+            // difference in the last digits (and is the accurate one).
+            assert_ne!(ln_beta(20.0, small).to_bits(), direct(20.0, small).to_bits(), "{small}");
+            assert!((ln_beta(20.0, small) - direct(20.0, small)).abs() < 1e-14, "{small}");
+        }
+    }
 }
