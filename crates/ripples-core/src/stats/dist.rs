@@ -570,4 +570,265 @@ mod tests {
             assert!((ln_beta(20.0, small) - direct(20.0, small)).abs() < 1e-14, "{small}");
         }
     }
+
+    /// `v` moved by `k` ulps (up for `k > 0`).
+    fn ulps(v: f64, k: i32) -> f64 {
+        let toward = if k > 0 { f64::INFINITY } else { f64::NEG_INFINITY };
+        (0..k.unsigned_abs()).fold(v, |v, _| libm::nextafter(v, toward))
+    }
+
+    #[test]
+    fn incomplete_beta_takes_the_smaller_of_x_and_y_as_exact() {
+        // The caller passes y = 1 − x as well because it may know the smaller of the two better
+        // than 1 − x would give it (Student-t: t²/(ν + t²)). Only the smaller one enters then: the
+        // log of the larger is log1p of the smaller, and the continued fraction runs in the
+        // smaller. So moving the larger by a few ulps changes no bit, and the value is I at the
+        // smaller one (40 digits: mpmath betainc(a, b, 0, x, regularized=True), x = 1 − y for
+        // the last two). At x = 1/2 (or y = 1/2) with the other just above 1/2, the one at 1/2
+        // is the smaller.
+        let half_up = ulps(0.5, 1);
+        // (a, b, the smaller is x, smaller, larger, I)
+        for (a, b, small_is_x, small, large, reference) in [
+            // The fraction in x: x < (a + 1)/(a + b + 2).
+            (24.0, 20.0, true, 0.5, half_up, 0.2711920059282419970259),
+            (12.0, 30.0, true, 0.25, 0.75, 0.3176656858192169505634),
+            // The fraction in y.
+            (20.0, 24.0, false, 0.5, half_up, 0.7288079940717580029741),
+            (40.0, 10.0, false, 0.2, 0.8, 0.4717042143266136718282),
+        ] {
+            let at =
+                |large: f64| if small_is_x { beta_inc_xy(a, b, small, large) } else { beta_inc_xy(a, b, large, small) };
+            let value = at(large);
+            close(value, reference, 1e-13);
+            // Next to 1/2 only upward, so that the larger stays above 1/2.
+            let moves: &[i32] = if large == half_up { &[1, 2, 3] } else { &[-2, -1, 1, 2] };
+            for &k in moves {
+                assert_eq!(at(ulps(large, k)).to_bits(), value.to_bits(), "{a} {b} {small} {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn student_t_near_zero_keeps_its_distance_from_one_half() {
+        // For |t| ≪ √ν the beta argument x = ν/(ν + t²) is 1 or next to it, and only
+        // y = t²/(ν + t²) still carries t. 40 digits: 1/2 + atan(t)/π for ν = 1, else mpmath
+        // 1 − betainc(1/2, ν/2, 0, t²/(ν + t²), regularized=True) for the two-sided p-value.
+        close(student_t_cdf(1e-10, 1.0), 0.5000000000318309886184, 1e-15);
+        close(student_t_cdf(-1e-10, 1.0), 0.4999999999681690113816, 1e-15);
+        close(student_t_two_sided(1e-10, 3.0), 0.9999999999264894806104, 1e-15);
+        close(student_t_cdf(1e-6, 3.0), 0.5000003675525969477797, 1e-15);
+        close(student_t_two_sided(1e-6, 7.3), 0.9999992288968349023143, 1e-15);
+    }
+
+    #[test]
+    fn incomplete_beta_and_its_mirror_share_one_continued_fraction() {
+        // I_x(a, b) = 1 − I_y(b, a). The fraction runs in x while x < (a + 1)/(a + b + 2) and
+        // in y from there on, including the switch point itself; the other side is 1 minus the
+        // same fraction, so the identity holds to the bit with the fraction's side subtracted.
+        let check = |a: f64, b: f64, x: f64, in_x: bool| {
+            let y = 1.0 - x;
+            let (direct, mirror) = (beta_inc_xy(a, b, x, y), beta_inc_xy(b, a, y, x));
+            if in_x {
+                assert_eq!(mirror.to_bits(), (1.0 - direct).to_bits(), "{a} {b} {x}: {direct} {mirror}");
+            } else {
+                assert_eq!(direct.to_bits(), (1.0 - mirror).to_bits(), "{a} {b} {x}: {direct} {mirror}");
+            }
+        };
+        // (a, b, x, the fraction runs in x); 0.35, 0.3, 0.4 and 0.37 are above a/(a + b + 2).
+        for (a, b, x, in_x) in [
+            (2.0, 3.0, 0.2, true),
+            (2.0, 3.0, 0.35, true),
+            (2.0, 3.0, 0.6, false),
+            (0.5, 0.5, 0.3, true),
+            (1.0, 1.0, 0.4, true),
+            (5.0, 8.0, 0.37, true),
+            (5.0, 8.0, 0.45, false),
+        ] {
+            check(a, b, x, in_x);
+        }
+        // At the switch point (where 1 − x is also below the mirror's switch point).
+        for (a, b) in [(7.5, 2.25), (4.0, 0.5), (12.0, 2.25), (1.5, 5.0), (6.5, 17.0)] {
+            check(a, b, (a + 1.0) / (a + b + 2.0), false);
+        }
+    }
+
+    #[test]
+    fn continued_fraction_steps_over_a_vanishing_denominator() {
+        // Lentz's method replaces a zero first denominator, a zero d or a zero c by TINY and goes
+        // on. Where beta_inc_xy runs the fraction none of them vanishes for moderate a and b (a
+        // zero first denominator needs a, b ≳ 5·10^15), but the fraction also converges beyond
+        // that switch point, and there they vanish at simple arguments: 1 − (a + b)x/(a + 1) at
+        // (1, 3, 1/2), d in the first step at (1, 4, 1/2), c in the first step at (3, 17, 1/2).
+        // With an integer b the fraction ends after b steps. The fraction is
+        // I_x(a, b) a B(a, b)/(x^a y^b) (40 digits, mpmath); past the switch it cancels some.
+        close(beta_cf(1.0, 3.0, 0.5, 0.5), 14.0 / 3.0, 1e-15);
+        close(beta_cf(1.0, 4.0, 0.5, 0.5), 7.5, 1e-15);
+        close(beta_cf(3.0, 17.0, 0.5, 0.5), 1081.727554179566563467, 1e-12);
+    }
+
+    #[test]
+    fn incomplete_beta_and_gamma_below_a_hundredth_match_reference_values() {
+        // There 10√max(a, b) < 1: the term budget is the base 1000 alone. 40 digits: mpmath
+        // betainc(a, b, 0, x, regularized=True), gammainc(a, 0, x, regularized=True) and
+        // gammainc(a, x, inf, regularized=True).
+        for (a, b, x, reference) in [
+            (0.005, 0.005, 0.3, 0.4978969194461285509986),
+            (0.002, 0.008, 0.9, 0.8034813934763538308188),
+            (0.004, 0.001, 0.05, 0.1976593573321854979784),
+        ] {
+            close(beta_inc(a, b, x), reference, 1e-13);
+        }
+        // The series (x < a + 1), then the fraction.
+        for (a, x, p_ref, q_ref) in [
+            (0.001, 0.5, 0.9994399333435292501113, 0.0005600666564707498886849),
+            (0.005, 0.02, 0.983346666449304594755, 0.01665333355069540524498),
+            (0.001, 3.0, 0.9999869268601987862574, 0.00001307313980121374256866),
+        ] {
+            let (p, q) = gamma_inc(a, x);
+            close(p, p_ref, 1e-14);
+            close(q, q_ref, 1e-12);
+        }
+    }
+
+    #[test]
+    fn incomplete_gamma_of_a_nan_shape_is_nan_at_both_ends_of_the_range_too() {
+        // x = 0 and x = ∞ have closed answers, (0, 1) and (1, 0), but only for a valid a.
+        for x in [0.0, f64::INFINITY] {
+            let (p, q) = gamma_inc(f64::NAN, x);
+            assert!(p.is_nan() && q.is_nan(), "{x}: {p} {q}");
+        }
+        assert!(chi_squared_sf(f64::INFINITY, f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn incomplete_gamma_takes_the_series_below_a_plus_one_and_the_fraction_from_there() {
+        // From x = a + 1 on, Q is the continued fraction, with its full relative precision, which
+        // 1 − P from the series would not have where Q is small (40 digits: mpmath
+        // gammainc(a, x, inf, regularized=True)).
+        let at_a_plus_one =
+            [(2f64.powi(-20), 2.092206932397089913384e-7), (2f64.powi(-10), 0.0002141054588692675161338)];
+        for (a, q_ref) in at_a_plus_one {
+            close(gamma_inc(a, a + 1.0).1, q_ref, 1e-14);
+        }
+        // Below a + 1 (here from a on), P is the series and Q is 1 − P, to the bit
+        // (40 digits: mpmath gammainc(a, 0, x, regularized=True)).
+        for (a, x, p_ref) in [
+            (0.05, 1.0, 0.9884763470514600884927),
+            (0.5, 1.25, 0.8861537019933419497214),
+            (0.01, 0.5, 0.994373243806032815853),
+            (0.125, 0.5, 0.9260542222853471225378),
+            (2.0, 2.9, 0.7854094417800117926108),
+        ] {
+            let (p, q) = gamma_inc(a, x);
+            close(p, p_ref, 1e-14);
+            assert_eq!(q.to_bits(), (1.0 - p).to_bits(), "{a} {x}");
+        }
+    }
+
+    /// `P(a, x)` by the series as documented: up to and including the first term below EPS
+    /// times the partial sum.
+    fn gamma_series_p(a: f64, x: f64) -> f64 {
+        let (mut ap, mut term) = (a, 1.0 / a);
+        let mut sum = term;
+        loop {
+            ap += 1.0;
+            term *= x / ap;
+            sum += term;
+            if term < sum * EPS {
+                break;
+            }
+        }
+        libm::exp(-x + a * libm::log(x) - ln_gamma(a)) * sum
+    }
+
+    #[test]
+    fn incomplete_gamma_series_stops_at_the_first_term_below_eps_of_the_sum() {
+        // The stopping rule is relative to the partial sum, and the terms after it still move
+        // its last bits where they shrink slowly (x near a, a large). At the last two x (found
+        // by search) one term equals EPS times the partial sum to the bit: it is not below, so
+        // the series goes on to the next term, which moves the sum by an ulp.
+        for (a, x) in [(1e4, 1e4), (300.0, 280.0), (1905.0, 1853.7208250447889), (1556.0, 1388.858532869274)] {
+            assert_eq!(gamma_inc(a, x).0.to_bits(), gamma_series_p(a, x).to_bits(), "{a} {x}");
+        }
+    }
+
+    #[test]
+    fn normal_quantile_lands_on_the_nearest_double_where_halley_does() {
+        // Two Halley steps x −= u/(1 + x u/2) on Acklam's start land within an ulp of the
+        // quantile. At these p they land on the correctly rounded one (40 digits: mpmath
+        // −√2 erfinv(1 − 2p)), while a Newton step, or Halley's with the sign of x u/2 flipped,
+        // ends an ulp away (elsewhere it can be the other way round: they are as accurate, but
+        // this is the documented polish).
+        for (p, x) in [
+            (0.00026, -3.470236645236638422488),
+            (0.0022225, -2.844723425576161501303),
+            (0.0158075, -2.149244795985738587687),
+            (0.024985, -1.960220700362013605281),
+            (0.029045, -1.89501812850594729735),
+        ] {
+            assert_eq!(normal_quantile(p), x, "{p}");
+        }
+    }
+
+    #[test]
+    fn student_t_at_ten_million_degrees_of_freedom_is_still_the_beta_function() {
+        // The expansion around the normal takes over above T_NORMAL_DF, not at it: at 10^7
+        // itself the p-value is I_x(ν/2, 1/2) (3e-10 from the true value there, where the
+        // expansion would be closer), and the critical value is the root of that p-value.
+        let df = T_NORMAL_DF;
+        for t in [0.5, 2.0, 3.7] {
+            let (t2, s) = (t * t, df + t * t);
+            assert_eq!(
+                student_t_two_sided(t, df).to_bits(),
+                beta_inc_xy(0.5 * df, 0.5, df / s, t2 / s).to_bits(),
+                "{t}"
+            );
+        }
+        let c = student_t_critical(0.95, df);
+        let (below, above) = (student_t_two_sided(c * (1.0 - 1e-13), df), student_t_two_sided(c * (1.0 + 1e-13), df));
+        assert!(below > 0.05 && above < 0.05, "{c}: {below} {above}");
+    }
+
+    #[test]
+    fn student_t_critical_just_above_the_switch_has_the_second_order_term() {
+        // Cornish–Fisher to O(1/ν²): (5z⁵ + 16z³ + 3z)/(96ν²) is 1e-15 to 3e-15 of the value at
+        // ν = 10^7 + 1, so the result is the reference to an ulp or two. Reference: the expansion
+        // (Abramowitz & Stegun 26.7.5) to O(1/ν⁴) in 45 digits, for z at the level as passed
+        // (1 − (1 − level) in doubles). At level 0.01, z itself is good to ~1e-14 only (near
+        // p = 1/2 the quantile is ill-conditioned).
+        for (level, df, reference, rel) in [
+            (0.95, 1.0000001e7, 1.959964221767181387734, 3e-16),
+            (0.5, 1.0000001e7, 0.6744897747295726992821, 3e-16),
+            (0.95, 1.001e7, 1.959964221530214921187, 3e-16),
+            (0.01, 1.0000001e7, 0.01253346982145520597374, 1e-14),
+        ] {
+            close(student_t_critical(level, df), reference, rel);
+        }
+    }
+
+    #[test]
+    fn student_t_critical_is_at_most_a_point_whose_p_value_is_the_level() {
+        // The critical value is the least t with P(|T| > t) <= 1 − level. Taking 1 − level to be
+        // the p-value at a point the search visits (an end of the bracket [2^(k−1), 2^k] or a
+        // midpoint of the bisection), that point is such a t, so the result may not exceed it;
+        // the p-value's last digits wobble, so the crossing is not sharp there.
+        for (df, t) in [(1.0, 1.0), (7.0, 1.0), (1.0, 0.5), (2.0, 0.75), (3.0, 0.125), (10.0, 1.5), (30.0, 0.25)] {
+            let alpha = student_t_two_sided(t, df);
+            let level = 1.0 - alpha;
+            assert_eq!(1.0 - level, alpha);
+            let c = student_t_critical(level, df);
+            assert!(c <= t, "{df} {t}: {c}");
+        }
+    }
+
+    #[test]
+    fn beta_inc_inverse_is_at_most_a_point_whose_value_is_q() {
+        // The inverse is the least x with I_x(a, b) >= q; with q the value at a midpoint of the
+        // bisection, that midpoint is such an x.
+        let midpoints = [(2.0, 3.0, 0.75), (0.5, 0.5, 0.5), (3.0, 12.0, 0.125), (30.0, 20.0, 0.375), (1.5, 7.0, 0.625)];
+        for (a, b, x) in midpoints {
+            let inverse = beta_inc_inverse(a, b, beta_inc(a, b, x));
+            assert!(inverse <= x, "{a} {b} {x}: {inverse}");
+        }
+    }
 }
