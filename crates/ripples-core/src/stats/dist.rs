@@ -128,7 +128,7 @@ pub fn gamma_inc(a: f64, x: f64) -> (f64, f64) {
         return (1.0, 0.0);
     }
     let front = libm::exp(-x + a * libm::log(x) - ln_gamma(a));
-    let max_iter = 1000 + (10.0 * libm::sqrt(a)) as usize;
+    let max_iter = 1000 + (10.0 * libm::sqrt(a)).min(1e7) as usize;
     if x < a + 1.0 {
         let mut ap = a;
         let mut del = 1.0 / a;
@@ -830,5 +830,17 @@ mod tests {
             let inverse = beta_inc_inverse(a, b, beta_inc(a, b, x));
             assert!(inverse <= x, "{a} {b} {x}: {inverse}");
         }
+    }
+
+    #[test]
+    fn incomplete_gamma_of_a_huge_shape_does_not_overflow_its_term_budget() {
+        // 10·√a overflows usize above a ≈ 3.4e36 (and at a = ∞): the budget
+        // is capped, as the incomplete beta function's is. Reachable through
+        // a chi-squared tail with a huge number of degrees of freedom.
+        let (p, q) = gamma_inc(1e38, 1e38);
+        assert!((0.0..=1.0).contains(&p) || p.is_nan(), "{p}");
+        assert!((0.0..=1.0).contains(&q) || q.is_nan(), "{q}");
+        let (p, _) = gamma_inc(f64::INFINITY, 1.0);
+        assert!(p == 0.0 || p.is_nan(), "{p}");
     }
 }
