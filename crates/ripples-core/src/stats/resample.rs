@@ -118,4 +118,46 @@ mod tests {
             ]
         );
     }
+
+    #[test]
+    fn generators_of_seeds_with_the_key_tags_bits_are_stable() {
+        // The seed is xored with the "STATS" tag: seeds that share bits with
+        // the tag (the small seeds above share none) would give other streams
+        // if the two were combined any other way. Same independent script.
+        let mut g = generator(u64::MAX, Purpose::Bootstrap);
+        assert_eq!([g.next_u64(), g.next_u64()], [0x5c3d69c935304d1c, 0x25d205b20c4d226b]);
+        let mut g = generator(0x5354_4154_5300_0000, Purpose::Bootstrap);
+        assert_eq!([g.next_u64(), g.next_u64()], [0x37ac7b366b1aa03d, 0x061098994e4e3636]);
+    }
+
+    /// The inverse of an odd `a` modulo 2^128 (Newton: each step doubles the
+    /// correct low bits, from 3 for `x = a`).
+    fn inverse(a: u128) -> u128 {
+        (0..7).fold(a, |x, _| x.wrapping_mul(2u128.wrapping_sub(a.wrapping_mul(x))))
+    }
+
+    #[test]
+    fn a_draw_exactly_at_the_rejection_threshold_is_accepted() {
+        // Lemire's method rejects a draw x when x·n mod 2^64 is below
+        // 2^64 mod n; a draw equal to it is accepted. Build the generator
+        // whose next output is that draw: PCG-64 MCG multiplies its state by
+        // the multiplier, then outputs the xor of the state's halves rotated
+        // by its top 6 bits (0 here).
+        const MULTIPLIER: u128 = 0x2360_ed05_1fc6_5da4_4385_df64_9fcc_f645;
+        // Odd n, which have an inverse modulo 2^64.
+        for n in [3u64, 7, 1001, 123_456_789] {
+            let threshold = n.wrapping_neg() % n;
+            let x = (threshold as u128).wrapping_mul(inverse(n as u128)) as u64;
+            assert_eq!(x.wrapping_mul(n), threshold);
+            // A state after the step with an odd low half, as `new` keeps
+            // the lowest bit set.
+            let high = if x & 1 == 1 { 2 } else { 1 };
+            let after = (high << 64) | (x ^ high as u64) as u128;
+            let mut g = Pcg64Mcg::new(after.wrapping_mul(inverse(MULTIPLIER)));
+            let mut fresh = g.clone();
+            assert_eq!(fresh.next_u64(), x, "n = {n}");
+            assert_eq!(below(&mut g, n as usize), ((x as u128 * n as u128) >> 64) as usize, "n = {n}");
+            assert_eq!(g.next_u64(), fresh.next_u64(), "n = {n}: one draw, none rejected");
+        }
+    }
 }

@@ -537,4 +537,32 @@ mod tests {
         let ramps = vec![ramp.clone(), ramp.iter().map(|v| v * 1.1).collect()];
         assert_undetermined(saturation_fit_ensemble(&t, &ramps, &o), "ensemble mean");
     }
+
+    #[test]
+    fn residual_bootstrap_intervals_are_pinned() {
+        // The refits are of the fitted values plus residuals drawn with
+        // replacement. Resampling the residuals with the opposite sign gives
+        // intervals of the same width on noise this symmetric, which the
+        // coverage tests above cannot tell apart; the values pin the rule
+        // (a change to them is value-breaking).
+        let mut g = seeded(64);
+        let t = times();
+        let y: Vec<f64> = t.iter().map(|&t| 1.0 + 4.0 * (1.0 - libm::exp(-t / 20.0)) + 0.05 * normal(&mut g)).collect();
+        let o = SaturationOptions { seed: 3, resamples: 100, ..Default::default() };
+        let f = saturation_fit(&t, &y, &o).unwrap();
+        let bits: Vec<u64> =
+            [f.tau.lo, f.tau.hi, f.amplitude.lo, f.amplitude.hi, f.offset.lo, f.offset.hi].map(f64::to_bits).to_vec();
+        assert_eq!(
+            bits,
+            [
+                4626173375216910228,
+                4626447697257090603,
+                4616173468701691724,
+                4616304799144130174,
+                4606255750784766624,
+                4607186046627964021
+            ],
+            "{f:?}"
+        );
+    }
 }
