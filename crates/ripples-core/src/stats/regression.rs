@@ -413,4 +413,50 @@ mod tests {
         assert_undetermined(log_fit(&x, &[7.0; 4], 0.95), "r² is undefined");
         assert_undetermined(compare_coarsening(&[], &[], 0.95), "at least 3");
     }
+
+    #[test]
+    fn a_perfect_line_has_a_slope_p_value_of_zero() {
+        // The residuals vanish exactly, so does the slope's standard error,
+        // and the t statistic would be infinite.
+        let x = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let y = x.map(|x| 2.0 * x + 1.0);
+        let f = linear_fit(&x, &y, 0.95).unwrap();
+        assert_eq!((f.slope.value, f.slope.half_width(), f.r_squared), (2.0, 0.0, 1.0));
+        assert_eq!(f.slope_p_value, 0.0);
+    }
+
+    #[test]
+    fn power_law_r_squared_in_the_units_of_y_is_the_textbook_sum_to_the_bit() {
+        // R² = 1 − SSE / Σ (y − ȳ)². The sum of squares about the mean is
+        // written out here as the definition; Σ (y + ȳ)(y − ȳ) agrees with it
+        // in exact arithmetic only, and differs in the last bits.
+        for seed in 77..87 {
+            let mut g = seeded(seed);
+            let t: Vec<f64> = (1..=30).map(|i| i as f64 * 1.5).collect();
+            let y: Vec<f64> = t.iter().map(|&t| 7.3 * libm::pow(t, 0.4) * (1.0 + 0.05 * normal(&mut g))).collect();
+            let f = power_law_fit(&t, &y, 0.95).unwrap();
+            let (a, b) = (f.prefactor.value, f.exponent.value);
+            let my = y.iter().sum::<f64>() / y.len() as f64;
+            let (mut sse, mut syy) = (0.0, 0.0);
+            for (&ti, &yi) in t.iter().zip(&y) {
+                let r = yi - a * libm::exp(b * libm::log(ti));
+                sse += r * r;
+                syy += (yi - my) * (yi - my);
+            }
+            let r2 = 1.0 - sse / syy;
+            assert_eq!(f.r_squared.to_bits(), r2.to_bits(), "seed {seed}: {} vs {r2}", f.r_squared);
+        }
+    }
+
+    #[test]
+    fn both_coarsening_laws_leave_out_the_same_points() {
+        // A zero-size point at t > 0 is left out of the power law (no
+        // logarithm); the logarithmic law must be fitted on the same points.
+        let t = [1.0, 2.0, 4.0, 8.0, 16.0, 32.0];
+        let y = [0.0, 2.1, 2.9, 4.2, 4.8, 6.1];
+        let c = compare_coarsening(&t, &y, 0.95).unwrap();
+        assert_eq!((c.power.n_used, c.power.n_skipped, c.log.n_used, c.log.n_skipped), (5, 1, 5, 1));
+        let alone = log_fit(&t[1..], &y[1..], 0.95).unwrap();
+        assert_eq!((c.log.slope, c.log.intercept, c.log.r_squared), (alone.slope, alone.intercept, alone.r_squared));
+    }
 }
