@@ -544,12 +544,20 @@ mod tests {
         // replacement. Resampling the residuals with the opposite sign gives
         // intervals of the same width on noise this symmetric, which the
         // coverage tests above cannot tell apart; the values pin the rule
-        // (a change to them is value-breaking).
+        // (a change to them is value-breaking). The point estimates pin the
+        // fit itself: the grid search, its golden-section refinement and the
+        // linear least squares at each τ.
         let mut g = seeded(64);
         let t = times();
         let y: Vec<f64> = t.iter().map(|&t| 1.0 + 4.0 * (1.0 - libm::exp(-t / 20.0)) + 0.05 * normal(&mut g)).collect();
         let o = SaturationOptions { seed: 3, resamples: 100, ..Default::default() };
         let f = saturation_fit(&t, &y, &o).unwrap();
+        let points: Vec<u64> = [f.tau.value, f.amplitude.value, f.offset.value, f.r_squared].map(f64::to_bits).to_vec();
+        assert_eq!(
+            points,
+            [4626305312387428725, 4616241693196776119, 4606748361270998468, 4607149173023864971],
+            "{f:?}"
+        );
         let bits: Vec<u64> =
             [f.tau.lo, f.tau.hi, f.amplitude.lo, f.amplitude.hi, f.offset.lo, f.offset.hi].map(f64::to_bits).to_vec();
         assert_eq!(
