@@ -573,4 +573,18 @@ mod tests {
             "{f:?}"
         );
     }
+
+    #[test]
+    fn a_series_observed_only_late_is_fitted() {
+        // Observed from t = 20 with steps of 2: the grid starts at τ = 0.2,
+        // where every basis value 1 − e^(−t/τ) rounds to 1. The basis is then
+        // constant, which the least squares must treat as "no amplitude"
+        // (not 0/0) so that the grid search goes on to the real minimum.
+        let mut g = seeded(65);
+        let t: Vec<f64> = (10..=110).map(|i| i as f64 * 2.0).collect();
+        let y: Vec<f64> = t.iter().map(|&t| 1.0 + 4.0 * (1.0 - libm::exp(-t / 20.0)) + 0.01 * normal(&mut g)).collect();
+        let o = SaturationOptions { seed: 4, resamples: 100, ..Default::default() };
+        let f = saturation_fit(&t, &y, &o).unwrap();
+        assert!((f.tau.value / 20.0 - 1.0).abs() < 0.05, "{}", f.tau);
+    }
 }
