@@ -702,6 +702,18 @@ pub(super) mod tests {
     }
 
     #[test]
+    fn the_slope_at_late_times_keeps_its_digits() {
+        // t = 10^8 + 0, 1, 3 (late steps), y = 2t + 5. Centred times are
+        // small and exact, so Σ (t − t̄)² keeps its digits; the algebraically
+        // equal Σ (t + t̄)(t − t̄) sums products near 3·10^8 and loses about
+        // nine of them.
+        let t: Vec<f64> = [0.0, 1.0, 3.0].iter().map(|&d| 1e8 + d).collect();
+        let y: Vec<f64> = t.iter().map(|&t| 2.0 * t + 5.0).collect();
+        let s = slope(&t, &y).unwrap();
+        assert!((s - 2.0).abs() < 1e-12, "{s}");
+    }
+
+    #[test]
     fn per_replica_slopes_from_an_observation_on() {
         let steps = [0, 10, 20, 30];
         let reps = [
