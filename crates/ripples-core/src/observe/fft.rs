@@ -139,9 +139,7 @@ mod tests {
     /// compared within a tolerance (a chirp angle that is not reduced
     /// mod 2N stays within the tolerance and changes the last bits).
     fn digest(x: &[C]) -> u64 {
-        x.iter().fold(0, |acc, c| {
-            crate::rng::mix64(crate::rng::mix64(acc ^ c.re.to_bits()) ^ c.im.to_bits())
-        })
+        x.iter().fold(0, |acc, c| crate::rng::mix64(crate::rng::mix64(acc ^ c.re.to_bits()) ^ c.im.to_bits()))
     }
 
     #[test]
