@@ -435,11 +435,17 @@ mod tests {
         (0..=100).map(|i| i as f64 * 2.0).collect()
     }
 
+    /// `y = 1 + 4 (1 − e^(−t/20))` plus normal noise of sd 0.05 on `times()`.
+    fn noisy_saturation(seed: u64) -> (Vec<f64>, Vec<f64>) {
+        let mut g = seeded(seed);
+        let t = times();
+        let y = t.iter().map(|&t| 1.0 + 4.0 * (1.0 - libm::exp(-t / 20.0)) + 0.05 * normal(&mut g)).collect();
+        (t, y)
+    }
+
     #[test]
     fn recovers_tau_of_one_series() {
-        let mut g = seeded(61);
-        let t = times();
-        let y: Vec<f64> = t.iter().map(|&t| 1.0 + 4.0 * (1.0 - libm::exp(-t / 20.0)) + 0.05 * normal(&mut g)).collect();
+        let (t, y) = noisy_saturation(61);
         let o = SaturationOptions { seed: 1, resamples: 200, ..Default::default() };
         let f = saturation_fit(&t, &y, &o).unwrap();
         assert!((f.tau.value / 20.0 - 1.0).abs() < 0.03, "{}", f.tau);
@@ -547,9 +553,7 @@ mod tests {
         // (a change to them is value-breaking). The point estimates pin the
         // fit itself: the grid search, its golden-section refinement and the
         // linear least squares at each τ.
-        let mut g = seeded(64);
-        let t = times();
-        let y: Vec<f64> = t.iter().map(|&t| 1.0 + 4.0 * (1.0 - libm::exp(-t / 20.0)) + 0.05 * normal(&mut g)).collect();
+        let (t, y) = noisy_saturation(64);
         let o = SaturationOptions { seed: 3, resamples: 100, ..Default::default() };
         let f = saturation_fit(&t, &y, &o).unwrap();
         let points: Vec<u64> = [f.tau.value, f.amplitude.value, f.offset.value, f.r_squared].map(f64::to_bits).to_vec();
