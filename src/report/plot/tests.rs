@@ -44,6 +44,15 @@ fn check(path: &Path, w: u32, h: u32) -> Vec<u8> {
     px
 }
 
+/// Draw `c` as a `w × h` line chart in a fresh folder and decode it,
+/// checked as [`check`] does.
+fn draw_line_chart(c: &Chart, w: u32, h: u32) -> Vec<u8> {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("chart.png");
+    line_chart(&p, c, w, h).unwrap();
+    check(&p, w, h)
+}
+
 fn series(label: &str, points: Vec<(f64, f64)>) -> Series {
     Series { label: label.into(), points, band: None, markers: false }
 }
@@ -87,37 +96,26 @@ fn full_chart() -> Chart {
 
 #[test]
 fn plot_line_chart_full_is_png_of_requested_size() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("full.png");
-    line_chart(&p, &full_chart(), 900, 600).unwrap();
-    let px = check(&p, 900, 600);
+    let px = draw_line_chart(&full_chart(), 900, 600);
     assert!(count_colour(&px, PALETTE[0]) > 200, "series 1 colour missing");
     assert!(count_colour(&px, PALETTE[1]) > 50, "series 2 colour missing");
 }
 
 #[test]
 fn plot_line_chart_two_insets() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("insets.png");
     let mut c = full_chart();
     c.inset2 = Some(Box::new(chart(vec![series("a", vec![(0.0, 1.0), (1.0, 0.0)])])));
-    line_chart(&p, &c, 1000, 700).unwrap();
-    check(&p, 1000, 700);
+    draw_line_chart(&c, 1000, 700);
 }
 
 #[test]
 fn plot_line_chart_without_series_says_no_data() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("none.png");
-    line_chart(&p, &chart(vec![]), 640, 480).unwrap();
-    let px = check(&p, 640, 480);
+    let px = draw_line_chart(&chart(vec![]), 640, 480);
     assert!(count_colour(&px, MUTED) > 20, "no 'no data' note");
 }
 
 #[test]
 fn plot_line_chart_empty_series() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("empty.png");
     let c = Chart {
         series: vec![
             series("a", vec![]),
@@ -126,14 +124,12 @@ fn plot_line_chart_empty_series() {
         log_x: true,
         ..chart(vec![])
     };
-    line_chart(&p, &c, 640, 480).unwrap();
-    let px = check(&p, 640, 480);
+    let px = draw_line_chart(&c, 640, 480);
     assert!(count_colour(&px, MUTED) > 20, "no 'no data' note");
 }
 
 #[test]
 fn plot_line_chart_single_point_and_constant_y() {
-    let dir = tempfile::tempdir().unwrap();
     for (name, pts) in [
         ("single", vec![(3.0, 7.0)]),
         ("origin", vec![(0.0, 0.0)]),
@@ -142,49 +138,37 @@ fn plot_line_chart_single_point_and_constant_y() {
         ("tiny", vec![(1e-9, 1.0), (1.0000001e-9, 1.0 + 1e-12)]),
         ("huge", vec![(-1e300, -1e300), (1e300, 1e300)]),
     ] {
-        let p = dir.path().join(format!("{name}.png"));
-        line_chart(&p, &chart(vec![series(name, pts)]), 500, 400).unwrap();
-        let px = check(&p, 500, 400);
+        let px = draw_line_chart(&chart(vec![series(name, pts.clone())]), 500, 400);
         assert!(count_colour(&px, PALETTE[0]) > 10, "{name}: the data is not drawn");
-        for log in [(true, false), (false, true), (true, true)] {
-            let p = dir.path().join(format!("{name}-log.png"));
-            let c = Chart { log_x: log.0, log_y: log.1, ..chart(vec![series(name, vec![(3.0, 7.0)])]) };
-            line_chart(&p, &c, 500, 400).unwrap();
-            check(&p, 500, 400);
+        // The same points on log axes, where those not positive are left out.
+        for (log_x, log_y) in [(true, false), (false, true), (true, true)] {
+            draw_line_chart(&Chart { log_x, log_y, ..chart(vec![series(name, pts.clone())]) }, 500, 400);
         }
     }
 }
 
 #[test]
 fn plot_line_chart_skips_nan_and_inf() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("nan.png");
     let pts = vec![(0.0, 1.0), (1.0, f64::NAN), (2.0, 3.0), (f64::INFINITY, 2.0), (3.0, 2.0), (4.0, f64::NEG_INFINITY)];
     let band = vec![(0.0, 0.5, 1.5), (1.0, f64::NAN, 2.0), (2.0, 2.0, 4.0), (3.0, 1.0, 3.0)];
     let c = chart(vec![Series { label: "x".into(), points: pts, band: Some(band), markers: true }]);
-    line_chart(&p, &c, 500, 400).unwrap();
-    let px = check(&p, 500, 400);
+    let px = draw_line_chart(&c, 500, 400);
     assert!(count_colour(&px, PALETTE[0]) > 10);
     // All NaN: no data.
     let c = chart(vec![series("nan", vec![(f64::NAN, f64::NAN), (1.0, f64::INFINITY)])]);
-    line_chart(&p, &c, 500, 400).unwrap();
-    let px = check(&p, 500, 400);
+    let px = draw_line_chart(&c, 500, 400);
     assert!(count_colour(&px, MUTED) > 20);
 }
 
 #[test]
 fn plot_line_chart_log_axes_ignore_non_positive() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("log.png");
     let pts: Vec<(f64, f64)> = (0..50).map(|i| (f64::from(i), f64::from(i * i) - 4.0)).collect();
     let c = Chart { log_x: true, log_y: true, ..chart(vec![series("a", pts.clone()), series("b", vec![(0.0, 0.0)])]) };
-    line_chart(&p, &c, 600, 450).unwrap();
-    let px = check(&p, 600, 450);
+    let px = draw_line_chart(&c, 600, 450);
     assert!(count_colour(&px, PALETTE[0]) > 10);
     // Only zeros and negatives: no data.
     let c = Chart { log_y: true, ..chart(vec![series("z", vec![(1.0, 0.0), (2.0, -1.0)])]) };
-    line_chart(&p, &c, 600, 450).unwrap();
-    let px = check(&p, 600, 450);
+    let px = draw_line_chart(&c, 600, 450);
     assert!(count_colour(&px, MUTED) > 20);
 }
 
