@@ -4,15 +4,17 @@
 //! The simulation core is the `ripples-core` crate, re-exported here module
 //! by module; it does no I/O. This crate is the boundary: `scene` turns
 //! YAML into core types, `report` writes outputs, `sweep` plans and merges
-//! batch runs, `bench` holds the benchmark cases. See ARCHITECTURE.md.
+//! batch runs, `kit` holds the conformance kit's files and outside runs,
+//! `bench` holds the benchmark cases. See ARCHITECTURE.md.
 
 pub use ripples_core::{
-    binomial, compare, cost, engine, ensemble, fenwick, init, lattice, metropolis, model, observe, rng, stats, tracers,
-    update, verify,
+    binomial, compare, conformance, cost, engine, ensemble, fenwick, init, lattice, metropolis, model, observe, rng,
+    stats, tracers, update, verify,
 };
 
 pub mod bench;
 pub mod bundled;
+pub mod kit;
 pub mod report;
 pub mod scene;
 pub mod sweep;

@@ -19,9 +19,9 @@ const CORE: &[&[&str]] = &[
     &["engine"],
     &["ensemble"],
     &["verify", "compare"],
-    &["cost"],
+    &["cost", "conformance"],
 ];
-const BOUNDARY: &[&[&str]] = &[&["core"], &["scene"], &["bundled"], &["report"], &["bench", "sweep"], &["cli"]];
+const BOUNDARY: &[&[&str]] = &[&["core"], &["scene"], &["bundled"], &["report"], &["bench", "sweep"], &["kit"], &["cli"]];
 
 /// `prefix::` followed by a path tree (`a::b`, `{a, b::{c, d}}`): the first
 /// segment of every path in it.

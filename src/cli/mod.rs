@@ -20,6 +20,7 @@ macro_rules! say_part {
 
 mod bench;
 mod compare;
+mod conform;
 mod cost;
 mod reproduce;
 mod run;
@@ -75,6 +76,9 @@ enum Command {
     Bench(bench::BenchArgs),
     /// What accuracy costs in time: CI width vs run size, update-order cost vs effect.
     Cost(cost::CostArgs),
+    /// The conformance kit: hold another implementation of the models
+    /// (Python, C++, GPU …) against this reference.
+    Conform(conform::ConformArgs),
 }
 
 /// `1 thread`, `2 threads`.
@@ -107,6 +111,7 @@ pub fn main() -> ExitCode {
         Some(Command::Sweep(args)) => sweep::sweep(args),
         Some(Command::Bench(args)) => bench::bench(args),
         Some(Command::Cost(args)) => cost::cost(args),
+        Some(Command::Conform(args)) => conform::conform(args),
         Some(Command::Scenes { show }) => match show {
             Some(name) => show_scene(&name),
             None => list_scenes(),
@@ -126,6 +131,7 @@ fn is_input(e: &anyhow::Error) -> bool {
     e.downcast_ref::<SceneError>().is_some()
         || e.downcast_ref::<InputError>().is_some()
         || e.downcast_ref::<ripples::report::Error>().is_some_and(|r| r.is_input())
+        || e.downcast_ref::<ripples::kit::Error>().is_some_and(|k| k.is_input())
 }
 
 /// A scene argument: an existing file, else a bundled scene's name;

@@ -75,7 +75,7 @@ pub fn write_final(path: &Path, s: &State) -> Result<(), Error> {
     write_atomic(path, final_csv(s).as_bytes())
 }
 
-pub(super) fn final_csv(s: &State) -> String {
+pub(crate) fn final_csv(s: &State) -> String {
     let mut out = String::with_capacity(16 * s.sites() + 32);
     out.push_str(FINAL_HEADER);
     out.push('\n');

@@ -12,6 +12,7 @@ mod validate;
 pub use crate::model::bfs::{mass_excess, mass_limit};
 
 pub use error::SceneError;
+pub use validate::file_hash;
 
 use crate::engine::OutputSpec;
 use crate::engine::RunSpec;

@@ -9,6 +9,7 @@
 
 pub mod binomial;
 pub mod compare;
+pub mod conformance;
 pub mod cost;
 pub mod engine;
 pub mod ensemble;

@@ -1,0 +1,288 @@
+//! A check's results for people and programs: the table, the JSON document,
+//! JUnit XML, and a figure for every failing statistical case.
+
+use super::KitCase;
+use crate::conformance::Tier;
+use crate::conformance::decision::ALPHA;
+use crate::conformance::judge::{CaseResult, TestRow};
+use crate::report::provenance::Provenance;
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// The evidence column of a case's row.
+pub fn evidence(c: &KitCase, r: &CaseResult) -> String {
+    if let Some(f) = &r.failure {
+        return f.clone();
+    }
+    match r.tier {
+        Tier::Exact => format!("profiles equal at all {} record steps", c.case.record_steps().len()),
+        Tier::FirstStep => {
+            let (Some(chi), Some(total)) =
+                (r.tests.iter().find(|t| t.stat == "chi2"), r.tests.iter().find(|t| t.stat == "total"))
+            else {
+                return "no tests".to_owned();
+            };
+            let Some(f) = &chi.fit else { return "no fit".to_owned() };
+            let mut s = format!(
+                "chi2 = {:.1} on {} dof ({} classes), p = {} (Holm {}); grains moved over {} sites: Z = {:.2}, p = {} (Holm {})",
+                f.chi2,
+                f.dof,
+                f.classes,
+                p_text(chi.p),
+                p_text(chi.adjusted),
+                f.samples,
+                total.value,
+                p_text(total.p),
+                p_text(total.adjusted)
+            );
+            if chi.rejected()
+                && let Some((class, obs, exp)) = &f.worst
+            {
+                let e: Vec<String> = exp.iter().map(|x| format!("{x:.1}")).collect();
+                s += &format!(
+                    "; worst class {} grains, k = {}: observed {:?}, expected [{}]",
+                    class.grains,
+                    class.k,
+                    obs,
+                    e.join(", ")
+                );
+            }
+            s
+        }
+        Tier::Statistical => {
+            let rejected: Vec<&TestRow> = r.tests.iter().filter(|t| t.rejected()).collect();
+            match (rejected.len(), r.weakest()) {
+                (0, Some(w)) => format!("{} tests; weakest: {}", r.tests.len(), test_text(w)),
+                (0, None) => "no tests".to_owned(),
+                (n, _) => {
+                    let shown: Vec<String> = rejected.iter().take(3).map(|t| test_text(t)).collect();
+                    let more = if n > 3 { format!("; {} more", n - 3) } else { String::new() };
+                    format!("{n} of {} tests rejected: {}{more}", r.tests.len(), shown.join("; "))
+                }
+            }
+        }
+    }
+}
+
+/// `h_max @ 150 mean: Z = 1.83, p = 0.067 (Holm 1); outside 12.1 ± 0.3, reference 11.9`
+fn test_text(t: &TestRow) -> String {
+    let q = t.quantity.map_or("", |q| q.name());
+    let (name, sym) = if t.stat == "mean" { ("mean", "Z") } else { ("variance", "Y") };
+    let mut s =
+        format!("{q} @ {} {name}: {sym} = {:.2}, p = {} (Holm {})", t.step, t.value, p_text(t.p), p_text(t.adjusted));
+    if let (Some(a), Some(b)) = (t.sample, t.reference) {
+        s += &match t.stat {
+            "mean" => format!("; mean {:.4} vs reference {:.4}", a.mean, b.mean),
+            _ => format!("; sd {:.4} vs reference {:.4}", a.sd(), b.sd()),
+        };
+    }
+    s
+}
+
+fn p_text(p: f64) -> String {
+    if p >= 0.001 || p == 0.0 { format!("{}", (p * 1000.0).round() / 1000.0) } else { format!("{p:.1e}") }
+}
+
+/// The verdict word of a case.
+pub fn verdict(r: &CaseResult) -> &'static str {
+    if r.passed() { "pass" } else { "FAIL" }
+}
+
+/// The summary line.
+pub fn summary(results: &[CaseResult], not_run: usize, passed: bool) -> String {
+    let failed: Vec<&str> = results.iter().filter(|r| !r.passed()).map(|r| r.case.as_str()).collect();
+    let tests: usize = results.iter().map(|r| r.tests.len()).sum();
+    let count = |t: Tier| results.iter().filter(|r| r.tier == t).count();
+    let cases = format!(
+        "{} cases ({} exact, {} first-step, {} statistical){}",
+        results.len(),
+        count(Tier::Exact),
+        count(Tier::FirstStep),
+        count(Tier::Statistical),
+        if not_run > 0 { format!(", {not_run} not run") } else { String::new() }
+    );
+    let stats = format!("{tests} tests, Holm at alpha = {ALPHA}");
+    if passed {
+        format!("conformance: pass: {cases}; {stats}")
+    } else {
+        format!("conformance: FAIL: {} of {cases} failed: {}; {stats}", failed.len(), failed.join(", "))
+    }
+}
+
+/// A finished check as the reports see it.
+pub struct Checked<'a> {
+    /// The cases judged, in the order of `outcome.results`.
+    pub cases: &'a [KitCase],
+    pub outcome: &'a super::check::Outcome,
+    pub not_run: &'a [&'a KitCase],
+    /// What was checked, in words (the command, a folder, this engine).
+    pub subject: &'a str,
+    pub options: &'a super::check::Options,
+}
+
+/// The JSON document (docs/conformance.md).
+pub fn json(c: &Checked, provenance: &Provenance) -> serde_json::Value {
+    let (cases, results, not_run, opt) = (c.cases, &c.outcome.results, c.not_run, c.options);
+    let (subject, passed, seconds) = (c.subject, c.outcome.passed, c.outcome.seconds);
+    let num = |x: f64| if x.is_finite() { json!(x) } else { json!(null) };
+    let moments = |m: &crate::conformance::moments::Moments| json!({"n": m.n, "mean": num(m.mean), "sd": num(m.sd()), "se_mean": num(m.se_mean()), "se_sd": num(m.se_sd())});
+    let rows: Vec<serde_json::Value> = cases
+        .iter()
+        .zip(results)
+        .map(|(c, r)| {
+            let tests: Vec<serde_json::Value> = r
+                .tests
+                .iter()
+                .map(|t| {
+                    json!({
+                        "stat": t.stat,
+                        "quantity": t.quantity.map(|q| q.name()),
+                        "step": t.step,
+                        "value": num(t.value),
+                        "y_dsmts": t.dsmts.map(num),
+                        "p": num(t.p),
+                        "p_holm": num(t.adjusted),
+                        "rejected": t.rejected(),
+                        "sample": t.sample.as_ref().map(moments),
+                        "reference": t.reference.as_ref().map(moments),
+                        "chi2": t.fit.as_ref().map(|f| json!({"chi2": num(f.chi2), "dof": f.dof, "samples": f.samples, "classes": f.classes})),
+                    })
+                })
+                .collect();
+            json!({
+                "case": r.case,
+                "tier": r.tier.name(),
+                "model": c.model(),
+                "pins": c.pins,
+                "replicas": r.replicas,
+                "seed_base": opt.seed_base,
+                "verdict": if r.passed() { "pass" } else { "fail" },
+                "failure": r.failure,
+                "evidence": evidence(c, r),
+                "tests": tests,
+            })
+        })
+        .collect();
+    json!({
+        "kind": "ripples-conform",
+        "format_version": 1,
+        "subject": subject,
+        "result": if passed { "pass" } else { "fail" },
+        "alpha": ALPHA,
+        "counts": {
+            "cases": results.len(),
+            "passed": results.iter().filter(|r| r.passed()).count(),
+            "failed": results.iter().filter(|r| !r.passed()).count(),
+            "not_run": not_run.len(),
+            "tests": results.iter().map(|r| r.tests.len()).sum::<usize>(),
+        },
+        "replicas": {"exact": 1, "first_step": super::FIRST_STEP_REPLICAS, "statistical": opt.statistical},
+        "seconds": seconds,
+        "cases": rows,
+        "not_run": not_run.iter().map(|c| c.name()).collect::<Vec<_>>(),
+        "provenance": provenance,
+    })
+}
+
+/// JUnit XML: one test case per kit case (named by the case, unique; class
+/// `ripples.conform.<tier>`); a case not run is `<skipped>`.
+pub fn junit(c: &Checked, p: &Provenance) -> String {
+    let (cases, results, not_run, seconds) = (c.cases, &c.outcome.results, c.not_run, c.outcome.seconds);
+    let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;");
+    let failures = results.iter().filter(|r| !r.passed()).count();
+    let mut x = format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n<testsuite name=\"ripples conform\" tests=\"{}\" failures=\"{failures}\" errors=\"0\" skipped=\"{}\" time=\"{seconds:.3}\" timestamp=\"{}\">\n",
+        results.len() + not_run.len(),
+        not_run.len(),
+        esc(&p.started_utc)
+    );
+    x += &format!(
+        "<properties>\n<property name=\"provenance.ripples_version\" value=\"{}\"/>\n<property name=\"provenance.git_commit\" value=\"{}\"/>\n<property name=\"provenance.host\" value=\"{}\"/>\n</properties>\n",
+        esc(&p.ripples_version),
+        esc(&p.git_commit),
+        esc(&p.host)
+    );
+    for (c, r) in cases.iter().zip(results) {
+        x += &format!("<testcase classname=\"ripples.conform.{}\" name=\"{}\">\n", r.tier.name(), esc(&r.case));
+        let ev = esc(&evidence(c, r));
+        if !r.passed() {
+            x += &format!("<failure message=\"{ev}\"/>\n");
+        }
+        x += &format!("<system-out>{ev}</system-out>\n</testcase>\n");
+    }
+    for c in not_run {
+        x += &format!(
+            "<testcase classname=\"ripples.conform.{}\" name=\"{}\">\n<skipped message=\"not run: not selected\"/>\n</testcase>\n",
+            c.case.tier.name(),
+            esc(c.name())
+        );
+    }
+    x += "</testsuite>\n</testsuites>\n";
+    x
+}
+
+/// A figure per failing statistical case in `dir`: for every compared
+/// quantity over time, the outside mean with its 95 % interval against the
+/// reference mean with the band a correct implementation's mean falls in
+/// 95 % of the time at this replica count. Returns the files written.
+pub fn figures(dir: &Path, checked: &Checked) -> Result<Vec<PathBuf>, super::Error> {
+    let (cases, results, subject) = (checked.cases, &checked.outcome.results, checked.subject);
+    use crate::report::plot::{Chart, Series, chart_stack};
+    std::fs::create_dir_all(dir).map_err(super::io(dir))?;
+    let z = crate::stats::dist::normal_critical(0.95);
+    let mut out = Vec::new();
+    for (c, r) in cases.iter().zip(results) {
+        if r.passed() || r.tier != Tier::Statistical || r.tests.is_empty() {
+            continue;
+        }
+        let charts: Vec<Chart> = c
+            .case
+            .quantities
+            .iter()
+            .map(|&q| {
+                let rows: Vec<&TestRow> =
+                    r.tests.iter().filter(|t| t.stat == "mean" && t.quantity == Some(q)).collect();
+                let (mut reference, mut outside) = (Series::default(), Series::default());
+                reference.label = "reference mean, band of a correct mean (95 %)".into();
+                outside.label = format!("{subject}, mean and 95 % interval");
+                outside.markers = true;
+                let (mut rb, mut ob) = (Vec::new(), Vec::new());
+                for t in rows {
+                    let (Some(s), Some(m)) = (t.sample, t.reference) else { continue };
+                    let x = t.step as f64;
+                    let half = z * m.sd() * (1.0 / s.n as f64 + 1.0 / m.n as f64).sqrt();
+                    reference.points.push((x, m.mean));
+                    rb.push((x, m.mean - half, m.mean + half));
+                    let h = z * s.se_mean();
+                    outside.points.push((x, s.mean));
+                    ob.push((x, s.mean - h, s.mean + h));
+                }
+                reference.band = Some(rb);
+                outside.band = Some(ob);
+                Chart {
+                    title: q.name().into(),
+                    x_label: "step".into(),
+                    y_label: q.name().into(),
+                    series: vec![reference, outside],
+                    ..Chart::default()
+                }
+            })
+            .collect();
+        let path = dir.join(format!("{}.png", c.name()));
+        let subtitle = crate::report::caption::param_line(&crate::report::caption::Params {
+            replicas: Some(r.replicas),
+            ..crate::report::caption::Params::run(c.name(), &c.case.spec.kernel)
+        });
+        let height = 300 * charts.len() as u32 + 120;
+        chart_stack(
+            &path,
+            &format!("{}: {subject} against the reference", c.name()),
+            &subtitle,
+            &charts,
+            1000,
+            height,
+        )?;
+        out.push(path);
+    }
+    Ok(out)
+}
