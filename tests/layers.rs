@@ -21,7 +21,8 @@ const CORE: &[&[&str]] = &[
     &["verify", "compare"],
     &["cost", "conformance"],
 ];
-const BOUNDARY: &[&[&str]] = &[&["core"], &["scene"], &["bundled"], &["report"], &["bench", "sweep"], &["kit"], &["cli"]];
+const BOUNDARY: &[&[&str]] =
+    &[&["core"], &["scene"], &["bundled"], &["report"], &["bench", "sweep"], &["kit"], &["cli"]];
 
 /// `prefix::` followed by a path tree (`a::b`, `{a, b::{c, d}}`): the first
 /// segment of every path in it.

@@ -8,6 +8,7 @@ mod common;
 
 mod acceptance;
 mod cli;
+mod conformance;
 mod figures;
 mod fuzz_scene;
 mod golden;

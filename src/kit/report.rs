@@ -93,19 +93,19 @@ pub fn summary(results: &[CaseResult], not_run: usize, passed: bool) -> String {
     let failed: Vec<&str> = results.iter().filter(|r| !r.passed()).map(|r| r.case.as_str()).collect();
     let tests: usize = results.iter().map(|r| r.tests.len()).sum();
     let count = |t: Tier| results.iter().filter(|r| r.tier == t).count();
-    let cases = format!(
-        "{} cases ({} exact, {} first-step, {} statistical){}",
-        results.len(),
+    let tiers = format!(
+        "{} exact, {} first-step, {} statistical{}",
         count(Tier::Exact),
         count(Tier::FirstStep),
         count(Tier::Statistical),
-        if not_run > 0 { format!(", {not_run} not run") } else { String::new() }
+        if not_run > 0 { format!("; {not_run} not run") } else { String::new() }
     );
     let stats = format!("{tests} tests, Holm at alpha = {ALPHA}");
+    let n = results.len();
     if passed {
-        format!("conformance: pass: {cases}; {stats}")
+        format!("conformance: pass: {n} of {n} cases passed ({tiers}); {stats}")
     } else {
-        format!("conformance: FAIL: {} of {cases} failed: {}; {stats}", failed.len(), failed.join(", "))
+        format!("conformance: FAIL: {} of {n} cases failed: {} ({tiers}); {stats}", failed.len(), failed.join(", "))
     }
 }
 
