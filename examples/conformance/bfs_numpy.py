@@ -103,7 +103,8 @@ def _section(doc: dict, key: str, allowed: tuple) -> dict:
     unknown = sorted(set(value) - set(allowed))
     if unknown:
         raise BadInput(
-            f"scene.json: `{key}`: unknown field(s) {', '.join(unknown)}; allowed: {', '.join(allowed)}"
+            f"scene.json: `{key}`: unknown field(s) {', '.join(unknown)}; "
+            f"allowed: {', '.join(allowed)}"
         )
     return value
 
@@ -161,7 +162,9 @@ def load_scene(case: str) -> Scene:
     )  # fmt: skip
     unknown = sorted(set(doc) - set(top))
     if unknown:
-        raise BadInput(f"scene.json: unknown field(s) {', '.join(unknown)}; allowed: {', '.join(top)}")
+        raise BadInput(
+            f"scene.json: unknown field(s) {', '.join(unknown)}; allowed: {', '.join(top)}"
+        )
 
     # Features outside this implementation are reported before any other check,
     # so that the kit can tell "not implemented" from "malformed".
@@ -178,7 +181,9 @@ def load_scene(case: str) -> Scene:
         raise BadInput("scene.json: `effects` must be a list")
     for e in effects_raw:
         if e in UNSUPPORTED_EFFECTS:
-            raise Unsupported(f"effect {json.dumps(e)} is not implemented (only {', '.join(BFS_EFFECTS)})")
+            raise Unsupported(
+                f"effect {json.dumps(e)} is not implemented (only {', '.join(BFS_EFFECTS)})"
+            )
     for block in UNSUPPORTED_EFFECTS:
         if doc.get(block) is not None:
             raise Unsupported(f"section `{block}` is not implemented")
@@ -255,6 +260,8 @@ def _count(path: str, line: int, column: str, text: str) -> int:
         value = int(f)
     if value < 0:
         raise BadInput(f"{path}: line {line}, column {column}: {value} is negative")
+    if value > INT64_MAX:
+        raise BadInput(f"{path}: line {line}, column {column}: {value} does not fit in 64 bits")
     return value
 
 
@@ -267,7 +274,8 @@ def read_profile(path: str, sites: int, default_flowing: int):
         raise BadInput(f"{path}: cannot read the initial profile: {e}")
     except UnicodeDecodeError as e:
         raise BadInput(f"{path}: not UTF-8 text: {e}")
-    rows = [(n, r) for n, r in enumerate(csv.reader(io.StringIO(text)), 1) if any(c.strip() for c in r)]
+    numbered = enumerate(csv.reader(io.StringIO(text)), 1)
+    rows = [(line, r) for line, r in numbered if any(c.strip() for c in r)]  # blank lines skipped
     if not rows:
         raise BadInput(f"{path}: the initial profile is empty")
     header = [c.strip() for c in rows[0][1]]
@@ -301,7 +309,6 @@ class Model:
     def __init__(self, scene: Scene, defect: str | None):
         n = scene.sites
         self.scene = scene
-        self.defect = defect
         self.n = n
         self.r = scene.window  # R in the energies
         shift = -scene.shift if defect == "shift_flipped" else scene.shift
@@ -327,6 +334,23 @@ class Model:
             order = "ascending"
         self.order = order
         self.per_grain = scene.sampler == "per_grain"
+        phases = [p for p, on in ((DEPOSIT, self.deposition), (ERODE, self.erosion)) if on]
+        self.phases = tuple(reversed(phases)) if self.erosion_first else tuple(phases)
+        self.slide = self._slide() if order in ("ascending", "descending") else None
+
+    def _slide(self):
+        """Visit order, and per site the window positions that enter and leave when
+        the sweep moves on to it from the previous site, and that previous site for
+        the first visit (the sweep wraps around)."""
+        n, off, length = self.n, self.off, self.length
+        if self.order == "ascending":
+            # window(i) = window(i-1) - position i-1+off + position i-1+off+length
+            enter = [(i - 1 + off + length) % n for i in range(n)]
+            leave = [(i - 1 + off) % n for i in range(n)]
+            return range(n), enter, leave, n - 1
+        enter = [(i + off) % n for i in range(n)]
+        leave = [(i + off + length) % n for i in range(n)]
+        return range(n - 1, -1, -1), enter, leave, 0
 
     # -- window sums
 
@@ -411,88 +435,93 @@ def sync_erosion(m: Model, h, nf, rng):
 # ---------------------------------------------------------------- sequential orders
 
 
-class Sweep:
-    """Σ_i kept current during a sweep: a change δ at site j adds δ to the total
-    (the q full turns of every window) and to the partial sums of the `rem` sites
-    whose partial window holds j."""
-
-    def __init__(self, m: Model, h: np.ndarray):
-        self.m = m
-        self.total = int(h.sum())
-        sigma = m.window_sums(h)
-        self.partial = sigma - m.q * self.total  # NumPy, updated by slices
-
-    def sigma(self, i: int) -> int:
-        return self.m.q * self.total + int(self.partial[i])
-
-    def changed(self, j: int, delta: int):
-        m = self.m
-        self.total += delta
-        if m.rem == 0:
-            return
-        a = (j - m.off - m.rem + 1) % m.n
-        b = a + m.rem
-        if b <= m.n:
-            self.partial[a:b] += delta
-        else:
-            self.partial[a:] += delta
-            self.partial[: b - m.n] += delta
+DEPOSIT, ERODE = 0, 1
 
 
-def sweep(m: Model, h, nf, rng, order_sites):
+def sweep(m: Model, h, nf, rng):
     """One sequential pass: each visited site deposits then erodes (erosion_first: the
-    reverse) against the current heights."""
-    s = Sweep(m, h)
-    r2 = 2 * m.r
-    half, b_dep, b_er, mult = m.half, m.b_dep, m.b_er, m.self_mult
-    u_er = rng.random(m.n).tolist()
+    reverse) against the current heights.
+
+    The visited site's Σ is kept current without re-summing its window. Ascending
+    and descending slide the previous site's sum on by one site: that sum already
+    holds every change made so far, and the sites entering and leaving are read at
+    their current heights. The random order adds each change δ at site j to the
+    total (the q full turns of every window) and to the partial sums of the `rem`
+    sites whose partial window holds j.
+    """
+    n, q, rem, off, mult = m.n, m.q, m.rem, m.off, m.self_mult
+    r2, half, b_dep, b_er = 2 * m.r, m.half, m.b_dep, m.b_er
+    sigma0 = m.window_sums(h)
+    sliding = m.order != "random"
+    if sliding:
+        sites, enter, leave, before = m.slide
+        w = int(sigma0[before])  # the window sum of the site "visited" before the first
+    else:
+        # The rules shuffle only the sites holding grains; a bare site without flowing
+        # grains does nothing when visited, so shuffling all sites has the same law.
+        sites = rng.permutation(n).tolist()
+        total = int(h.sum())
+        partial = sigma0 - q * total  # NumPy, updated by slices
+    u_er = rng.random(n).tolist()
     hl = h.tolist()
     nl = nf.tolist()
-    deposit, erode = m.deposition, m.erosion
-    binomial, geometric = rng.binomial, rng.geometric
+    phases = m.phases
+    per_grain = m.per_grain
+    binomial, geometric, exp = rng.binomial, rng.geometric, math.exp
 
-    def do_dep(i):
-        ni = nl[i]
-        if ni == 0:
-            return
-        hi = hl[i]
-        sig = s.sigma(i)
-        if not m.per_grain:
-            p = _prob(r2 * hi - 2 * sig + half, b_dep)
-            d = ni if p == 1.0 else (0 if p == 0.0 else int(binomial(ni, p)))
+    for i in sites:
+        if sliding:
+            w += hl[enter[i]] - hl[leave[i]]
+            sig = w
         else:
-            d, left = 0, ni
-            while left:
-                p = _prob(r2 * (hi + d) - 2 * (sig + mult * d) + half, b_dep)
-                if p == 0.0:
-                    break
-                g = 1 if p == 1.0 else int(geometric(p))  # tries up to the next deposit
-                if g > left:
-                    break
-                d += 1
-                left -= g
-        if d:
-            hl[i] = hi + d
-            nl[i] = ni - d
-            s.changed(i, d)
-
-    def do_er(i):
-        hi = hl[i]
-        if hi == 0:
-            return
-        k = 2 * s.sigma(i) - r2 * hi + half
-        if k <= 0 or u_er[i] < math.exp(-(k * b_er)):
-            hl[i] = hi - 1
-            nl[i] += 1
-            s.changed(i, -1)
-
-    first, second = (do_er, do_dep) if m.erosion_first else (do_dep, do_er)
-    first_on, second_on = (erode, deposit) if m.erosion_first else (deposit, erode)
-    for i in order_sites:
-        if first_on:
-            first(i)
-        if second_on:
-            second(i)
+            sig = q * total + int(partial[i])
+        hi = h_before = hl[i]
+        ni = nl[i]
+        for phase in phases:
+            if phase == DEPOSIT:
+                if ni == 0:
+                    continue
+                if not per_grain:
+                    p = _prob(r2 * hi - 2 * sig + half, b_dep)
+                    d = ni if p == 1.0 else (0 if p == 0.0 else int(binomial(ni, p)))
+                else:
+                    d, left = 0, ni
+                    while left:
+                        p = _prob(r2 * (hi + d) - 2 * (sig + mult * d) + half, b_dep)
+                        if p == 0.0:
+                            break
+                        # Tries up to and including the next deposit: one geometric draw
+                        # stands for the run of failed Bernoulli tries at a fixed P.
+                        g = 1 if p == 1.0 else int(geometric(p))
+                        if g > left:
+                            break
+                        d += 1
+                        left -= g
+                hi += d
+                ni -= d
+                sig += mult * d
+            elif hi > 0:
+                k = 2 * sig - r2 * hi + half
+                if k <= 0 or u_er[i] < exp(-(k * b_er)):
+                    hi -= 1
+                    ni += 1
+                    sig -= mult
+        delta = hi - h_before  # h + n is conserved at the site, so n changed iff h did
+        if delta:
+            hl[i] = hi
+            nl[i] = ni
+            if not sliding:
+                total += delta
+                if rem:
+                    a = (i - off - rem + 1) % n
+                    b = a + rem
+                    if b <= n:
+                        partial[a:b] += delta
+                    else:
+                        partial[a:] += delta
+                        partial[: b - n] += delta
+        if sliding:
+            w = sig
     h[:] = hl
     nf[:] = nl
 
@@ -508,14 +537,8 @@ def step(m: Model, h, nf, rng):
         for on, phase in phases:
             if on:
                 phase(m, h, nf, rng)
-    elif m.deposition or m.erosion:
-        if m.order == "ascending":
-            sites = range(m.n)
-        elif m.order == "descending":
-            sites = range(m.n - 1, -1, -1)
-        else:
-            sites = rng.permutation(m.n).tolist()
-        sweep(m, h, nf, rng, sites)
+    elif m.phases:
+        sweep(m, h, nf, rng)
     if m.transport and m.hop:
         nf[:] = np.roll(nf, m.hop)
 
@@ -546,24 +569,32 @@ def run(m: Model, seed: int, out: str):
                 if t == scene.steps or (every is not None and t % every == 0):
                     record(t)
         os.replace(tmp, out)
+    except OSError as e:
+        _discard(tmp)
+        raise BadInput(f"{out}: cannot write the profiles: {e.strerror}")
     except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
+        _discard(tmp)
         raise
+
+
+def _discard(path: str):
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
 
 
 def parse_args(argv):
     ap = argparse.ArgumentParser(
-        description="Independent NumPy implementation of the BFS ripple model (conformance kit)."
+        description="Independent NumPy implementation of the BFS ripple model (conformance kit).",
+        epilog="defects: " + "; ".join(f"{k}: {v}" for k, v in DEFECTS.items()),
     )
     ap.add_argument("case", help="folder holding scene.json and the initial profile")
     ap.add_argument("seed", nargs="?", help="one replica: the RNG seed (non-negative integer)")
     ap.add_argument("out", nargs="?", help="one replica: the CSV file to write")
     ap.add_argument("--seeds", help="a batch: comma-separated seeds")
     ap.add_argument("--out-dir", help="a batch: folder for <seed>.csv")
-    ap.add_argument("--defect", choices=sorted(DEFECTS), help="plant a deliberate bug")
+    ap.add_argument("--defect", choices=sorted(DEFECTS), help="plant a deliberate bug (see below)")
     args = ap.parse_args(argv)
     single = args.seed is not None or args.out is not None
     batch = args.seeds is not None or args.out_dir is not None
@@ -576,7 +607,7 @@ def parse_args(argv):
 
     def seed_of(text):
         t = text.strip()
-        if not t.isdigit():
+        if not (t.isascii() and t.isdigit()):
             ap.error(f"seed {text!r} is not a non-negative integer")
         return int(t)
 
@@ -594,16 +625,16 @@ def main(argv=None) -> int:
         scene = load_scene(args.case)
         model = Model(scene, args.defect)
         if args.out_dir is not None:
-            os.makedirs(args.out_dir, exist_ok=True)
+            try:
+                os.makedirs(args.out_dir, exist_ok=True)
+            except OSError as e:
+                raise BadInput(f"{args.out_dir}: cannot create the output folder: {e.strerror}")
         for seed, out in jobs:
             run(model, seed, out)
     except Unsupported as e:
         print(f"bfs_numpy: not implemented: {e}", file=sys.stderr)
         return EXIT_UNSUPPORTED
     except BadInput as e:
-        print(f"bfs_numpy: error: {e}", file=sys.stderr)
-        return EXIT_BAD_INPUT
-    except OSError as e:
         print(f"bfs_numpy: error: {e}", file=sys.stderr)
         return EXIT_BAD_INPUT
     return 0
