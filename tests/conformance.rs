@@ -273,3 +273,11 @@ fn bad_arguments_name_what_is_allowed() {
     assert_eq!(o.status.code(), Some(2));
     assert!(err(&o).contains("allowed: flip-shift"), "{}", err(&o));
 }
+
+/// docs/conformance.md describes every case by its name.
+#[test]
+fn the_docs_name_every_case() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/conformance.md")).unwrap();
+    let missing: Vec<String> = cases().iter().map(|c| format!("`{}`", c.name())).filter(|n| !doc.contains(n)).collect();
+    assert!(missing.is_empty(), "docs/conformance.md does not name {missing:?}");
+}

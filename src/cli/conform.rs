@@ -275,7 +275,8 @@ fn check(a: CheckArgs) -> anyhow::Result<()> {
                 (None, Some(t)) => format!("{} tests, smallest p {:.2e}", r.tests.len(), t.p),
                 (None, None) => "equal".to_owned(),
             };
-            eprintln!("{} ({}, {} replicas): {state}, {secs:.1} s", r.case, r.tier.name(), r.replicas);
+            let reps = if r.replicas == 1 { "1 replica".to_owned() } else { format!("{} replicas", r.replicas) };
+            eprintln!("{} ({}, {reps}): {state}, {secs:.1} s", r.case, r.tier.name());
         }
     })?;
     say!("{:<11} {:<40} {:>5}  {:<7} evidence", "tier", "case", "reps", "verdict");
