@@ -281,3 +281,33 @@ fn the_docs_name_every_case() {
     let missing: Vec<String> = cases().iter().map(|c| format!("`{}`", c.name())).filter(|n| !doc.contains(n)).collect();
     assert!(missing.is_empty(), "docs/conformance.md does not name {missing:?}");
 }
+
+/// `--plots` draws every failing statistical case, and no other.
+#[test]
+fn a_failing_statistical_case_gets_a_figure() {
+    let root = tempfile::tempdir().unwrap();
+    let kit_dir = root.path().join("kit");
+    ok(&ripples(&["conform", "kit", "--out", kit_dir.to_str().unwrap()]));
+    let plots = root.path().join("plots");
+    let o = ripples(&[
+        "conform",
+        "check",
+        kit_dir.to_str().unwrap(),
+        "--engine",
+        "--defect",
+        "unscaled-beta",
+        "--cases",
+        "statistical-synchronous,statistical-sca,exact-hop",
+        "--replicas",
+        "50",
+        "--plots",
+        plots.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let mut drawn: Vec<String> =
+        std::fs::read_dir(&plots).unwrap().map(|e| e.unwrap().file_name().into_string().unwrap()).collect();
+    drawn.sort();
+    assert_eq!(drawn, ["statistical-synchronous.png"], "{}", text(&o));
+    let png = std::fs::read(plots.join("statistical-synchronous.png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000);
+}

@@ -3,6 +3,7 @@
 //! ```text
 //! KIT/kit.json                  the index: cases, tiers, replicas, the protocol
 //! KIT/README.txt                how to run a check
+//! KIT/provenance.yaml           the build that wrote the kit
 //! KIT/cases/<case>/scene.yaml   the scene (initial profile: initial.csv)
 //! KIT/cases/<case>/scene.json   the same scene as JSON
 //! KIT/cases/<case>/initial.csv  site,height,flowing
@@ -11,9 +12,10 @@
 //! KIT/cases/<case>/reference.csv reference moments (statistical tier)
 //! ```
 //!
-//! Every file is a function of this build; a check compares the folder it
-//! is given with the files this build would write, so an edited or foreign
-//! kit is refused before anything runs.
+//! Every file but `provenance.yaml` (which build wrote it, when) is a
+//! function of the cases, their references and the engine; a check compares
+//! the folder it is given with the files this build would write, so an
+//! edited, damaged or foreign kit is refused before anything runs.
 
 use super::{Error, KitCase, io, protocol, reference};
 use crate::conformance::{Tier, subject};
@@ -40,7 +42,6 @@ pub fn files(cases: &[KitCase]) -> Result<Vec<(PathBuf, Vec<u8>)>, Error> {
         "kind": "ripples-conformance-kit",
         "format_version": 1,
         "ripples_version": crate::VERSION,
-        "commit": crate::report::provenance::COMMIT,
         "alpha": crate::conformance::decision::ALPHA,
         "replicas": {"exact": 1, "first_step": super::FIRST_STEP_REPLICAS, "statistical": super::STATISTICAL_REPLICAS},
         "seed_base": super::SEED_BASE,
@@ -157,6 +158,7 @@ pub fn write(target: &Path, cases: &[KitCase], force: bool) -> Result<PathBuf, E
         }
         crate::report::write_file(&path, bytes)?;
     }
+    crate::report::provenance::write(dir.path(), &crate::report::provenance::Provenance::capture(1))?;
     Ok(dir.commit()?)
 }
 
