@@ -137,6 +137,11 @@ pub struct CheckArgs {
     /// Write a figure for every failing statistical case into DIR.
     #[arg(long, value_name = "DIR")]
     plots: Option<PathBuf>,
+    /// Write a report folder: DIR/index.html (open it in a browser) with
+    /// every case's verdict and evidence, a figure per statistical case,
+    /// and the JSON and JUnit files.
+    #[arg(long, value_name = "DIR")]
+    report: Option<PathBuf>,
     /// Worker threads for this engine's replicas and for reading files
     /// [default: all cores].
     #[arg(long)]
@@ -304,6 +309,9 @@ fn check(a: CheckArgs) -> anyhow::Result<()> {
         for p in kit::report::figures(dir, &checked)? {
             say!("figure: {}", p.display());
         }
+    }
+    if let Some(dir) = &a.report {
+        say!("report: {}", kit::report::write_report(dir, &checked, &provenance)?.display());
     }
     if let Some(k) = &a.keep {
         say!(

@@ -221,68 +221,136 @@ pub fn junit(c: &Checked, p: &Provenance) -> String {
     x
 }
 
-/// A figure per failing statistical case in `dir`: for every compared
-/// quantity over time, the outside mean with its 95 % interval against the
-/// reference mean with the band a correct implementation's mean falls in
-/// 95 % of the time at this replica count. Returns the files written.
+/// A figure per failing statistical case in `dir` (see [`figure`]).
+/// Returns the files written.
 pub fn figures(dir: &Path, checked: &Checked) -> Result<Vec<PathBuf>, super::Error> {
-    let (cases, results, subject) = (checked.cases, &checked.outcome.results, checked.subject);
-    use crate::report::plot::{Chart, Series, chart_stack};
     std::fs::create_dir_all(dir).map_err(super::io(dir))?;
-    let z = crate::stats::dist::normal_critical(0.95);
     let mut out = Vec::new();
-    for (c, r) in cases.iter().zip(results) {
-        if r.passed() || r.tier != Tier::Statistical || r.tests.is_empty() {
-            continue;
+    for (c, r) in checked.cases.iter().zip(&checked.outcome.results) {
+        if !r.passed() && r.tier == Tier::Statistical && !r.tests.is_empty() {
+            let path = dir.join(format!("{}.png", c.name()));
+            figure(&path, c, r, checked.subject)?;
+            out.push(path);
         }
-        let charts: Vec<Chart> = c
-            .case
-            .quantities
-            .iter()
-            .map(|&q| {
-                let rows: Vec<&TestRow> =
-                    r.tests.iter().filter(|t| t.stat == "mean" && t.quantity == Some(q)).collect();
-                let (mut reference, mut outside) = (Series::default(), Series::default());
-                reference.label = "reference mean, band of a correct mean (95 %)".into();
-                outside.label = format!("{subject}, mean and 95 % interval");
-                outside.markers = true;
-                let (mut rb, mut ob) = (Vec::new(), Vec::new());
-                for t in rows {
-                    let (Some(s), Some(m)) = (t.sample, t.reference) else { continue };
-                    let x = t.step as f64;
-                    let half = z * m.sd() * (1.0 / s.n as f64 + 1.0 / m.n as f64).sqrt();
-                    reference.points.push((x, m.mean));
-                    rb.push((x, m.mean - half, m.mean + half));
-                    let h = z * s.se_mean();
-                    outside.points.push((x, s.mean));
-                    ob.push((x, s.mean - h, s.mean + h));
-                }
-                reference.band = Some(rb);
-                outside.band = Some(ob);
-                Chart {
-                    title: q.name().into(),
-                    x_label: "step".into(),
-                    y_label: q.name().into(),
-                    series: vec![reference, outside],
-                    ..Chart::default()
-                }
-            })
-            .collect();
-        let path = dir.join(format!("{}.png", c.name()));
-        let subtitle = crate::report::caption::param_line(&crate::report::caption::Params {
-            replicas: Some(r.replicas),
-            ..crate::report::caption::Params::run(c.name(), &c.case.spec.kernel)
-        });
-        let height = 300 * charts.len() as u32 + 120;
-        chart_stack(
-            &path,
-            &format!("{}: {subject} against the reference", c.name()),
-            &subtitle,
-            &charts,
-            1000,
-            height,
-        )?;
-        out.push(path);
     }
     Ok(out)
+}
+
+/// The figure of a statistical case: for every compared quantity over
+/// time, the outside mean with its 95 % interval against the reference mean
+/// with the band a correct implementation's mean falls in 95 % of the time
+/// at this replica count.
+pub fn figure(path: &Path, c: &KitCase, r: &CaseResult, subject: &str) -> Result<(), super::Error> {
+    use crate::report::plot::{Chart, Series, chart_stack};
+    // A command line is too long for a title: this engine names itself.
+    let subject = if subject.starts_with("this engine") { subject } else { "the implementation" };
+    let z = crate::stats::dist::normal_critical(0.95);
+    let charts: Vec<Chart> = c
+        .case
+        .quantities
+        .iter()
+        .map(|&q| {
+            let (mut reference, mut outside) = (Series::default(), Series::default());
+            reference.label = "reference mean, band of a correct mean (95 %)".into();
+            outside.label = format!("{subject}, mean and 95 % interval");
+            outside.markers = true;
+            let (mut rb, mut ob) = (Vec::new(), Vec::new());
+            for t in r.tests.iter().filter(|t| t.stat == "mean" && t.quantity == Some(q)) {
+                let (Some(s), Some(m)) = (t.sample, t.reference) else { continue };
+                let x = t.step as f64;
+                let half = z * m.sd() * (1.0 / s.n as f64 + 1.0 / m.n as f64).sqrt();
+                reference.points.push((x, m.mean));
+                rb.push((x, m.mean - half, m.mean + half));
+                let h = z * s.se_mean();
+                outside.points.push((x, s.mean));
+                ob.push((x, s.mean - h, s.mean + h));
+            }
+            reference.band = Some(rb);
+            outside.band = Some(ob);
+            Chart {
+                title: q.name().into(),
+                x_label: "step".into(),
+                y_label: q.name().into(),
+                series: vec![reference, outside],
+                ..Chart::default()
+            }
+        })
+        .collect();
+    let subtitle = crate::report::caption::param_line(&crate::report::caption::Params {
+        replicas: Some(r.replicas),
+        ..crate::report::caption::Params::run(c.name(), &c.case.spec.kernel)
+    });
+    let height = 300 * charts.len() as u32 + 120;
+    chart_stack(path, &format!("{}: {subject} against the reference", c.name()), &subtitle, &charts, 1000, height)?;
+    Ok(())
+}
+
+/// The report folder of a check: `index.html`, `conform.json`,
+/// `conform.xml` and a figure per statistical case.
+pub fn write_report(dir: &Path, checked: &Checked, provenance: &Provenance) -> Result<PathBuf, super::Error> {
+    use crate::report::html::{Figure, Page, Row, Section, Table};
+    std::fs::create_dir_all(dir).map_err(super::io(dir))?;
+    let doc = json(checked, provenance);
+    let text = serde_json::to_string_pretty(&doc).expect("JSON values serialize") + "\n";
+    crate::report::write_atomic(&dir.join("conform.json"), text.as_bytes())?;
+    crate::report::write_atomic(&dir.join("conform.xml"), junit(checked, provenance).as_bytes())?;
+    let mut rows = Vec::new();
+    for (c, r) in checked.cases.iter().zip(&checked.outcome.results) {
+        let mut figures = Vec::new();
+        if r.tier == Tier::Statistical && !r.tests.is_empty() {
+            let file = format!("{}.png", c.name());
+            figure(&dir.join(&file), c, r, checked.subject)?;
+            figures.push(Figure { file, caption: format!("{}: means over time against the reference", c.name()) });
+        }
+        rows.push(Row {
+            key: c.name().to_owned(),
+            verdict: if r.passed() { "pass" } else { "fail" }.into(),
+            cells: vec![
+                r.tier.name().into(),
+                c.name().into(),
+                c.model().into(),
+                r.replicas.to_string(),
+                verdict(r).into(),
+                evidence(c, r),
+                c.pins.clone(),
+            ],
+            figures,
+        });
+    }
+    for c in checked.not_run {
+        rows.push(Row {
+            key: c.name().to_owned(),
+            verdict: "skipped".into(),
+            cells: vec![
+                c.case.tier.name().into(),
+                c.name().into(),
+                c.model().into(),
+                "0".into(),
+                "not run".into(),
+                "not selected".into(),
+                c.pins.clone(),
+            ],
+            figures: Vec::new(),
+        });
+    }
+    let headers = ["tier", "case", "model", "replicas", "verdict", "evidence", "what it pins"];
+    let page = Page {
+        title: format!("Conformance of {}", checked.subject),
+        summary: summary(&checked.outcome.results, checked.not_run.len(), checked.outcome.passed),
+        passed: Some(checked.outcome.passed),
+        sections: vec![Section {
+            title: "Cases".into(),
+            intro: format!(
+                "Exact cases must equal the reference bit for bit; first-step cases are tested against their \
+                 closed-form distributions (chi2 and a total Z); statistical cases compare means (Z) and variances \
+                 (Y) of each observable at each record step with 10^4 reference replicas. One decision: Holm over \
+                 every p-value at alpha = {ALPHA}. Figures: the mean with its 95 % interval against the band a \
+                 correct implementation's mean falls in 95 % of the time."
+            ),
+            table: Some(Table { headers: headers.iter().map(|h| h.to_string()).collect(), rows }),
+            figures: Vec::new(),
+        }],
+        files: vec![("JSON".into(), "conform.json".into()), ("JUnit".into(), "conform.xml".into())],
+    };
+    Ok(crate::report::html::write(dir, &page, provenance)?)
 }

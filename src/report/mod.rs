@@ -4,6 +4,7 @@
 pub mod caption;
 pub mod checkpoint;
 mod ensemble;
+pub mod html;
 pub mod memory_limit;
 mod outdir;
 pub mod plot;
