@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 const BIN: &str = env!("CARGO_BIN_EXE_ripples");
 const FILES: [&str; 5] = ["scene.yaml", "observables.csv", "final.csv", "profiles.csv", "spacetime.png"];
 const PROVENANCE: &str = provenance::FILE;
+const MANIFEST: &str = ripples::report::manifest::FILE;
 
 fn args(out: &Path) -> Vec<String> {
     ["run", "ripple-evolution", "--threads", "1", "--set", "steps=40000", "--set", "output.profiles_every=2500"]
@@ -42,9 +43,15 @@ fn same_files(a: &Path, b: &Path) {
         v
     };
     assert_eq!(names(a), names(b), "the resumed and the uninterrupted folder hold different files");
-    let mut all: Vec<&str> = FILES.iter().copied().chain(["digest.txt", PROVENANCE]).collect();
+    let mut all: Vec<&str> = FILES.iter().copied().chain(["digest.txt", PROVENANCE, MANIFEST]).collect();
     all.sort();
     assert_eq!(names(a), all, "a file is not compared");
+    // The manifests differ in the provenance line alone.
+    let without_provenance = |d: &Path| {
+        let m = std::fs::read_to_string(d.join(MANIFEST)).unwrap();
+        m.lines().filter(|l| !l.ends_with(&format!("  {PROVENANCE}"))).map(String::from).collect::<Vec<_>>()
+    };
+    assert_eq!(without_provenance(a), without_provenance(b));
     let (resumed, whole) = (provenance::read(a).unwrap(), provenance::read(b).unwrap());
     assert_eq!((whole.resumed_at_step, whole.earlier.len()), (None, 0), "{whole:?}");
     let at = resumed.resumed_at_step.expect("the resumed run records the step it resumed at");
@@ -280,6 +287,7 @@ fn interrupted(out: &Path) {
             checkpoint_every: Some(100),
             progress: &mut |t| stop.store(t >= 200, std::sync::atomic::Ordering::Relaxed),
             stop: &stop,
+            lock: None,
         },
     )
     .unwrap();

@@ -110,6 +110,8 @@ fn the_slurm_array_covers_every_task_exactly_once() {
         let dir = plan(root.path(), &sweep, &format!("s{per}"), &["--per-element", &per.to_string()]);
         let script = std::fs::read_to_string(dir.join("slurm.sh")).unwrap();
         assert!(script.contains(&format!("#SBATCH --array=0-{}%64", elements - 1)), "{per}: {script}");
+        // More per element than there are tasks is one element of them all.
+        let per = per.min(12);
         assert!(script.contains(&format!("PER={per}\n")) && script.contains("TOTAL=12\n"), "{script}");
         // The element → line mapping of the script, evaluated here.
         let mut covered = Vec::new();
@@ -173,18 +175,25 @@ fn merge_refuses_results_that_are_not_their_tasks_and_names_missing_ones() {
     // `sweep run` replaces it, as it does not verify.
     assert!(ok(&ripples(&["sweep", "run", d])).contains("ran 1, skipped 11"));
 
-    // Data that does not match its digest.
+    // Data changed after the run: it does not match its manifest (the file
+    // is named); with a manifest written anew over it, not its digest.
     let f = runs.join("t000005/final.csv");
     let text = std::fs::read_to_string(&f).unwrap().replacen("\n0,", "\n0,1", 1);
     std::fs::write(&f, text).unwrap();
     let o = ripples(&["sweep", "merge", d]);
     assert_eq!(o.status.code(), Some(1));
+    let named = format!("t000005: {} does not match its hash in", f.display());
+    assert!(err(&o).contains(&named), "{}", err(&o));
+    common::reseal(&runs.join("t000005"));
+    let o = ripples(&["sweep", "merge", d]);
+    assert_eq!(o.status.code(), Some(1));
     assert!(err(&o).contains("t000005: digest.txt says"), "{}", err(&o));
 
-    // Observables edited after the run.
+    // Observables edited after the run (and the manifest written anew).
     let f = runs.join("t000006/observables.csv");
     let text = std::fs::read_to_string(&f).unwrap();
     std::fs::write(&f, text.replacen(",", ",9", 2)).unwrap();
+    common::reseal(&runs.join("t000006"));
     let o = ripples(&["sweep", "merge", d]);
     assert_eq!(o.status.code(), Some(1));
     assert!(err(&o).contains("t000006: observables.csv does not match the hash in digest.txt"), "{}", err(&o));
@@ -217,6 +226,7 @@ fn merge_refuses_results_of_another_build_unless_accepted() {
             _ => p.ripples_version = "0.0.1".into(),
         }
         std::fs::write(&file, p.to_yaml()).unwrap();
+        common::reseal(&result);
         let o = ripples(&["sweep", "merge", d]);
         assert_eq!(o.status.code(), Some(2), "{}", err(&o));
         let e = err(&o);
@@ -236,6 +246,7 @@ fn merge_refuses_results_of_another_build_unless_accepted() {
 
     // Without a provenance record the build is unknown: refused too.
     std::fs::remove_file(&file).unwrap();
+    common::reseal(&result);
     let o = ripples(&["sweep", "merge", d]);
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
     assert!(err(&o).contains("its build is unknown") && err(&o).contains(&this), "{}", err(&o));
@@ -287,6 +298,7 @@ fn a_failing_task_does_not_stop_the_rest_of_its_slurm_element() {
     assert_eq!(commands.lines().count(), 12, "{commands}");
     let broken = commands.replacen("--set", "--no-such-flag", 1);
     std::fs::write(dir.join("commands.txt"), broken).unwrap();
+    common::reseal(&dir);
     let o = Command::new("bash").arg(dir.join("slurm.sh")).env("SLURM_ARRAY_TASK_ID", "0").output().unwrap();
     assert_eq!(o.status.code(), Some(1), "the element reports the failure");
     let done: Vec<bool> = (0..12).map(|i| dir.join(format!("runs/t{i:06}/digest.txt")).exists()).collect();
@@ -415,6 +427,12 @@ fn a_damaged_plan_is_refused_before_anything_runs() {
     for (bad, why) in cases {
         assert_ne!(bad, text);
         std::fs::write(dir.join("plan.yaml"), &bad).unwrap();
+        // Edited alone, the plan does not match the folder's manifest.
+        let o = ripples(&["sweep", "run", dir.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2), "{}", err(&o));
+        assert!(err(&o).contains("plan.yaml does not match its hash in"), "{}", err(&o));
+        // With the manifest written anew over it, the plan's own checks.
+        common::reseal(&dir);
         for cmd in ["run", "merge"] {
             let o = ripples(&["sweep", cmd, dir.to_str().unwrap()]);
             assert_eq!(o.status.code(), Some(2), "{cmd}: {}", err(&o));
@@ -464,6 +482,10 @@ fn an_interrupted_plan_leaves_no_plan_behind() {
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
     assert!(err(&o).contains("plan.yaml") && err(&o).contains("cannot be read"), "{}", err(&o));
     assert_eq!(std::fs::read(dir.join("plan.yaml")).unwrap(), b"name: \xff\n");
+}
+
+fn seal(text: &str) -> String {
+    ripples::report::manifest::seal(text)
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -589,7 +611,14 @@ fn a_verify_plan_refuses_rows_of_another_build_unless_accepted() {
     let commit = ripples::report::provenance::COMMIT;
     assert!(text.contains(&format!("git_commit: {commit}")), "{text}");
     let theirs = "0123456789abcdef0123456789abcdef01234567";
+    // Rows of another build are sealed by it; rows edited here are not.
     std::fs::write(&rows, text.replace(commit, theirs)).unwrap();
+    let o = ripples(&["sweep", "merge", d]);
+    assert_eq!(o.status.code(), Some(1), "{}", err(&o));
+    assert!(err(&o).contains("t000000.yaml: it does not match the hash in its last line"), "{}", err(&o));
+    let body = |t: &str| ripples::report::manifest::unseal(t, &rows).unwrap().to_owned();
+    let text = body(&text);
+    std::fs::write(&rows, seal(&text.replace(commit, theirs))).unwrap();
     let o = ripples(&["sweep", "merge", d]);
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
     assert!(err(&o).contains("commit 0123456789ab") && err(&o).contains("--accept-other-build"), "{}", err(&o));
@@ -603,7 +632,7 @@ fn a_verify_plan_refuses_rows_of_another_build_unless_accepted() {
     assert!(json.contains("accepted_other_builds") && json.contains("t000000: "), "{json}");
     // Rows without a provenance record are of an unknown build.
     let cut = text.find("provenance:").expect("the rows record their provenance");
-    std::fs::write(&rows, &text[..cut]).unwrap();
+    std::fs::write(&rows, seal(&text[..cut])).unwrap();
     let o = ripples(&["sweep", "merge", d]);
     assert_eq!(o.status.code(), Some(2), "{}", err(&o));
     assert!(err(&o).contains("its build is unknown"), "{}", err(&o));

@@ -28,8 +28,9 @@ pub struct CostArgs {
     order_replicas: u64,
 }
 
-/// What `--out` writes.
+/// What `--out` writes, and their manifest (written last).
 const FILES: [&str; 5] = ["precision.csv", "fidelity.csv", "orders.csv", "precision.png", "provenance.yaml"];
+const MANIFEST: &str = ripples::report::manifest::FILE;
 
 /// The scene of the update-order table, and its length.
 const ORDER_SCENE: &str = "sigma-evolution";
@@ -39,7 +40,7 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
     let threads = super::run::threads(a.threads)?;
     if let Some(dir) = &a.out {
         // Refuse before the work, not after it.
-        let existing: Vec<&str> = FILES.into_iter().filter(|f| dir.join(f).exists()).collect();
+        let existing: Vec<&str> = FILES.into_iter().chain([MANIFEST]).filter(|f| dir.join(f).exists()).collect();
         if !existing.is_empty() && !a.force {
             return Err(InputError(format!(
                 "--out {}: holds {} from an earlier run; use --force to replace them, or another --out",
@@ -215,13 +216,20 @@ pub fn cost(a: CostArgs) -> anyhow::Result<()> {
             );
         }
         make_dir(dir)?;
+        // The old manifest goes first: files replaced part-way (a full disk)
+        // are then beside none, which says they are no result.
+        if dir.join(MANIFEST).exists() {
+            std::fs::remove_file(dir.join(MANIFEST))?;
+        }
         ripples::report::write_atomic(&dir.join("precision.csv"), csv.as_bytes())?;
         ripples::report::write_atomic(&dir.join("fidelity.csv"), fid.as_bytes())?;
         ripples::report::write_atomic(&dir.join("orders.csv"), orders.as_bytes())?;
         line_chart(&dir.join("precision.png"), &chart(&rows), 900, 600)?;
         let provenance = ripples::report::provenance::Provenance::capture(threads);
         ripples::report::write_atomic(&dir.join(ripples::report::provenance::FILE), provenance.to_yaml().as_bytes())?;
-        say!("\nwrote {} into {}", FILES.join(", "), dir.display());
+        use ripples::report::manifest::{Manifest, Scope};
+        Manifest::of_files(dir, &FILES, Scope::Listed)?.write(dir)?;
+        say!("\nwrote {}, {MANIFEST} into {}", FILES.join(", "), dir.display());
     }
     Ok(())
 }

@@ -19,6 +19,7 @@ macro_rules! say_part {
 }
 
 mod bench;
+mod check_folder;
 mod compare;
 mod cost;
 mod reproduce;
@@ -44,9 +45,12 @@ enum Command {
     Run(run::RunArgs),
     /// Continue an interrupted run from its last checkpoint.
     Resume(run::ResumeArgs),
-    /// Validate a scene (with overrides) without running it.
+    /// Validate a scene (with overrides) without running it; or, given a
+    /// folder, verify a result or a whole sweep against its manifests.
     Check {
-        /// A scene file, or the name of a bundled scene.
+        /// A scene file, or the name of a bundled scene; or a result folder
+        /// (run, resume, replicas, reproduce, cost), an interrupted run's
+        /// DIR.partial, or a sweep folder.
         scene: String,
         /// Override a scene value, e.g. --set model.shift=4 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -95,11 +99,24 @@ pub struct InputError(pub String);
 
 pub fn main() -> ExitCode {
     ripples::report::provenance::start_clock();
+    // Every argument is recorded as text (provenance.yaml, lock files, the
+    // commands of a sweep): one that is not UTF-8 cannot be kept exactly,
+    // and would name another file there.
+    if let Some((i, a)) = std::env::args_os().enumerate().skip(1).find(|(_, a)| a.to_str().is_none()) {
+        eprintln!(
+            "error: argument {i}, {a:?}, is not UTF-8 text; ripples records its arguments as text \
+             (provenance.yaml, the commands of a sweep), which cannot name it exactly: rename it"
+        );
+        return ExitCode::from(2);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         None => run::default_scene(),
         Some(Command::Run(args)) => run::run(args),
         Some(Command::Resume(args)) => run::resume(args),
+        Some(Command::Check { scene, set, memory_limit }) if std::path::Path::new(&scene).is_dir() => {
+            check_folder::check(std::path::Path::new(&scene), &set, memory_limit)
+        }
         Some(Command::Check { scene, set, memory_limit }) => check(&scene, &set, memory_limit),
         Some(Command::Verify(args)) => verify::verify(args),
         Some(Command::Compare(args)) => compare::compare(args),
@@ -129,12 +146,37 @@ fn is_input(e: &anyhow::Error) -> bool {
 }
 
 /// A scene argument: an existing file, else a bundled scene's name;
-/// `bundled:NAME` is always the bundled scene.
+/// `bundled:NAME` is always the bundled scene. A result folder's scene
+/// must still be the scene its run recorded (see [`scene_source`]).
 pub fn source(arg: &str) -> anyhow::Result<Source> {
+    scene_source(arg, None)
+}
+
+/// [`source`]; a scene file in a result folder (`DIR/scene.yaml`, beside
+/// its manifest) that is no longer the scene its run recorded would not
+/// repeat that run: refused, or with `force` (`Some(true)`: `run --force`)
+/// read as a new scene, saying so. `None`: the command has no `--force`.
+pub fn scene_source(arg: &str, force: Option<bool>) -> anyhow::Result<Source> {
     let named = arg.strip_prefix(ripples::bundled::PREFIX);
     let path = PathBuf::from(arg);
     if named.is_none() && path.exists() {
-        return Ok(Source::read(&path)?);
+        // The checks of a scene file (a folder, its size, UTF-8) first; what
+        // is run is the bytes checked against the manifest.
+        Source::read(&path)?;
+        let bytes = std::fs::read(&path).map_err(|e| InputError(format!("{arg}: {e}")))?;
+        if let Err(m) = ripples::report::scene_of_result(&path, &bytes) {
+            let dir = path.parent().map(|d| d.display().to_string()).unwrap_or_default();
+            if force != Some(true) {
+                let or_force = if force.is_some() { ", or pass --force" } else { "" };
+                return Err(InputError(format!(
+                    "{m}; it no longer repeats the run of {dir}: to run it as a new scene, copy it out of \
+                     the folder{or_force}"
+                ))
+                .into());
+            }
+            eprintln!("note: {m}; running it as a new scene, not as a repeat of the run of {dir}");
+        }
+        return Ok(Source::from_bytes(&path, bytes)?);
     }
     if let Some(b) = ripples::bundled::find(named.unwrap_or(arg)) {
         return Ok(b.source());
@@ -214,7 +256,7 @@ pub fn plan_suite(
     force: bool,
 ) -> anyhow::Result<()> {
     let plan = ripples::sweep::suite_plan(name, suite, tasks);
-    let bin = std::env::current_exe()?.display().to_string();
+    let bin = sweep::this_executable()?;
     let dir = ripples::sweep::write(&plan, dir, &bin, ripples::sweep::Slurm { per_element: 1, max_running: 64 }, force)
         .map_err(sweep::wrap)?;
     say!("planned {} tasks of {name} in {}", plan.tasks.len(), dir.display());

@@ -66,18 +66,6 @@ pub fn reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
     let threads = super::run::threads(a.threads)?;
     ripples::report::OutDir::check_target(&a.out, a.force)?;
     let bar = ProgressBar::new_spinner();
-    let (out, figs) = ripples::report::reproduce::reproduce(
-        &a.out,
-        a.force,
-        threads,
-        a.replicas as usize,
-        (!only.is_empty()).then_some(&only[..]),
-        &mut |m| {
-            bar.set_message(format!("computing {m}"));
-            bar.tick()
-        },
-    )?;
-    bar.finish_and_clear();
     // What wrote the folder, so a sweep can match it to its task.
     let record = ripples::sweep::SuiteRecord {
         version: ripples::VERSION.to_owned(),
@@ -85,7 +73,19 @@ pub fn reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
         rows: Vec::new(),
         provenance: None,
     };
-    ripples::report::write_atomic(&out.join(ripples::sweep::SUITE_RECORD), serde_yaml::to_string(&record)?.as_bytes())?;
+    let (out, figs) = ripples::report::reproduce::reproduce(
+        &a.out,
+        a.force,
+        threads,
+        a.replicas as usize,
+        (!only.is_empty()).then_some(&only[..]),
+        &[(ripples::sweep::SUITE_RECORD, serde_yaml::to_string(&record)?.into_bytes())],
+        &mut |m| {
+            bar.set_message(format!("computing {m}"));
+            bar.tick()
+        },
+    )?;
+    bar.finish_and_clear();
     say!("wrote {}", out.display());
     for f in figs {
         let files: Vec<String> =

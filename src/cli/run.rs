@@ -1,6 +1,6 @@
 //! `ripples run`, `ripples resume` and the no-argument default run.
 
-use super::{InputError, source};
+use super::InputError;
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ripples::lattice::digest_hex;
@@ -23,9 +23,17 @@ pub struct RunArgs {
     /// Override a scene value, e.g. --set model.shift=4 (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
-    /// Replace the output folder (or an interrupted run's OUT.partial).
+    /// Replace the output folder (or an interrupted run's OUT.partial);
+    /// also run a run folder's scene.yaml that no longer matches its
+    /// manifest, as a new scene.
     #[arg(long)]
     force: bool,
+    /// Leave OUT as it is (exit 0) when it already holds this run's
+    /// finished result, written by this build (its manifest verifies and
+    /// its scene is this scene); the commands of a sweep pass it, so that
+    /// no runner repeats a task another has finished.
+    #[arg(long, conflicts_with = "replicas")]
+    skip_if_done: bool,
     /// Write a checkpoint into OUT.partial every K steps (see `ripples resume`).
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
     checkpoint_every: Option<u64>,
@@ -63,7 +71,7 @@ pub struct ResumeArgs {
 }
 
 pub fn run(a: RunArgs) -> anyhow::Result<()> {
-    let src = source(&a.scene)?;
+    let src = super::scene_source(&a.scene, Some(a.force))?;
     let loaded = scene::load(&src, &a.set)?;
     let out = a.out.unwrap_or_else(|| Path::new("out").join(&loaded.scene.name.0));
     let threads = threads(a.threads)?;
@@ -73,9 +81,19 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         report::guard(need, 1, a.memory_limit, "lower --replicas or --threads, or the lattice")?;
         return ensemble(&loaded, &out, k as usize, threads, a.force);
     }
+    let lock = if a.skip_if_done {
+        let lock = report::OutDir::lock(&out)?;
+        if report::holds_run(&out, &loaded) {
+            say!("kept {}: it holds this run's result already (--skip-if-done)", out.display());
+            return Ok(());
+        }
+        Some(lock)
+    } else {
+        None
+    };
     // The resource guard: refuse before allocating anything.
     report::guard_memory(&loaded, a.checkpoint_every.is_some(), a.memory_limit)?;
-    execute(&loaded, &out, threads, a.force, a.checkpoint_every)
+    execute(&loaded, &out, threads, a.force, a.checkpoint_every, lock)
 }
 
 fn ensemble(loaded: &scene::Loaded, out: &Path, replicas: usize, threads: usize, force: bool) -> anyhow::Result<()> {
@@ -109,7 +127,7 @@ pub fn default_scene() -> anyhow::Result<()> {
     let loaded = scene::load(&b.source(), &[])?;
     let out = Path::new("out").join(&loaded.scene.name.0);
     eprintln!("running the default scene `{}` (see `ripples --help` for more)", b.name);
-    execute(&loaded, &out, threads(None)?, true, None)
+    execute(&loaded, &out, threads(None)?, true, None, None)
 }
 
 pub fn resume(a: ResumeArgs) -> anyhow::Result<()> {
@@ -181,8 +199,17 @@ fn progress_bar(len: u64, name: &str, unit: &str) -> ProgressBar {
     bar
 }
 
-fn execute(loaded: &scene::Loaded, out: &Path, threads: usize, force: bool, every: Option<u64>) -> anyhow::Result<()> {
-    report::OutDir::check_target(out, force)?;
+fn execute(
+    loaded: &scene::Loaded,
+    out: &Path,
+    threads: usize,
+    force: bool,
+    every: Option<u64>,
+    lock: Option<report::lock::Lock>,
+) -> anyhow::Result<()> {
+    if lock.is_none() {
+        report::OutDir::check_target(out, force)?;
+    }
     let stop = interrupt_flag()?;
     let bar = progress_bar(loaded.run.steps, &loaded.scene.name.0, "steps");
     let outcome = report::execute(
@@ -194,6 +221,7 @@ fn execute(loaded: &scene::Loaded, out: &Path, threads: usize, force: bool, ever
             checkpoint_every: every,
             progress: &mut |t| bar.set_position(t),
             stop: &stop,
+            lock,
         },
     )?;
     bar.finish_and_clear();

@@ -26,11 +26,12 @@ enum SweepCommand {
         /// The `ripples` the commands call [default: this executable].
         #[arg(long, value_name = "PATH")]
         bin: Option<String>,
-        /// Tasks per Slurm array element.
+        /// Tasks per Slurm array element (above the sweep's task count:
+        /// one element of all tasks).
         #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..))]
         per_element: u64,
-        /// Slurm array elements running at once.
-        #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..))]
+        /// Slurm array elements running at once (at most 10^6).
+        #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
         max_running: u64,
         /// Replace a different plan in DIR.
         #[arg(long)]
@@ -88,12 +89,19 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             let plan = sweep::load(&sweep).map_err(wrap)?;
             let bin = match bin {
                 Some(b) => b,
-                None => std::env::current_exe()?.display().to_string(),
+                None => this_executable()?,
             };
-            let slurm = Slurm { per_element: per_element as usize, max_running: max_running as usize };
+            let n = plan.tasks.len();
+            let per_element = usize::try_from(per_element).unwrap_or(usize::MAX);
+            if per_element > n {
+                eprintln!(
+                    "note: --per-element {per_element} is more than the {n} tasks: one array element runs them all"
+                );
+            }
+            let slurm = Slurm { per_element, max_running: max_running as usize };
             let dir = sweep::write(&plan, &out, &bin, slurm, force).map_err(wrap)?;
             let cells = plan.tasks.last().map_or(0, |t| t.cell + 1);
-            say!("planned {} tasks ({cells} cells) of sweep {} in {}", plan.tasks.len(), plan.name, dir.display());
+            say!("planned {n} tasks ({cells} cells) of sweep {} in {}", plan.name, dir.display());
             super::print_hints(&dir)?;
             Ok(())
         }
@@ -106,20 +114,22 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
                 None => Shard { k: 1, m: 1 },
                 Some(s) => parse_shard(&s)?,
             };
-            let bar = ProgressBar::new(plan.tasks.len().div_ceil(shard.m) as u64);
+            // One runner per shard; the tasks are claimed one by one.
+            let lock = sweep::lock_runner(&dir, shard).map_err(wrap)?;
+            note_taken_over(&lock);
+            let bar = ProgressBar::new(shard.tasks(&plan).len() as u64);
             if plan.suite.is_some() {
                 return run_suite(&plan, &dir, jobs, shard, other, &bar);
             }
             let r = sweep::run_local(&plan, &dir, jobs, shard, other, &|| bar.inc(1));
             bar.finish_and_clear();
-            say!("ran {}, skipped {} (already done), failed {}, {jobs} at a time", r.ran, r.skipped, r.failed.len());
-            for (id, why) in &r.failed {
-                eprintln!("  {id}: {why}");
-            }
-            if r.failed.is_empty() { Ok(()) } else { anyhow::bail!("{} tasks failed", r.failed.len()) }
+            report_run(&r, jobs)
         }
         SweepCommand::Status { dir, accept_other_build } => status(&dir, OtherBuilds::accept(accept_other_build)),
         SweepCommand::Merge { dir, partial, accept_other_build } => {
+            // One merge at a time (and no plan meanwhile); what a killed one
+            // left goes.
+            let _lock = sweep::lock_folder(&dir).map_err(wrap)?;
             let plan = sweep::open(&dir).map_err(wrap)?;
             let other = OtherBuilds::accept(accept_other_build);
             if plan.suite.is_some() {
@@ -145,11 +155,12 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             }
             let dir = std::fs::canonicalize(&dir)?;
             let provenance = sweep::suite::merge_provenance(&m.accepted, rayon::current_num_threads()).to_yaml();
-            for (name, body) in
-                [("merged.csv", &m.tasks_csv), ("summary.csv", &m.summary_csv), (provenance::FILE, &provenance)]
-            {
-                ripples::report::write_atomic(&dir.join(name), body.as_bytes())?;
-            }
+            let files = [
+                ("merged.csv", m.tasks_csv.as_bytes()),
+                ("summary.csv", m.summary_csv.as_bytes()),
+                (provenance::FILE, provenance.as_bytes()),
+            ];
+            sweep::write_outputs(&dir, &files).map_err(wrap)?;
             say!(
                 "merged {} of {} tasks into {}/merged.csv and summary.csv (with provenance.yaml)",
                 plan.tasks.len() - m.missing.len(),
@@ -172,15 +183,19 @@ fn run_suite(
     bar: &ProgressBar,
 ) -> anyhow::Result<()> {
     use rayon::prelude::*;
+    use sweep::Outcome;
     let bin = std::env::current_exe()?;
-    let mine: Vec<&sweep::Task> =
-        plan.tasks.iter().enumerate().filter(|(i, _)| i % shard.m == shard.k - 1).map(|(_, t)| t).collect();
+    let mine = shard.tasks(plan);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build()?;
-    let results: Vec<(String, Result<bool, String>)> = pool.install(|| {
+    let results: Vec<(String, Result<Outcome, String>)> = pool.install(|| {
         mine.par_iter()
             .map(|t| {
-                let r = if plan.done(dir, t, other) {
-                    Ok(false)
+                // The task's process takes its lock (a figure folder's, a
+                // rows file's); one that another process holds is left to it.
+                let r = if let Some(who) = ripples::report::lock::Lock::held_by(&sweep::task_lock(plan, dir, t)) {
+                    Ok(Outcome::Busy(who))
+                } else if plan.done(dir, t, other) {
+                    Ok(Outcome::Done)
                 } else {
                     let out = std::process::Command::new(&bin)
                         .args(&t.args)
@@ -188,7 +203,7 @@ fn run_suite(
                         .stdout(std::process::Stdio::null())
                         .output();
                     match out {
-                        Ok(o) if plan.done(dir, t, other) => Ok(o.status.code().is_some()),
+                        Ok(_) if plan.done(dir, t, other) => Ok(Outcome::Ran),
                         Ok(o) => {
                             let stderr = String::from_utf8_lossy(&o.stderr);
                             let end = match o.status.code() {
@@ -206,15 +221,51 @@ fn run_suite(
             })
             .collect()
     });
-    let ran = results.iter().filter(|r| r.1 == Ok(true)).count();
-    let skipped = results.iter().filter(|r| r.1 == Ok(false)).count();
-    let failed: Vec<_> = results.iter().filter_map(|(id, r)| r.as_ref().err().map(|e| (id, e))).collect();
     bar.finish_and_clear();
-    say!("ran {ran}, skipped {skipped} (already done), failed {}, {jobs} at a time", failed.len());
-    for (id, why) in &failed {
+    report_run(&sweep::LocalRun::of(results), jobs)
+}
+
+/// What a runner did, as `sweep run` prints it; failed tasks fail it
+/// (exit code 1), tasks another process runs do not.
+fn report_run(r: &sweep::LocalRun, jobs: usize) -> anyhow::Result<()> {
+    say!(
+        "ran {}, skipped {} (already done), {}failed {}, {jobs} at a time",
+        r.ran,
+        r.skipped,
+        if r.busy.is_empty() {
+            String::new()
+        } else {
+            format!("left {} to the processes running them, ", r.busy.len())
+        },
+        r.failed.len()
+    );
+    for (id, who) in &r.busy {
+        eprintln!("  {id}: running in another process ({who})");
+    }
+    for (id, why) in &r.failed {
         eprintln!("  {id}: {why}");
     }
-    if failed.is_empty() { Ok(()) } else { anyhow::bail!("{} tasks failed", failed.len()) }
+    if r.failed.is_empty() { Ok(()) } else { anyhow::bail!("{} tasks failed", r.failed.len()) }
+}
+
+/// A lock taken over from a process that ended without releasing it.
+fn note_taken_over(lock: &ripples::report::lock::Lock) {
+    if let Some(who) = &lock.taken_over {
+        eprintln!("note: {} was left by {who}, which has ended; taken over", lock.path().display());
+    }
+}
+
+/// This executable's path, which the commands name.
+pub fn this_executable() -> anyhow::Result<String> {
+    let exe = std::env::current_exe()?;
+    match exe.to_str() {
+        Some(s) => Ok(s.to_owned()),
+        None => Err(InputError(format!(
+            "this executable's path, {}, is not UTF-8 text, which the commands cannot name exactly; give --bin",
+            exe.display()
+        ))
+        .into()),
+    }
 }
 
 /// Refuse a merge with bad results (exit code 1) or, when they are all
@@ -350,14 +401,21 @@ fn status(dir: &std::path::Path, other: OtherBuilds) -> anyhow::Result<()> {
         let more = if missing.len() > SHOWN { format!(" and {} more", missing.len() - SHOWN) } else { String::new() };
         say!("  missing  {}{more}", ids.join(" "));
         for (t, s) in missing.iter().take(SHOWN) {
-            if let State::Missing { started: Some(log) } = s {
-                say!(
+            match s {
+                State::Missing { running: Some(who), .. } => say!("  running  {}: {who}", t.id),
+                State::Missing { started: Some(log), .. } => say!(
                     "  started  {}: its log has no exit status (running, or its runner was killed): {}",
                     t.id,
                     log.display()
-                );
+                ),
+                _ => {}
             }
         }
+    }
+    match sweep::check_outputs(&dir) {
+        Ok(names) if names.is_empty() => {}
+        Ok(names) => say!("merged:  {} match the folder's manifest", names.join(", ")),
+        Err(e) => say!("merged:  {e} (a merge killed part-way, or a file changed since): merge again"),
     }
     let refused = states.iter().filter(|s| matches!(s, State::Failed { result: true, .. })).count();
     let absent = n - done - refused;

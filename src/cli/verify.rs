@@ -76,6 +76,14 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     for path in [&a.rows, &a.junit, &a.json, &a.failures].into_iter().flatten() {
         ripples::report::check_output_file(path)?;
     }
+    // A sweep task's rows have one writer (a second runner is refused).
+    let _lock = match &a.rows {
+        // A file, not a device or a pipe (`--rows /dev/stdout`).
+        Some(p) if !p.exists() || p.is_file() => {
+            Some(ripples::report::lock::Lock::acquire(&ripples::report::lock::beside(p), p)?)
+        }
+        _ => None,
+    };
     if a.calibrate {
         return calibrate(mode, threads, a.seeds, a.defect_seeds, a.law.as_deref(), a.failures.as_deref());
     }
@@ -108,7 +116,8 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
             rows: rows.iter().map(Into::into).collect(),
             provenance: Some(provenance.clone()),
         };
-        let text = serde_yaml::to_string(&record)?;
+        // Sealed with its hash: a merge takes only rows as they were written.
+        let text = ripples::report::manifest::seal(&serde_yaml::to_string(&record)?);
         ripples::report::write_atomic(path, text.as_bytes())?;
     }
     let mode_name = if a.full { "full" } else { "quick" };

@@ -7,7 +7,10 @@
 //! told to accept it). Layout (little-endian): 16-byte magic ending in the
 //! format number, the payload length (u64), the payload, and the xxh3-64 of
 //! the payload. Format 2 added the provenance; a change of the
-//! [`Provenance`] fields is a change of format. Written to a temporary file, fsynced, then renamed over the
+//! [`Provenance`] fields is a change of format. Format 3 added the hash of
+//! `profiles.csv` as far as it was written, so that resume refuses rows
+//! changed before the checkpoint; format 2 is still read (a resume of its
+//! profiles is refused: they cannot be checked). Written to a temporary file, fsynced, then renamed over the
 //! previous checkpoint, so the last good checkpoint survives any crash.
 
 use super::provenance::Provenance;
@@ -16,10 +19,14 @@ use crate::lattice::State;
 use std::io::Write;
 use std::path::Path;
 
-/// The format this build writes and reads.
-pub const FORMAT: u8 = 2;
-const MAGIC: &[u8; 16] = b"RIPPLES-CKPT\0\0\0\x02";
+/// The format this build writes.
+pub const FORMAT: u8 = 3;
+/// The oldest format this build reads.
+pub const OLDEST: u8 = 2;
+const MAGIC: &[u8; 16] = b"RIPPLES-CKPT\0\0\0\x03";
 pub const FILE: &str = "checkpoint.bin";
+/// The checkpoint being written, renamed to [`FILE`] when complete.
+pub const TEMPORARY: &str = "checkpoint.bin.tmp";
 
 /// The contents of a checkpoint.
 #[derive(Clone, Debug, PartialEq)]
@@ -37,9 +44,18 @@ pub struct Checkpoint {
     pub observables: String,
     /// Space–time rows so far (each `cols` long).
     pub spacetime: Vec<Vec<f64>>,
-    /// Length of `profiles.csv` at the checkpoint, if it is being written.
-    pub profiles_len: Option<u64>,
+    /// How far `profiles.csv` was written at the checkpoint, if it is
+    /// being written.
+    pub profiles: Option<ProfilesAt>,
     pub tracers: Option<crate::tracers::Tracers>,
+}
+
+/// How far `profiles.csv` was written at a checkpoint.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ProfilesAt {
+    pub len: u64,
+    /// The xxh3 of those bytes; `None` in a format-2 checkpoint.
+    pub xxh3: Option<u64>,
 }
 
 /// Why a checkpoint cannot be used.
@@ -54,9 +70,9 @@ pub enum Invalid {
     #[error("malformed payload: {0}")]
     Payload(&'static str),
     #[error(
-        "written in checkpoint format {found}{}, this build reads format {FORMAT}; finish the run with the \
-         build that wrote it, or start it again with --force",
-        if *found < FORMAT { " by an older ripples (format 1 did not record its build)" } else { " by a newer ripples" }
+        "written in checkpoint format {found}{}, this build reads formats {OLDEST} to {FORMAT}; finish the run \
+         with the build that wrote it, or start it again with --force",
+        if *found < OLDEST { " by an older ripples (format 1 did not record its build)" } else { " by a newer ripples" }
     )]
     Format { found: u8 },
 }
@@ -131,7 +147,11 @@ impl Checkpoint {
             w.u64(row.len() as u64);
             row.iter().for_each(|x| w.u64(x.to_bits()));
         }
-        w.opt(self.profiles_len);
+        w.opt(self.profiles.map(|p| p.len));
+        if let Some(p) = self.profiles {
+            // Format 3 always records it.
+            w.u64(p.xxh3.unwrap_or_default());
+        }
         w.u64(self.tracers.is_some() as u64);
         if let Some(t) = &self.tracers {
             w.u64(t.pos.len() as u64);
@@ -154,8 +174,9 @@ impl Checkpoint {
         if bytes.len() < 24 || bytes[..15] != MAGIC[..15] {
             return Err(Invalid::Magic);
         }
-        if bytes[15] != FORMAT {
-            return Err(Invalid::Format { found: bytes[15] });
+        let format = bytes[15];
+        if !(OLDEST..=FORMAT).contains(&format) {
+            return Err(Invalid::Format { found: format });
         }
         let len = u64::from_le_bytes(bytes[16..24].try_into().expect("8 bytes"));
         let expected = len.saturating_add(32);
@@ -185,7 +206,10 @@ impl Checkpoint {
         for _ in 0..rows {
             spacetime.push(r.vec()?.into_iter().map(f64::from_bits).collect());
         }
-        let profiles_len = r.opt()?;
+        let profiles = match r.opt()? {
+            None => None,
+            Some(len) => Some(ProfilesAt { len, xxh3: if format >= 3 { Some(r.u64()?) } else { None } }),
+        };
         let tracers = match r.u64()? {
             0 => None,
             1 => {
@@ -215,7 +239,7 @@ impl Checkpoint {
             state,
             observables,
             spacetime,
-            profiles_len,
+            profiles,
             tracers,
         })
     }
@@ -223,7 +247,7 @@ impl Checkpoint {
     /// Write atomically into `dir`: temporary file, fsync, rename, fsync of
     /// the folder.
     pub fn save(&self, dir: &Path) -> Result<(), Error> {
-        let tmp = dir.join(format!("{FILE}.tmp"));
+        let tmp = dir.join(TEMPORARY);
         let dst = dir.join(FILE);
         let mut f = std::fs::File::create(&tmp).map_err(io(&tmp))?;
         f.write_all(&self.encode()).map_err(io(&tmp))?;
@@ -250,9 +274,31 @@ mod tests {
             state: State { step: 7, h: vec![1, 2, 3], n: vec![0, 5, 0] },
             observables: "step,h_max\n0,2\n".into(),
             spacetime: vec![vec![1.5, 2.0], vec![0.25, 3.0]],
-            profiles_len: None,
+            profiles: Some(ProfilesAt { len: 40, xxh3: Some(0x1234) }),
             tracers: Some(crate::tracers::Tracers { pos: vec![0, 2], dist: vec![1, 4], hist: vec![0, 3, 1] }),
         }
+    }
+
+    /// A format-2 checkpoint (written before the profile hash) decodes,
+    /// with its profile length and no hash; a newer format is refused.
+    #[test]
+    fn a_format_2_checkpoint_decodes_without_its_profile_hash() {
+        let mut c = sample();
+        let with = c.encode();
+        c.profiles = Some(ProfilesAt { len: 40, xxh3: None });
+        let mut payload = with[24..with.len() - 8].to_vec();
+        // The hash is the last u64 before the tracer tag and tracers.
+        let tracers = 8 + (8 + 2 * 8) + (8 + 2 * 8) + (8 + 3 * 8);
+        let at = payload.len() - tracers - 8;
+        payload.drain(at..at + 8);
+        let mut old = b"RIPPLES-CKPT\0\0\0\x02".to_vec();
+        old.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        old.extend_from_slice(&payload);
+        old.extend_from_slice(&xxhash_rust::xxh3::xxh3_64(&payload).to_le_bytes());
+        assert_eq!(Checkpoint::decode(&old).unwrap(), c);
+        let mut newer = with.clone();
+        newer[15] = 4;
+        assert!(matches!(Checkpoint::decode(&newer), Err(Invalid::Format { found: 4 })));
     }
 
     #[test]
@@ -281,7 +327,7 @@ mod tests {
         let e = Checkpoint::decode(&old).unwrap_err();
         assert!(matches!(e, Invalid::Format { found: 1 }), "{e:?}");
         let e = e.to_string();
-        assert!(e.contains("format 1") && e.contains("reads format 2") && e.contains("--force"), "{e}");
+        assert!(e.contains("format 1") && e.contains("reads formats 2 to 3") && e.contains("--force"), "{e}");
         let mut other = sample();
         other.provenance.git_commit = "a".repeat(40);
         other.provenance.ripples_version = "0.0.1".into();

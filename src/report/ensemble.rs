@@ -49,7 +49,7 @@ pub fn execute_ensemble(
     stop: &std::sync::atomic::AtomicBool,
     done: &(dyn Fn() + Sync),
 ) -> Result<EnsembleSummary, Error> {
-    let dir = OutDir::create(out, force)?;
+    let mut dir = OutDir::create(out, force, None)?;
     write_file(&dir.path().join("scene.yaml"), scene.resolved_yaml().as_bytes())?;
     let mut spec = scene.run.clone();
     spec.tracers = None;

@@ -56,6 +56,14 @@ pub enum Error {
     /// The resource guard refused the scene.
     #[error("{0}")]
     TooLarge(String),
+    /// Another process writes the folder (one writer per folder).
+    #[error(
+        "{path} is in use by another ripples process ({holder}); wait for it to finish or stop it (its lock: {lock})"
+    )]
+    Locked { path: PathBuf, lock: PathBuf, holder: String },
+    /// A result that is not what its manifest says.
+    #[error(transparent)]
+    Manifest(#[from] super::manifest::Mismatch),
     /// An ensemble stopped by SIGINT: nothing was written.
     #[error("interrupted; nothing was written (an ensemble keeps no checkpoints: run it again)")]
     Stopped,
@@ -81,10 +89,30 @@ impl Error {
                 | Error::OtherBuild { .. }
                 | Error::Scene(_)
                 | Error::TooLarge(_)
+                | Error::Locked { .. }
+                | Error::Manifest(_)
         )
     }
 }
 
 pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     move |source| Error::Io { path: path.to_path_buf(), source }
+}
+
+/// `e` with every cause after it, `: `-separated, on one line (as the
+/// binary prints errors): "cannot create …/t000000.partial: No space left
+/// on device (os error 28)", where `e`'s own text would drop the cause.
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut out = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let text = c.to_string();
+        // A transparent wrapper shows its cause's text already.
+        if !out.ends_with(&text) {
+            out.push_str(": ");
+            out.push_str(&text);
+        }
+        cause = c.source();
+    }
+    out.replace('\n', " ")
 }

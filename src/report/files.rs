@@ -47,6 +47,11 @@ pub fn read_final(path: &Path, step: u64, max_sites: usize) -> Result<State, Str
     let bytes = crate::scene::read_at_most(path, limit)
         .map_err(|e| format!("{}: {e}", path.display()))?
         .map_err(|n| format!("{}: {n} bytes or more, too large for {max_sites} sites", path.display()))?;
+    parse_final(path, bytes, step)
+}
+
+/// `final.csv`'s bytes (read from `path`) as the state at `step`.
+pub fn parse_final(path: &Path, bytes: Vec<u8>, step: u64) -> Result<State, String> {
     let text = String::from_utf8(bytes).map_err(|e| format!("{}: not UTF-8: {e}", path.display()))?;
     let header = text.lines().next().unwrap_or_default();
     if header.trim_end() != FINAL_HEADER {

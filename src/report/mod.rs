@@ -4,6 +4,8 @@
 pub mod caption;
 pub mod checkpoint;
 mod ensemble;
+pub mod lock;
+pub mod manifest;
 pub mod memory_limit;
 mod outdir;
 pub mod plot;
@@ -19,8 +21,8 @@ mod memory;
 mod run;
 
 pub use ensemble::{EnsembleSummary, execute_ensemble};
-pub use error::Error;
 pub(crate) use error::io;
+pub use error::{Error, error_chain};
 pub use files::*;
 pub use memory::*;
 pub use outdir::{OutDir, partial_path};

@@ -1,11 +1,17 @@
-//! A run folder that appears complete or not at all.
+//! A run folder that appears complete or not at all, with one writer.
 //!
 //! A run works in `DIR.partial/` next to the requested `DIR`. When it
-//! completes, the partial folder is renamed to `DIR`. An interrupted run
-//! leaves `DIR.partial/` with its last checkpoint, which `ripples resume DIR`
-//! continues; a run that failed before its first checkpoint leaves nothing.
+//! completes, its manifest is written into the partial folder and the
+//! folder is renamed to `DIR`. An interrupted run leaves `DIR.partial/`
+//! with its last checkpoint, which `ripples resume DIR` continues; a run
+//! that failed before its first checkpoint leaves nothing. The writer holds
+//! `DIR.lock` from before it looks at `DIR` until it is done, so a second
+//! writer is refused, naming the first, rather than taking its partial
+//! folder for a leftover.
 
-use super::{Error, io};
+use super::lock::{self, Lock};
+use super::manifest::Manifest;
+use super::{Error, checkpoint, io};
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 
@@ -15,6 +21,8 @@ pub struct OutDir {
     /// Keep the partial folder on drop (it holds a usable checkpoint).
     pub keep: bool,
     done: bool,
+    /// Held until the folder is dropped (after the commit, too).
+    _lock: Lock,
 }
 
 /// `DIR.partial` for `DIR`.
@@ -48,37 +56,81 @@ fn occupied(target: &Path) -> Result<bool, Error> {
     }
 }
 
+/// Folders a killed commit left beside `target` (`DIR.partial.replaced-<pid>`,
+/// the replaced result moved aside): the lock's holder removes them.
+fn remove_replaced(target: &Path) {
+    let Some(prefix) = partial_path(target).file_name().map(|n| format!("{}.replaced-", n.to_string_lossy())) else {
+        return;
+    };
+    let parent = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    for e in std::fs::read_dir(parent).into_iter().flatten().flatten() {
+        if e.file_name().to_str().is_some_and(|n| n.starts_with(&prefix)) {
+            let _ = std::fs::remove_dir_all(e.path());
+        }
+    }
+}
+
 impl OutDir {
-    /// Start a fresh run folder. Refuses an existing non-empty target, or an
-    /// interrupted run's partial folder, unless `force`.
-    pub fn create(target: &Path, force: bool) -> Result<OutDir, Error> {
-        Self::check_target(target, force)?;
+    /// Take the lock of the run folder `target` (`DIR.lock`), which its
+    /// writer holds, making the folder it goes in if missing; the caller
+    /// passes it to [`OutDir::create`] after looking at the folder.
+    pub fn lock(target: &Path) -> Result<Lock, Error> {
         let target = &folder_path(target)?;
+        if let Some(parent) = target.parent().filter(|p| !p.as_os_str().is_empty()) {
+            std::fs::create_dir_all(parent)
+                .map_err(|source| Error::OutputUnusable { path: parent.to_path_buf(), source })?;
+        }
+        Lock::acquire(&lock::beside(target), target)
+    }
+
+    /// Start a fresh run folder, holding its lock (`lock`, or taken here).
+    /// Refuses another writer, an existing non-empty target, or an
+    /// interrupted run's partial folder, unless `force`.
+    pub fn create(target: &Path, force: bool, lock: Option<Lock>) -> Result<OutDir, Error> {
+        let lock = match lock {
+            Some(l) => l,
+            None => Self::lock(target)?,
+        };
+        let target = &folder_path(target)?;
+        Self::check_unlocked(target, force)?;
+        remove_replaced(target);
         let partial = partial_path(target);
         if partial.exists() {
             std::fs::remove_dir_all(&partial).map_err(io(&partial))?;
         }
         std::fs::create_dir_all(&partial).map_err(|source| Error::OutputUnusable { path: partial.clone(), source })?;
-        Ok(OutDir { partial, target: target.to_path_buf(), keep: false, done: false })
+        Ok(OutDir { partial, target: target.to_path_buf(), keep: false, done: false, _lock: lock })
     }
 
-    /// Continue in the partial folder of an interrupted run. Refuses a
-    /// target that is not an empty folder or absent, unless `force`:
-    /// finishing replaces it.
+    /// Continue in the partial folder of an interrupted run, holding its
+    /// lock. Refuses another writer, and a target that is not an empty
+    /// folder or absent, unless `force`: finishing replaces it.
     pub fn reopen(target: &Path, force: bool) -> Result<OutDir, Error> {
         let target = folder_path(target)?;
         let partial = partial_path(&target);
-        if partial.exists() && !partial.is_dir() {
-            return Err(Error::OutputNotDir { path: partial });
-        }
         if !partial.is_dir() {
-            let finished = target.join(super::DIGEST_FILE).is_file();
-            return Err(Error::NothingToResume { path: target, finished });
+            // Nothing to lock: the checks below say why.
+            return Err(Self::no_partial(target, partial));
+        }
+        let lock = Lock::acquire(&lock::beside(&target), &target)?;
+        remove_replaced(&target);
+        if !partial.is_dir() {
+            return Err(Self::no_partial(target, partial));
         }
         if occupied(&target)? && !force {
             return Err(Error::ResumeTargetExists { path: target });
         }
-        Ok(OutDir { partial, target, keep: true, done: false })
+        // A checkpoint being written when its process was killed.
+        let _ = std::fs::remove_file(partial.join(checkpoint::TEMPORARY));
+        Ok(OutDir { partial, target, keep: true, done: false, _lock: lock })
+    }
+
+    fn no_partial(target: PathBuf, partial: PathBuf) -> Error {
+        if partial.exists() {
+            return Error::OutputNotDir { path: partial };
+        }
+        let finished = target.join(super::DIGEST_FILE).is_file();
+        Error::NothingToResume { path: target, finished }
     }
 
     /// The folder the run ends in.
@@ -86,9 +138,17 @@ impl OutDir {
         &self.target
     }
 
-    /// Fails early, before any work, when the target cannot be used.
+    /// Fails early, before any work, when the target cannot be used
+    /// (another process writes it, or it holds something `force` would
+    /// replace).
     pub fn check_target(target: &Path, force: bool) -> Result<(), Error> {
         let target = &folder_path(target)?;
+        Lock::probe(&lock::beside(target), target)?;
+        Self::check_unlocked(target, force)
+    }
+
+    /// [`OutDir::check_target`] for the holder of the lock.
+    fn check_unlocked(target: &Path, force: bool) -> Result<(), Error> {
         // `folder_path` leaves a final name.
         if target.file_name().is_some_and(|n| n.to_string_lossy().ends_with(".partial")) {
             return Err(Error::OutputNamedPartial { path: target.to_path_buf() });
@@ -112,12 +172,15 @@ impl OutDir {
         &self.partial
     }
 
-    /// Move the finished folder into place, replacing an old one (`--force`).
+    /// Write the finished folder's manifest (every file but a checkpoint)
+    /// and move the folder into place, replacing an old one (`--force`).
     /// The old folder is first moved aside under a name of this process, so
     /// a stale leftover of a crashed run cannot block the rename. If a
     /// rename fails, the finished partial folder is kept, never deleted.
-    pub fn commit(mut self) -> Result<PathBuf, Error> {
+    /// The lock is held until the `OutDir` is dropped.
+    pub fn commit(&mut self) -> Result<PathBuf, Error> {
         self.keep = true;
+        Manifest::of_folder(&self.partial, &[checkpoint::FILE, checkpoint::TEMPORARY])?.write(&self.partial)?;
         if self.target.exists() {
             let mut aside = self.partial.clone().into_os_string();
             aside.push(format!(".replaced-{}", std::process::id()));
@@ -135,10 +198,8 @@ impl OutDir {
         } else {
             std::fs::rename(&self.partial, &self.target).map_err(io(&self.target))?;
         }
-        if let Some(parent) = self.target.parent().filter(|p| !p.as_os_str().is_empty())
-            && let Ok(d) = std::fs::File::open(parent)
-        {
-            let _ = d.sync_all();
+        if let Some(parent) = self.target.parent().filter(|p| !p.as_os_str().is_empty()) {
+            super::manifest::sync_folder(parent);
         }
         self.done = true;
         Ok(self.target.clone())

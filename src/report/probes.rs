@@ -57,49 +57,118 @@ impl Probe for Observables {
 
 /// `profiles.csv`: `step,site,height,flowing`, one row per site per snapshot,
 /// streamed to disk. The first write error is kept and reported at the end.
+/// The xxh3 of what has reached the file is kept as it is written, so a
+/// checkpoint records the hash of the rows a resume will continue after.
 pub struct Profiles {
     every: u64,
     path: PathBuf,
-    out: BufWriter<std::fs::File>,
+    out: BufWriter<Hashed>,
     error: Option<std::io::Error>,
+}
+
+/// A file and the xxh3 of everything written to it.
+struct Hashed {
+    file: std::fs::File,
+    hash: xxhash_rust::xxh3::Xxh3,
+}
+
+impl Write for Hashed {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.file.write(buf)?;
+        self.hash.update(&buf[..n]);
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.file.flush()
+    }
+}
+
+/// How far `profiles.csv` was written at a checkpoint: its length and the
+/// xxh3 of those bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Written {
+    pub len: u64,
+    pub xxh3: u64,
 }
 
 impl Profiles {
     pub fn create(path: &Path, every: u64) -> Result<Self, Error> {
-        let f = std::fs::File::create(path).map_err(io(path))?;
-        let mut out = BufWriter::new(f);
+        let file = std::fs::File::create(path).map_err(io(path))?;
+        let mut out = BufWriter::new(Hashed { file, hash: xxhash_rust::xxh3::Xxh3::new() });
         out.write_all(b"step,site,height,flowing\n").map_err(io(path))?;
         Ok(Profiles { every, path: path.to_path_buf(), out, error: None })
     }
 
-    /// Reopen after a checkpoint, dropping anything written after it.
-    pub fn resume(path: &Path, every: u64, len: u64) -> Result<Self, Error> {
-        let f = std::fs::OpenOptions::new().write(true).open(path).map_err(io(path))?;
-        // Rows past the checkpoint are cut off; a file shorter than at the
-        // checkpoint lost rows the run cannot write again (`set_len` would
-        // pad it with zero bytes).
-        let found = f.metadata().map_err(io(path))?.len();
-        if found < len {
-            return Err(Error::Checkpoint {
-                path: path.to_path_buf(),
-                reason: format!("it is {found} bytes, shorter than the {len} it had at the checkpoint"),
-            });
-        }
-        f.set_len(len).map_err(io(path))?;
-        let mut out = BufWriter::new(f);
-        std::io::Seek::seek(&mut out, std::io::SeekFrom::End(0)).map_err(io(path))?;
+    /// Reopen after a checkpoint, dropping anything written after it. The
+    /// rows before it must be those the checkpoint recorded (`at`): a
+    /// changed byte would otherwise end up in the finished table.
+    pub fn resume(path: &Path, every: u64, at: Written) -> Result<Self, Error> {
+        let mut file = std::fs::OpenOptions::new().read(true).write(true).open(path).map_err(io(path))?;
+        let hash = prefix_hash(&mut file, path, at)?;
+        // Rows past the checkpoint are cut off.
+        file.set_len(at.len).map_err(io(path))?;
+        std::io::Seek::seek(&mut file, std::io::SeekFrom::End(0)).map_err(io(path))?;
+        let out = BufWriter::new(Hashed { file, hash });
         Ok(Profiles { every, path: path.to_path_buf(), out, error: None })
     }
 
-    /// Flush to disk and return the file's length (for a checkpoint).
-    pub fn sync(&mut self) -> Result<u64, Error> {
+    /// Flush to disk and return how far the file is written (for a
+    /// checkpoint).
+    pub fn sync(&mut self) -> Result<Written, Error> {
         if let Some(e) = self.error.take() {
             return Err(Error::Io { path: self.path.clone(), source: e });
         }
         self.out.flush().map_err(io(&self.path))?;
-        self.out.get_ref().sync_all().map_err(io(&self.path))?;
-        self.out.get_ref().metadata().map(|m| m.len()).map_err(io(&self.path))
+        let h = self.out.get_ref();
+        h.file.sync_all().map_err(io(&self.path))?;
+        let len = h.file.metadata().map(|m| m.len()).map_err(io(&self.path))?;
+        Ok(Written { len, xxh3: h.hash.digest() })
     }
+}
+
+/// The xxh3 of the first `at.len` bytes of `file` (at `path`), refused
+/// unless it is `at.xxh3`. A file shorter than at the checkpoint lost rows
+/// the run cannot write again (`set_len` would pad it with zero bytes).
+fn prefix_hash(file: &mut std::fs::File, path: &Path, at: Written) -> Result<xxhash_rust::xxh3::Xxh3, Error> {
+    use std::io::Read;
+    let found = file.metadata().map_err(io(path))?.len();
+    if found < at.len {
+        return Err(Error::Checkpoint {
+            path: path.to_path_buf(),
+            reason: format!("it is {found} bytes, shorter than the {} it had at the checkpoint", at.len),
+        });
+    }
+    let mut hash = xxhash_rust::xxh3::Xxh3::new();
+    let mut prefix = file.take(at.len);
+    let mut buf = vec![0u8; 1 << 16];
+    let mut read = 0u64;
+    loop {
+        match prefix.read(&mut buf).map_err(io(path))? {
+            0 => break,
+            n => {
+                hash.update(&buf[..n]);
+                read += n as u64;
+            }
+        }
+    }
+    if read != at.len || hash.digest() != at.xxh3 {
+        return Err(Error::Checkpoint {
+            path: path.to_path_buf(),
+            reason: format!(
+                "its first {} bytes are not those it had at the checkpoint (their hash differs): rows written \
+                 before the checkpoint changed",
+                at.len
+            ),
+        });
+    }
+    Ok(hash)
+}
+
+/// Check, reading only, that `profiles.csv` at `path` begins with the rows
+/// a checkpoint recorded (as [`Profiles::resume`] does).
+pub fn check_profiles(path: &Path, at: Written) -> Result<(), Error> {
+    let mut file = std::fs::File::open(path).map_err(io(path))?;
+    prefix_hash(&mut file, path, at).map(drop)
 }
 
 impl Probe for Profiles {

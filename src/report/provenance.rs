@@ -115,7 +115,9 @@ impl Provenance {
             started_utc: humantime::format_rfc3339_seconds(start.wall).to_string(),
             wall_seconds: (start.clock.elapsed().as_secs_f64() * 1e3).round() / 1e3,
             threads,
-            command_line: std::env::args().collect(),
+            // Lossy: a library caller's arguments need not be UTF-8 (the
+            // binary refuses such arguments before it gets here).
+            command_line: std::env::args_os().map(|a| a.to_string_lossy().into_owned()).collect(),
             resumed_at_step: None,
             earlier: Vec::new(),
             accepted_other_builds: Vec::new(),
@@ -185,8 +187,14 @@ fn build_name(version: &str, commit: &str, dirty: Option<bool>) -> String {
 /// Read a result folder's `provenance.yaml`.
 pub fn read(dir: &std::path::Path) -> Result<Provenance, String> {
     let path = dir.join(FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    serde_yaml::from_str(&text).map_err(|e| format!("{}: not a provenance record: {e}", path.display()))
+    let bytes = std::fs::read(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    parse(&bytes, &path)
+}
+
+/// A `provenance.yaml`'s bytes (read from `path`) as its record.
+pub fn parse(bytes: &[u8], path: &std::path::Path) -> Result<Provenance, String> {
+    let text = std::str::from_utf8(bytes).map_err(|e| format!("{}: not UTF-8: {e}", path.display()))?;
+    serde_yaml::from_str(text).map_err(|e| format!("{}: not a provenance record: {e}", path.display()))
 }
 
 /// Write `provenance` as `provenance.yaml` into `dir` (a partial folder,
@@ -208,7 +216,7 @@ pub fn cpu_model() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-fn host_name() -> String {
+pub(crate) fn host_name() -> String {
     let mut buf = [0u8; 256];
     // SAFETY: the buffer is valid for its length; gethostname writes at most
     // that many bytes.

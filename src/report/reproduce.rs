@@ -376,16 +376,18 @@ pub fn group_of(name: &str) -> Option<&'static str> {
 }
 
 /// Write the figures of `only` (every group when `None`) into `out`
-/// (atomically, like a run folder).
+/// (atomically, like a run folder, with its manifest), and beside them the
+/// `extra` files (a sweep task's record).
 pub fn reproduce(
     out: &Path,
     force: bool,
     threads: usize,
     replicas: usize,
     only: Option<&[&str]>,
+    extra: &[(&str, Vec<u8>)],
     progress: &mut dyn FnMut(&str),
 ) -> Result<(PathBuf, Vec<Figure>), Error> {
-    let dir = OutDir::create(out, force)?;
+    let mut dir = OutDir::create(out, force, None)?;
     let d = dir.path().to_path_buf();
     let mut figs = Vec::new();
     for group in GROUPS {
@@ -413,6 +415,9 @@ pub fn reproduce(
             "fig9" => figs.push(deposition(&d, threads)?),
             _ => figs.extend(models(&d, threads, replicas)?),
         }
+    }
+    for (name, bytes) in extra {
+        super::write_file(&d.join(name), bytes)?;
     }
     super::provenance::write(&d, &super::provenance::Provenance::capture(threads))?;
     let out = dir.commit()?;

@@ -23,6 +23,9 @@ pub struct RunOptions<'a> {
     /// Set (e.g. by a SIGINT handler) to stop at the next step boundary with
     /// a final checkpoint.
     pub stop: &'a AtomicBool,
+    /// The lock of `out`, when the caller took it already (to look at the
+    /// folder first); taken here otherwise.
+    pub lock: Option<super::lock::Lock>,
 }
 
 /// A completed run (its folder is in place).
@@ -44,7 +47,7 @@ pub enum Outcome {
 /// Run `scene` and write its folder. Everything goes into `OUT.partial/`,
 /// renamed to `OUT` only when complete.
 pub fn execute(scene: &Loaded, opt: RunOptions) -> Result<Outcome, Error> {
-    let dir = OutDir::create(opt.out, opt.force)?;
+    let dir = OutDir::create(opt.out, opt.force, opt.lock)?;
     let target = dir.target().to_path_buf();
     let pool = engine::pool(opt.threads).map_err(|source| Error::Threads { threads: opt.threads, source })?;
     let sim = Simulation::new(&scene.run, pool);
@@ -52,7 +55,7 @@ pub fn execute(scene: &Loaded, opt: RunOptions) -> Result<Outcome, Error> {
     let scene_yaml = scene.resolved_yaml();
     write_file(&dir.path().join("scene.yaml"), scene_yaml.as_bytes())?;
     let profiles = match spec.profiles_every {
-        Some(every) => Some(probes::Profiles::create(&dir.path().join("profiles.csv"), every)?),
+        Some(every) => Some(probes::Profiles::create(&dir.path().join(PROFILES), every)?),
         None => None,
     };
     Recording {
@@ -100,53 +103,22 @@ pub fn resume(
     };
     let dir = OutDir::reopen(&target, force)?;
     let target = dir.target().to_path_buf();
-    let path = dir.path().join(checkpoint::FILE);
-    let bytes = match std::fs::read(&path) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Err(Error::PartialStale { path: target }),
-        r => r.map_err(|e| Error::Checkpoint { path: path.clone(), reason: e.to_string() })?,
-    };
-    let ck = checkpoint::Checkpoint::decode(&bytes)
-        .map_err(|e| Error::Checkpoint { path: path.clone(), reason: e.to_string() })?;
+    let ck = read_checkpoint(dir.path(), &target)?;
     // Before the scene is read: another build may read it differently.
     if let Some(why) = ck.provenance.other_build() {
         match other {
-            provenance::OtherBuilds::Refuse => return Err(Error::OtherBuild { path, why }),
+            provenance::OtherBuilds::Refuse => {
+                return Err(Error::OtherBuild { path: dir.path().join(checkpoint::FILE), why });
+            }
             provenance::OtherBuilds::Accept => on_other_build(&why),
         }
     }
-    // The folder's files were written by the run the checkpoint continues
-    // only if its scene is the checkpoint's: a checkpoint copied from
-    // another run would finish a folder whose scene.yaml describes a
-    // different run.
-    let scene_file = dir.path().join("scene.yaml");
-    match std::fs::read(&scene_file) {
-        Ok(text) if text == ck.scene_yaml.as_bytes() => {}
-        Ok(_) => {
-            return Err(Error::Checkpoint {
-                path,
-                reason: format!("it belongs to another run: its scene differs from {}", scene_file.display()),
-            });
-        }
-        Err(e) => return Err(Error::Checkpoint { path, reason: format!("{}: {e}", scene_file.display()) }),
-    }
-    let src = crate::scene::Source {
-        origin: format!("{} (its scene)", path.display()),
-        text: ck.scene_yaml.clone(),
-        dir: ck.scene_dir.as_ref().map(PathBuf::from),
-    };
-    let scene = crate::scene::load(&src, &[])?;
-    if ck.state.sites() != scene.run.kernel.sites
-        || ck.state.step > scene.run.steps
-        || ck.tracers.is_some() != scene.run.tracers.is_some()
-    {
-        return Err(Error::Checkpoint { path, reason: "its state does not fit its scene".into() });
-    }
+    let (scene, written) = check_checkpoint(dir.path(), &ck)?;
     let pool = engine::pool(threads).map_err(|source| Error::Threads { threads, source })?;
     let spec = &scene.output;
-    let profiles = match (spec.profiles_every, ck.profiles_len) {
-        (Some(every), Some(len)) => Some(probes::Profiles::resume(&dir.path().join("profiles.csv"), every, len)?),
-        (None, None) => None,
-        _ => return Err(Error::Checkpoint { path, reason: "its profile records do not fit its scene".into() }),
+    let profiles = match (spec.profiles_every, written) {
+        (Some(every), Some(w)) => Some(probes::Profiles::resume(&dir.path().join(PROFILES), every, w)?),
+        _ => None,
     };
     let sites = scene.run.kernel.sites;
     Recording {
@@ -169,6 +141,123 @@ pub fn resume(
         threads,
     }
     .drive(progress, stop)
+}
+
+const PROFILES: &str = "profiles.csv";
+
+/// The checkpoint of the interrupted run whose partial folder is
+/// `partial` (of the run folder `target`).
+fn read_checkpoint(partial: &Path, target: &Path) -> Result<checkpoint::Checkpoint, Error> {
+    let path = partial.join(checkpoint::FILE);
+    let bytes = match std::fs::read(&path) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return Err(Error::PartialStale { path: target.to_path_buf() });
+        }
+        r => r.map_err(|e| Error::Checkpoint { path: path.clone(), reason: e.to_string() })?,
+    };
+    checkpoint::Checkpoint::decode(&bytes).map_err(|e| Error::Checkpoint { path, reason: e.to_string() })
+}
+
+/// Whether the partial folder's files belong to the run its checkpoint
+/// continues: its `scene.yaml` is the checkpoint's (a checkpoint copied
+/// from another run would finish a folder whose scene.yaml describes a
+/// different run), the state fits the scene, and the profile table is
+/// recorded as the scene writes it. The scene, and how far `profiles.csv`
+/// was written (which [`probes::Profiles::resume`] checks).
+fn check_checkpoint(partial: &Path, ck: &checkpoint::Checkpoint) -> Result<(Loaded, Option<probes::Written>), Error> {
+    let path = partial.join(checkpoint::FILE);
+    let refused = |reason: String| Error::Checkpoint { path: path.clone(), reason };
+    let scene_file = partial.join("scene.yaml");
+    match std::fs::read(&scene_file) {
+        Ok(text) if text == ck.scene_yaml.as_bytes() => {}
+        Ok(_) => {
+            return Err(refused(format!("it belongs to another run: its scene differs from {}", scene_file.display())));
+        }
+        Err(e) => return Err(refused(format!("{}: {e}", scene_file.display()))),
+    }
+    let src = crate::scene::Source {
+        origin: format!("{} (its scene)", path.display()),
+        text: ck.scene_yaml.clone(),
+        dir: ck.scene_dir.as_ref().map(PathBuf::from),
+    };
+    let scene = crate::scene::load(&src, &[])?;
+    if ck.state.sites() != scene.run.kernel.sites
+        || ck.state.step > scene.run.steps
+        || ck.tracers.is_some() != scene.run.tracers.is_some()
+    {
+        return Err(refused("its state does not fit its scene".into()));
+    }
+    let written = match (scene.output.profiles_every, ck.profiles) {
+        (Some(_), Some(checkpoint::ProfilesAt { len, xxh3: Some(xxh3) })) => Some(probes::Written { len, xxh3 }),
+        (Some(_), Some(checkpoint::ProfilesAt { xxh3: None, .. })) => {
+            return Err(refused(
+                "it is of checkpoint format 2, which does not record the hash of profiles.csv, so the rows \
+                 before it cannot be checked; finish the run with the build that wrote it, or start it again \
+                 with --force"
+                    .into(),
+            ));
+        }
+        (None, None) => None,
+        _ => return Err(refused("its profile records do not fit its scene".into())),
+    };
+    Ok((scene, written))
+}
+
+/// An interrupted run that `resume` would continue.
+pub struct Resumable {
+    pub step: u64,
+    pub steps: u64,
+    /// Why its checkpoint is another build's, if it is.
+    pub other_build: Option<String>,
+}
+
+/// Check the interrupted run of the run folder `target` as `resume` would
+/// before continuing it (the checkpoint, the scene, the rows of
+/// `profiles.csv` before the checkpoint), changing nothing.
+pub fn check_interrupted(target: &Path) -> Result<Resumable, Error> {
+    let partial = super::partial_path(target);
+    let ck = read_checkpoint(&partial, target)?;
+    let (scene, written) = check_checkpoint(&partial, &ck)?;
+    if let Some(w) = written {
+        probes::check_profiles(&partial.join(PROFILES), w)?;
+    }
+    Ok(Resumable { step: ck.state.step, steps: scene.run.steps, other_build: ck.provenance.other_build() })
+}
+
+/// Whether `out` holds the finished result of `scene`, written by this
+/// build: its manifest verifies, its `scene.yaml` is `scene`'s resolved
+/// scene and its provenance names this build (`run --skip-if-done`).
+pub fn holds_run(out: &Path, scene: &Loaded) -> bool {
+    let Ok(m) = super::manifest::Manifest::read(out) else { return false };
+    let Ok(mut v) = m.verify(out, &["scene.yaml", provenance::FILE]) else { return false };
+    let this_build = v
+        .take(provenance::FILE)
+        .and_then(|b| provenance::parse(&b, &out.join(provenance::FILE)).ok())
+        .is_some_and(|p| p.other_build().is_none());
+    m.scope == super::manifest::Scope::Folder
+        && this_build
+        && v.take("scene.yaml").is_some_and(|b| b == scene.resolved_yaml().as_bytes())
+}
+
+/// Whether a scene file's bytes are those of a result folder's scene:
+/// `Ok(false)` for a file beside no manifest (no result folder),
+/// `Ok(true)` for the scene its folder's manifest records, else why not
+/// (the file changed after its run wrote it: it would run another run).
+pub fn scene_of_result(path: &Path, bytes: &[u8]) -> Result<bool, super::manifest::Mismatch> {
+    use super::manifest::{self, Manifest, Mismatch};
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if std::fs::symlink_metadata(dir.join(manifest::FILE)).is_err() {
+        return Ok(false);
+    }
+    let m = Manifest::read(dir)?;
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+    let (path, manifest) = (dir.join(name), dir.join(manifest::FILE));
+    // The bytes read, not the file again: what runs is what was checked.
+    match m.hash_of(name) {
+        None => Err(Mismatch::NotCovered { path, manifest }),
+        Some(h) if h != manifest::hash(bytes) => Err(Mismatch::Changed { path, manifest }),
+        Some(_) => Ok(true),
+    }
 }
 
 /// A run in progress with everything it records.
@@ -233,8 +322,11 @@ impl Recording {
     }
 
     fn checkpoint(&mut self) -> Result<(), Error> {
-        let profiles_len = match self.profiles.as_mut() {
-            Some(p) => Some(p.sync()?),
+        let profiles = match self.profiles.as_mut() {
+            Some(p) => {
+                let w = p.sync()?;
+                Some(checkpoint::ProfilesAt { len: w.len, xxh3: Some(w.xxh3) })
+            }
             None => None,
         };
         checkpoint::Checkpoint {
@@ -245,7 +337,7 @@ impl Recording {
             state: self.sim.state.clone(),
             observables: self.obs.csv().to_owned(),
             spacetime: self.spacetime.as_ref().map(|s| s.rows().to_vec()).unwrap_or_default(),
-            profiles_len,
+            profiles,
             tracers: self.sim.tracers.clone(),
         }
         .save(self.dir.path())?;
@@ -276,10 +368,12 @@ impl Recording {
             let hop = crate::engine::tracer_hop(&self.kernel) as u64;
             write_file(&dir.join("tracers_fit.txt"), tracer_fit(t, hop).as_bytes())?;
         }
-        // Last, so that its wall time covers the whole result.
+        // Last but the manifest (which the commit writes), so that its wall
+        // time covers the whole result.
         provenance::write(&dir, &self.provenance())?;
-        // The checkpoint goes only after the rename: a crash before it leaves
-        // a resumable partial folder, a crash after it a complete one.
+        // The checkpoint goes only after the rename (the manifest leaves it
+        // out): a crash before it leaves a resumable partial folder, a crash
+        // after it a complete one.
         let out = self.dir.commit()?;
         let ck = out.join(checkpoint::FILE);
         if ck.exists() {

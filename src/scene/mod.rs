@@ -56,6 +56,13 @@ impl Source {
                     ),
                 )
             })?;
+        Source::from_bytes(path, bytes)
+    }
+
+    /// A scene file's bytes, read already (and checked, as a result
+    /// folder's scene is against its manifest), refusing non-UTF-8 text.
+    pub fn from_bytes(path: &Path, bytes: Vec<u8>) -> Result<Source, SceneError> {
+        let origin = path.display().to_string();
         let text = String::from_utf8(bytes)
             .map_err(|e| SceneError::new(&origin, Some(first_bad_byte(&e)), "the scene file is not valid UTF-8"))?;
         Ok(Source { origin, text: without_bom(text), dir: path.parent().map(Path::to_path_buf) })
@@ -140,7 +147,19 @@ pub fn load(src: &Source, sets: &[String]) -> Result<Loaded, SceneError> {
     if let Some(path) = scene.initial.path.as_mut() {
         let full = src.dir.as_ref().map_or_else(|| PathBuf::from(&*path), |d| d.join(&*path));
         if let Ok(abs) = std::fs::canonicalize(&full) {
-            *path = abs.display().to_string();
+            // A path that is not UTF-8 cannot be written into the resolved
+            // scene exactly: it would name another file.
+            *path = abs.to_str().map(str::to_owned).ok_or_else(|| {
+                SceneError::new(
+                    &src.origin,
+                    None,
+                    format!(
+                        "initial.path: {} is not UTF-8 text, which the resolved scene (scene.yaml) cannot name \
+                         exactly; move or rename the profile file",
+                        abs.display()
+                    ),
+                )
+            })?;
         }
     }
     let source_dir =

@@ -105,7 +105,11 @@ fn expand(f: &SweepFile, src: &Source) -> Result<Plan, Error> {
     } else if file.is_file() {
         let abs = std::fs::canonicalize(&file).unwrap_or(file);
         let base = Source::read(&abs).map_err(|e| err("scene", format!("scene: {e}")))?;
-        (abs.display().to_string(), base)
+        // The commands name it: a path that is not UTF-8 would name another file.
+        let name = abs.to_str().map(str::to_owned).ok_or_else(|| {
+            err("scene", format!("scene: {} is not UTF-8 text, which the commands cannot name exactly", abs.display()))
+        })?;
+        (name, base)
     } else if let Some(b) = crate::bundled::find(&f.scene) {
         (b.name.to_owned(), b.source())
     } else {

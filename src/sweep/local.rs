@@ -1,8 +1,12 @@
 //! The local runner: a plan's tasks (or a shard of them) run here, a few
-//! at a time, each verified as merge verifies it.
+//! at a time, each verified as merge verifies it. A task is claimed by its
+//! lock (`runs/<id>.lock`) before it is looked at, so a task that another
+//! process runs (another shard, a Slurm array, GNU parallel) is left to it,
+//! and one that has finished meanwhile is not run again.
 
 use super::plan::result_dir;
-use super::{Error, Plan, Task, status};
+use super::{Error, Plan, Task, status, task_lock};
+use crate::report::lock::Lock;
 use crate::report::provenance::OtherBuilds;
 use crate::report::{self, RunOptions};
 use std::path::Path;
@@ -15,12 +19,30 @@ pub struct Shard {
     pub m: usize,
 }
 
+impl Shard {
+    /// This shard's tasks, in task order.
+    pub fn tasks<'p>(&self, plan: &'p Plan) -> Vec<&'p Task> {
+        plan.tasks.iter().enumerate().filter(|(i, _)| i % self.m == self.k - 1).map(|(_, t)| t).collect()
+    }
+}
+
 /// What `run_local` did.
 #[derive(Debug, Default)]
 pub struct LocalRun {
     pub ran: usize,
     pub skipped: usize,
+    /// `(task id, holder)` of tasks another process was running.
+    pub busy: Vec<(String, String)>,
     pub failed: Vec<(String, String)>,
+}
+
+/// What became of one task.
+pub enum Outcome {
+    Ran,
+    /// Its result verified already.
+    Done,
+    /// Another process holds it (named).
+    Busy(String),
 }
 
 /// Refuse (as bad input) a sweep whose largest task, `jobs` at a time,
@@ -42,7 +64,7 @@ pub fn guard_memory(plan: &Plan, jobs: usize) -> Result<(), Error> {
 
 /// Run the sweep's tasks on this machine, `jobs` at a time (one thread
 /// each), skipping tasks whose result already verifies (a result of another
-/// build only when `other` accepts it).
+/// build only when `other` accepts it) and tasks another process runs.
 pub fn run_local(
     plan: &Plan,
     dir: &Path,
@@ -52,10 +74,9 @@ pub fn run_local(
     progress: &(dyn Fn() + Sync),
 ) -> LocalRun {
     use rayon::prelude::*;
-    let mine: Vec<&Task> =
-        plan.tasks.iter().enumerate().filter(|(i, _)| i % shard.m == shard.k - 1).map(|(_, t)| t).collect();
+    let mine = shard.tasks(plan);
     let pool = rayon::ThreadPoolBuilder::new().num_threads(jobs).build().expect("thread pool");
-    let outcomes: Vec<(String, Result<bool, String>)> = pool.install(|| {
+    let outcomes: Vec<(String, Result<Outcome, String>)> = pool.install(|| {
         mine.par_iter()
             .map(|t| {
                 let r = run_task(plan, dir, t, other);
@@ -67,32 +88,61 @@ pub fn run_local(
             })
             .collect()
     });
-    let mut out = LocalRun::default();
-    for (id, r) in outcomes {
-        match r {
-            Ok(true) => out.ran += 1,
-            Ok(false) => out.skipped += 1,
-            Err(e) => out.failed.push((id, e)),
-        }
-    }
-    out
+    LocalRun::of(outcomes)
 }
 
-/// Run one task unless its result verifies; `Ok(true)` if it ran.
-fn run_task(plan: &Plan, dir: &Path, t: &Task, other: OtherBuilds) -> Result<bool, String> {
-    if plan.done(dir, t, other) {
-        return Ok(false);
+impl LocalRun {
+    /// The tally of each task's outcome (or why it failed).
+    pub fn of(outcomes: Vec<(String, Result<Outcome, String>)>) -> LocalRun {
+        let mut out = LocalRun::default();
+        for (id, r) in outcomes {
+            match r {
+                Ok(Outcome::Ran) => out.ran += 1,
+                Ok(Outcome::Done) => out.skipped += 1,
+                Ok(Outcome::Busy(who)) => out.busy.push((id, who)),
+                Err(e) => out.failed.push((id, e)),
+            }
+        }
+        out
     }
+}
+
+/// Claim a task: its lock, unless another process holds it.
+pub fn claim(plan: &Plan, dir: &Path, t: &Task) -> Result<Result<Lock, String>, String> {
+    match Lock::acquire(&task_lock(plan, dir, t), &plan.result_path(dir, t)) {
+        Ok(l) => Ok(Ok(l)),
+        Err(report::Error::Locked { holder, .. }) => Ok(Err(holder)),
+        Err(e) => Err(report::error_chain(&e)),
+    }
+}
+
+/// Run one task unless its result verifies or another process runs it.
+fn run_task(plan: &Plan, dir: &Path, t: &Task, other: OtherBuilds) -> Result<Outcome, String> {
     if plan.suite.is_some() {
         return Err("a suite task runs the ripples binary: use `ripples sweep run`".into());
+    }
+    let lock = match claim(plan, dir, t)? {
+        Ok(l) => l,
+        Err(holder) => return Ok(Outcome::Busy(holder)),
+    };
+    if plan.done(dir, t, other) {
+        return Ok(Outcome::Done);
     }
     let loaded = plan.load_task(t).map_err(|e| e.to_string())?;
     let stop = std::sync::atomic::AtomicBool::new(false);
     let out = result_dir(dir, t);
     report::execute(
         &loaded,
-        RunOptions { out: &out, threads: 1, force: true, checkpoint_every: None, progress: &mut |_| {}, stop: &stop },
+        RunOptions {
+            out: &out,
+            threads: 1,
+            force: true,
+            checkpoint_every: None,
+            progress: &mut |_| {},
+            stop: &stop,
+            lock: Some(lock),
+        },
     )
-    .map_err(|e| e.to_string())?;
-    Ok(true)
+    .map_err(|e| report::error_chain(&e))?;
+    Ok(Outcome::Ran)
 }

@@ -3,8 +3,9 @@
 
 use super::plan::result_dir;
 use super::{Plan, Task};
+use crate::report::manifest::{self, Manifest, Mismatch, Scope};
 use crate::report::provenance::{self, OtherBuilds};
-use crate::report::{DIGEST_FILE, Digests, observables_hash, read_final};
+use crate::report::{DIGEST_FILE, Digests, observables_hash, parse_final};
 use crate::scene::{self, Source};
 use crate::stats;
 use std::fmt::Write as _;
@@ -32,37 +33,98 @@ pub struct TaskResult {
     pub other_build: Option<String>,
 }
 
-/// Why the result folder `out` is not this build's, if it is not: its
-/// `provenance.yaml` names another version or commit, or it has none that
-/// reads (a result of a ripples before provenance records).
-pub fn other_build(out: &Path) -> Option<String> {
-    match provenance::read(out) {
+/// Why a result whose provenance record reads `record` (from its folder
+/// `out`) is not this build's, if it is not: it names another version or
+/// commit, or there is none that reads (a result of a ripples before
+/// provenance records).
+fn other_build_of(out: &Path, record: Result<provenance::Provenance, String>) -> Option<String> {
+    match record {
         Ok(p) => p.other_build().map(|why| format!("{}: {why}", out.display())),
         Err(e) => Some(format!("{}: its build is unknown ({e}), this is {}", out.display(), provenance::this_build())),
     }
 }
 
+/// Why the result folder `out` is not this build's, if it is not.
+pub fn other_build(out: &Path) -> Option<String> {
+    other_build_of(out, provenance::read(out))
+}
+
 /// Refuse a result of another build unless `other` accepts it; the reason
 /// of an accepted one is returned.
-fn check_build(out: &Path, other: OtherBuilds) -> Result<Option<String>, Problem> {
-    match (other_build(out), other) {
+fn check_build(why: Option<String>, other: OtherBuilds) -> Result<Option<String>, Problem> {
+    match (why, other) {
         (Some(why), OtherBuilds::Refuse) => Err(Problem::OtherBuild(why)),
         (why, _) => Ok(why),
     }
+}
+
+/// The files of a run folder that merge reads (and its provenance).
+const READ: [&str; 4] = ["scene.yaml", DIGEST_FILE, "final.csv", "observables.csv"];
+
+/// A run folder's files as merge reads them: verified against its manifest,
+/// or, for a result of another build written before results carried one
+/// (accepted only with `--accept-other-build`), as they are.
+enum Files {
+    Verified(manifest::Verified),
+    Unverified(std::path::PathBuf),
+}
+
+impl Files {
+    fn read(&mut self, name: &str) -> Result<Vec<u8>, String> {
+        match self {
+            Files::Verified(v) => v.take(name).ok_or_else(|| format!("{name}: not in the result's manifest")),
+            Files::Unverified(out) => std::fs::read(out.join(name)).map_err(|e| format!("{name}: {e}")),
+        }
+    }
+}
+
+/// Open a task's result folder to `read` those files: every file must
+/// match its manifest (and no other file be there).
+fn open_result(out: &Path, read: &[&str], other: OtherBuilds) -> Result<(Files, Option<String>), Problem> {
+    let bad = |m: String| Problem::Bad(m);
+    let read: Vec<&str> = read.iter().copied().chain([provenance::FILE]).collect();
+    let mut files = match Manifest::read(out) {
+        Ok(m) if m.scope == Scope::Folder => Files::Verified(m.verify(out, &read).map_err(|e| bad(e.to_string()))?),
+        Ok(_) => {
+            return Err(bad(format!("{}: it does not cover the whole folder", out.join(manifest::FILE).display())));
+        }
+        Err(Mismatch::NoManifest { .. }) => {
+            // A folder without a manifest is no result of this build: only
+            // another build's, accepted as such, is read without one.
+            let why = other_build(out);
+            return match (why, other) {
+                (Some(why), OtherBuilds::Accept) => {
+                    let why = format!("{why} (it has no {}: written before results carried one)", manifest::FILE);
+                    Ok((Files::Unverified(out.to_path_buf()), Some(why)))
+                }
+                (Some(why), OtherBuilds::Refuse) => Err(Problem::OtherBuild(why)),
+                (None, _) => {
+                    Err(bad(format!("{}: it is not a complete result", Mismatch::NoManifest { dir: out.into() })))
+                }
+            };
+        }
+        Err(e) => return Err(bad(e.to_string())),
+    };
+    let record = files.read(provenance::FILE).and_then(|b| provenance::parse(&b, &out.join(provenance::FILE)));
+    let why = check_build(other_build_of(out, record), other)?;
+    Ok((files, why))
 }
 
 /// Verify the result of `t` and read its kept values.
 pub fn check(plan: &Plan, dir: &Path, t: &Task, other: OtherBuilds) -> Result<TaskResult, Problem> {
     let out = result_dir(dir, t);
     let scene_file = out.join("scene.yaml");
-    if !scene_file.is_file() {
+    if !out.join(manifest::FILE).is_file() && !scene_file.is_file() {
         return Err(Problem::Missing);
     }
     // Results of another build may differ in value: never mixed unless
-    // asked. Checked first: another build may read its scene differently.
-    let other_build = check_build(&out, other)?;
+    // asked. Checked before the scene is read: another build may read its
+    // scene differently.
+    let (mut files, other_build) = open_result(&out, &READ, other)?;
     let bad = |m: String| Problem::Bad(m);
-    let recorded = Source::read(&scene_file).and_then(|s| scene::load(&s, &[])).map_err(|e| bad(e.to_string()))?;
+    let recorded = files.read("scene.yaml").map_err(bad).and_then(|b| {
+        Source::from_bytes(&scene_file, b).and_then(|s| scene::load(&s, &[])).map_err(|e| bad(e.to_string()))
+    })?;
     let version = recorded.scene.ripples_version.as_deref().unwrap_or("unknown");
     if version != crate::VERSION && other == OtherBuilds::Refuse {
         return Err(Problem::OtherBuild(format!(
@@ -75,11 +137,21 @@ pub fn check(plan: &Plan, dir: &Path, t: &Task, other: OtherBuilds) -> Result<Ta
     if recorded.run != expected.run || recorded.output != expected.output {
         return Err(bad("scene.yaml is not the task's scene (another seed, override or scene file)".into()));
     }
-    let text = std::fs::read_to_string(out.join(DIGEST_FILE)).map_err(|e| bad(format!("{DIGEST_FILE}: {e}")))?;
+    // The label merged.csv gives it (the plan checks its other labels
+    // against its overrides).
+    if recorded.scene.seed != t.seed {
+        return Err(bad(format!(
+            "plan.yaml labels it seed {}, its scene.yaml runs seed {}",
+            t.seed, recorded.scene.seed
+        )));
+    }
+    let text =
+        String::from_utf8(files.read(DIGEST_FILE).map_err(bad)?).map_err(|e| bad(format!("{DIGEST_FILE}: {e}")))?;
     let recorded_digests = Digests::parse(&text)
         .ok_or_else(|| bad(format!("{DIGEST_FILE}: not a state digest and an observables hash")))?;
     let digest = recorded_digests.state;
-    let state = read_final(&out.join("final.csv"), expected.run.steps, expected.run.kernel.sites).map_err(bad)?;
+    let state =
+        parse_final(&out.join("final.csv"), files.read("final.csv").map_err(bad)?, expected.run.steps).map_err(bad)?;
     if state.sites() != expected.run.kernel.sites {
         return Err(bad(format!("final.csv has {} sites, the scene {}", state.sites(), expected.run.kernel.sites)));
     }
@@ -87,8 +159,7 @@ pub fn check(plan: &Plan, dir: &Path, t: &Task, other: OtherBuilds) -> Result<Ta
     if digest != actual {
         return Err(bad(format!("{DIGEST_FILE} says {digest} but final.csv hashes to {actual}")));
     }
-    let obs_path = out.join("observables.csv");
-    let obs = std::fs::read(&obs_path).map_err(|e| bad(format!("observables.csv: {e}")))?;
+    let obs = files.read("observables.csv").map_err(bad)?;
     if observables_hash(&obs) != recorded_digests.observables {
         return Err(bad(format!("observables.csv does not match the hash in {DIGEST_FILE}")));
     }
@@ -220,35 +291,52 @@ pub fn suite_other_build(plan: &Plan, dir: &Path, t: &Task, r: &super::SuiteReco
 }
 
 /// The record of a suite task's result, checked against the task (and a
-/// figure folder's build against this one, unless `other` accepts others).
+/// figure folder's build against this one, unless `other` accepts others):
+/// a figure folder's files must match its manifest, a verify task's rows
+/// their seal.
 pub fn suite_record(plan: &Plan, dir: &Path, t: &Task, other: OtherBuilds) -> Result<super::SuiteRecord, Problem> {
+    let result = plan.result_path(dir, t);
     let path = match plan.suite {
-        Some(super::Suite::Verify) => plan.result_path(dir, t),
-        _ => plan.result_path(dir, t).join(super::SUITE_RECORD),
+        Some(super::Suite::Verify) => result.clone(),
+        _ => result.join(super::SUITE_RECORD),
     };
-    let text = match std::fs::read_to_string(&path) {
-        Ok(t) => t,
-        Err(_) => return Err(Problem::Missing),
-    };
-    let r: super::SuiteRecord =
-        serde_yaml::from_str(&text).map_err(|e| Problem::Bad(format!("{}: {e}", path.display())))?;
-    if r.args != t.args {
-        return Err(Problem::Bad(format!(
-            "{} was written by `ripples {}`, not by this task",
-            path.display(),
-            r.args.join(" ")
-        )));
-    }
-    if plan.suite == Some(super::Suite::Reproduce) {
-        check_build(&plan.result_path(dir, t), other)?;
+    let bad = |m: String| Problem::Bad(m);
+    let mut unsealed = None;
+    let text = if plan.suite == Some(super::Suite::Reproduce) {
+        if !result.join(manifest::FILE).is_file() && !path.is_file() {
+            return Err(Problem::Missing);
+        }
+        let (mut files, _) = open_result(&result, &[super::SUITE_RECORD], other)?;
+        String::from_utf8(files.read(super::SUITE_RECORD).map_err(bad)?)
+            .map_err(|e| bad(format!("{}: {e}", path.display())))?
     } else {
+        let Ok(text) = std::fs::read_to_string(&path) else { return Err(Problem::Missing) };
+        match manifest::unseal(&text, &path) {
+            Ok(body) => body.to_owned(),
+            // Rows written before rows carried their hash are another build's.
+            Err(e) if !manifest::sealed(&text) && other == OtherBuilds::Accept => {
+                unsealed = Some(e);
+                text
+            }
+            Err(e) => return Err(bad(e.to_string())),
+        }
+    };
+    let r: super::SuiteRecord = serde_yaml::from_str(&text).map_err(|e| bad(format!("{}: {e}", path.display())))?;
+    if r.args != t.args {
+        return Err(bad(format!("{} was written by `ripples {}`, not by this task", path.display(), r.args.join(" "))));
+    }
+    if plan.suite != Some(super::Suite::Reproduce) {
         // A verify task's rows carry the provenance of the build that wrote them.
         let why = match &r.provenance {
             Some(p) => p.other_build(),
             None => Some(format!("its build is unknown (no provenance), this is {}", provenance::this_build())),
         };
-        if let (Some(why), OtherBuilds::Refuse) = (why, other) {
-            return Err(Problem::OtherBuild(format!("{}: {why}", path.display())));
+        match (why, other, unsealed) {
+            (Some(why), OtherBuilds::Refuse, _) => {
+                return Err(Problem::OtherBuild(format!("{}: {why}", path.display())));
+            }
+            (None, _, Some(e)) => return Err(bad(e.to_string())),
+            _ => {}
         }
     }
     if r.version != crate::VERSION && other == OtherBuilds::Refuse {

@@ -167,6 +167,11 @@ pub enum Error {
     Input(#[from] SceneError),
     #[error("{path}: {message}")]
     Folder { path: PathBuf, message: String },
+    /// A plan whose files are not what `sweep plan` wrote (exit code 2).
+    #[error(
+        "{0}; plan the sweep again (ripples sweep plan SWEEP --out DIR: the results in runs/ that still verify are kept)"
+    )]
+    Plan(report::manifest::Mismatch),
     #[error(transparent)]
     Report(#[from] report::Error),
 }
@@ -174,7 +179,7 @@ pub enum Error {
 impl Error {
     pub fn is_input(&self) -> bool {
         match self {
-            Error::Input(_) | Error::Folder { .. } => true,
+            Error::Input(_) | Error::Folder { .. } | Error::Plan(_) => true,
             Error::Report(e) => e.is_input(),
         }
     }

@@ -85,9 +85,11 @@ pub enum State {
         result: bool,
     },
     /// No result and no failed attempt; `started`: a log without an end
-    /// (the task is running, or its runner was killed).
+    /// (the task is running, or its runner was killed); `running`: the
+    /// process that holds the task's lock now.
     Missing {
         started: Option<PathBuf>,
+        running: Option<String>,
     },
 }
 
@@ -119,9 +121,12 @@ fn state(plan: &Plan, dir: &Path, t: &Task, parallel: Option<&String>, other: Ot
             Some((log::End::Exit(code), before)) => format!("exit status {code}: {before}"),
             Some((log::End::Failed, before)) => format!("failed in ripples sweep run: {before}"),
             Some((log::End::Unfinished, _)) | None => {
+                let running = crate::report::lock::Lock::held_by(&super::task_lock(plan, dir, t));
                 return match parallel {
-                    Some(why) => State::Failed { why: why.clone(), log: Some(dir.join(JOBLOG)), result: false },
-                    None => State::Missing { started: ended.map(|_| log) },
+                    Some(why) if running.is_none() => {
+                        State::Failed { why: why.clone(), log: Some(dir.join(JOBLOG)), result: false }
+                    }
+                    _ => State::Missing { started: ended.map(|_| log), running },
                 };
             }
         },

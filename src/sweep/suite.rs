@@ -86,8 +86,9 @@ pub fn rows(c: &Collected) -> Result<Vec<Row>, UnknownRow> {
     c.records.iter().flat_map(|(_, r)| r.rows.iter()).map(RowRecord::to_row).collect()
 }
 
-/// `verify.tsv`, `junit.xml`, `verify.json` and the provenance in `dir`,
-/// the bytes `verify` writes for the same rows. The suite's time is the
+/// `verify.tsv`, `junit.xml`, `verify.json` and the provenance in `dir`
+/// (together, listed in its manifest), the bytes `verify` writes for the
+/// same rows. The suite's time is the
 /// sum of its rows' (the tasks ran elsewhere).
 pub fn write_verify(plan: &Plan, dir: &Path, rows: &[Row], accepted: &[(String, String)]) -> Result<(), Error> {
     let secs: f64 = rows.iter().map(|r| r.seconds).sum();
@@ -95,11 +96,16 @@ pub fn write_verify(plan: &Plan, dir: &Path, rows: &[Row], accepted: &[(String, 
     let mode = if plan.name.ends_with("full") { "full" } else { "quick" };
     let doc = verdicts::json(rows, mode, secs, &provenance);
     let json = serde_json::to_string_pretty(&doc).expect("a JSON value serialises");
-    write_atomic(&dir.join("verify.tsv"), verdicts::tsv(rows).as_bytes())?;
-    write_atomic(&dir.join("junit.xml"), verdicts::junit(rows, secs, &provenance).as_bytes())?;
-    write_atomic(&dir.join("verify.json"), json.as_bytes())?;
-    write_atomic(&dir.join(provenance::FILE), provenance.to_yaml().as_bytes())?;
-    Ok(())
+    let (tsv, junit, yaml) = (verdicts::tsv(rows), verdicts::junit(rows, secs, &provenance), provenance.to_yaml());
+    super::write_outputs(
+        dir,
+        &[
+            ("verify.tsv", tsv.as_bytes()),
+            ("junit.xml", junit.as_bytes()),
+            ("verify.json", json.as_bytes()),
+            (provenance::FILE, yaml.as_bytes()),
+        ],
+    )
 }
 
 /// Every figure group's files in `dir/figures` (replacing an earlier
@@ -109,7 +115,7 @@ pub fn gather_figures(plan: &Plan, dir: &Path, c: &Collected) -> Result<(PathBuf
         let path = path.to_path_buf();
         move |source| Error::Report(crate::report::Error::Io { path, source })
     };
-    let out = OutDir::create(&dir.join("figures"), true)?;
+    let mut out = OutDir::create(&dir.join("figures"), true, None)?;
     let mut n = 0;
     for (t, _) in &c.records {
         let from = plan.result_path(dir, t);

@@ -37,3 +37,17 @@ pub fn simulate(
     }
     out
 }
+
+/// Write `dir`'s manifest anew over its files as they are now, as its
+/// writer would have: a test that edits a result to stand for another
+/// build's (or another task's) result does so, where an edit alone is a
+/// damaged result. A manifest listing some files lists them anew.
+pub fn reseal(dir: &std::path::Path) {
+    use ripples::report::manifest::{Manifest, Scope};
+    let old = Manifest::read(dir).unwrap_or_else(|e| panic!("{e}"));
+    let m = match old.scope {
+        Scope::Folder => Manifest::of_folder(dir, &[]).unwrap(),
+        Scope::Listed => Manifest::of_files(dir, &old.names().collect::<Vec<_>>(), Scope::Listed).unwrap(),
+    };
+    m.write(dir).unwrap();
+}
