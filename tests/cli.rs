@@ -1016,10 +1016,20 @@ fn provenance_of(dir: &Path) -> ripples::report::provenance::Provenance {
     ripples::report::provenance::read(dir).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Every file of a result folder but `provenance.yaml`, by name: the files
-/// that depend only on what was computed.
+/// Every file of a result folder but `provenance.yaml`, by name, and its
+/// manifest without the line of `provenance.yaml`: what depends only on
+/// what was computed.
 fn results(dir: &Path) -> Vec<(String, Vec<u8>)> {
-    folder(dir).into_iter().filter(|(n, _)| n != "provenance.yaml").collect()
+    let manifest = ripples::report::manifest::FILE;
+    let without_provenance = |bytes: Vec<u8>| {
+        let text = String::from_utf8(bytes).unwrap();
+        text.lines().filter(|l| !l.ends_with("  provenance.yaml")).collect::<Vec<_>>().join("\n").into_bytes()
+    };
+    folder(dir)
+        .into_iter()
+        .filter(|(n, _)| n != "provenance.yaml")
+        .map(|(n, b)| if n == manifest { (n, without_provenance(b)) } else { (n, b) })
+        .collect()
 }
 
 /// Every file of a run folder, by name.
@@ -1102,7 +1112,7 @@ fn run_replicas_is_thread_independent_and_each_replica_is_the_plain_run_of_its_s
     );
     assert_eq!(results(&a), results(&b), "--threads 1 and 2 wrote different files");
     let names: Vec<String> = folder(&a).into_iter().map(|(n, _)| n).collect();
-    assert_eq!(names, ["ensemble.csv", "provenance.yaml", "replicas.csv", "scene.yaml"]);
+    assert_eq!(names, ["ensemble.csv", "manifest-sha256.txt", "provenance.yaml", "replicas.csv", "scene.yaml"]);
     assert_eq!((provenance_of(&a).threads, provenance_of(&b).threads), (1, 2));
     let replicas = std::fs::read_to_string(a.join("replicas.csv")).unwrap();
     let rows: Vec<Vec<&str>> = replicas.lines().skip(1).map(|l| l.split(',').collect()).collect();

@@ -12,6 +12,7 @@ mod figures;
 mod fuzz_scene;
 mod golden;
 mod hard_cases;
+mod integrity;
 mod json;
 mod layers;
 mod models;

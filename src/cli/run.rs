@@ -109,7 +109,7 @@ fn ensemble(loaded: &scene::Loaded, out: &Path, replicas: usize, threads: usize,
         r => r?,
     };
     bar.finish_and_clear();
-    say!("wrote {} (ensemble.csv, provenance.yaml, replicas.csv, scene.yaml)", s.out.display());
+    say!("wrote {} (ensemble.csv, manifest-sha256.txt, provenance.yaml, replicas.csv, scene.yaml)", s.out.display());
     say!(
         "{} replicas of {} steps on {} sites, {threads} thread(s)",
         s.replicas,

@@ -337,7 +337,7 @@ fn merge_suite(plan: &sweep::Plan, dir: &std::path::Path, other: OtherBuilds) ->
 
 /// Sweep errors keep their exit code: bad input is 2.
 pub fn wrap(e: sweep::Error) -> anyhow::Error {
-    if e.is_input() { InputError(e.to_string()).into() } else { e.into() }
+    if e.is_input() { InputError(ripples::report::error_chain(&e)).into() } else { e.into() }
 }
 
 fn parse_shard(s: &str) -> anyhow::Result<Shard> {
