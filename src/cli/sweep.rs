@@ -26,10 +26,10 @@ enum SweepCommand {
         /// The `ripples` the commands call [default: this executable].
         #[arg(long, value_name = "PATH")]
         bin: Option<String>,
-        /// Tasks per Slurm array element (above the sweep's task count:
-        /// one element of all tasks).
-        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..))]
-        per_element: u64,
+        /// Tasks per Slurm array element [default: 10] (above the sweep's
+        /// task count: one element of all tasks).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        per_element: Option<u64>,
         /// Slurm array elements running at once (at most 10^6).
         #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
         max_running: u64,
@@ -92,12 +92,11 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
                 None => this_executable()?,
             };
             let n = plan.tasks.len();
-            let per_element = usize::try_from(per_element).unwrap_or(usize::MAX);
-            if per_element > n {
-                eprintln!(
-                    "note: --per-element {per_element} is more than the {n} tasks: one array element runs them all"
-                );
+            let asked = per_element.map(|p| usize::try_from(p).unwrap_or(usize::MAX));
+            if let Some(p) = asked.filter(|&p| p > n) {
+                eprintln!("note: --per-element {p} is more than the {n} tasks: one array element runs them all");
             }
+            let per_element = asked.unwrap_or(10);
             let slurm = Slurm { per_element, max_running: max_running as usize };
             let dir = sweep::write(&plan, &out, &bin, slurm, force).map_err(wrap)?;
             let cells = plan.tasks.last().map_or(0, |t| t.cell + 1);
