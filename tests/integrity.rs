@@ -300,24 +300,8 @@ fn resume_refuses_changed_rows_of_profiles_before_the_checkpoint() {
     let whole = root.path().join("whole");
     ok(&ripples(&[&["run", "ripple-evolution", "--out", whole.to_str().unwrap()][..], &sets].concat()));
     let out = root.path().join("cut");
-    let b = ripples::bundled::find("ripple-evolution").unwrap();
-    let owned: Vec<String> = sets.iter().skip(1).step_by(2).map(|s| s.to_string()).collect();
-    let loaded = ripples::scene::load(&b.source(), &owned).unwrap();
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let outcome = ripples::report::execute(
-        &loaded,
-        ripples::report::RunOptions {
-            out: &out,
-            threads: 1,
-            force: false,
-            checkpoint_every: Some(100),
-            progress: &mut |t| stop.store(t >= 200, std::sync::atomic::Ordering::Relaxed),
-            stop: &stop,
-            lock: None,
-        },
-    )
-    .unwrap();
-    assert!(matches!(outcome, ripples::report::Outcome::Interrupted { step: 200, .. }));
+    let owned: Vec<&str> = sets.iter().skip(1).step_by(2).copied().collect();
+    common::interrupted(&out, "ripple-evolution", &owned);
     let partial = root.path().join("cut.partial");
     let profiles = partial.join("profiles.csv");
     let good = std::fs::read(&profiles).unwrap();
@@ -350,28 +334,13 @@ fn a_format_2_checkpoint_resumes_unless_it_has_profiles() {
     let root = tempfile::tempdir().unwrap();
     for (profiles, resumes) in [(false, true), (true, false)] {
         let out = root.path().join(format!("p{profiles}"));
-        let mut sets = vec!["steps=400".to_owned(), "lattice.sites=64".to_owned()];
+        let mut sets = vec!["steps=400", "lattice.sites=64"];
         if profiles {
-            sets.push("output.profiles_every=20".into());
+            sets.push("output.profiles_every=20");
         }
         // sigma-evolution records no profiles unless told to.
-        let b = ripples::bundled::find("sigma-evolution").unwrap();
-        let loaded = ripples::scene::load(&b.source(), &sets).unwrap();
-        assert_eq!(loaded.output.profiles_every.is_some(), profiles);
-        let stop = std::sync::atomic::AtomicBool::new(false);
-        ripples::report::execute(
-            &loaded,
-            ripples::report::RunOptions {
-                out: &out,
-                threads: 1,
-                force: false,
-                checkpoint_every: Some(100),
-                progress: &mut |t| stop.store(t >= 200, std::sync::atomic::Ordering::Relaxed),
-                stop: &stop,
-                lock: None,
-            },
-        )
-        .unwrap();
+        assert_eq!(common::bundled("sigma-evolution", &sets).output.profiles_every.is_some(), profiles);
+        common::interrupted(&out, "sigma-evolution", &sets);
         let ck = root.path().join(format!("p{profiles}.partial")).join(FILE);
         let three = std::fs::read(&ck).unwrap();
         // Format 2: the same payload without the hash after the profile

@@ -274,24 +274,7 @@ fn an_interrupted_run_with_force_resumes_with_force() {
 /// An interrupted run of a small scene, made in this process: its folder
 /// `DIR.partial` holds the checkpoint of step 200 of 400.
 fn interrupted(out: &Path) {
-    let b = ripples::bundled::find("ripple-evolution").unwrap();
-    let sets = ["steps=400".to_owned(), "lattice.sites=256".to_owned()];
-    let loaded = ripples::scene::load(&b.source(), &sets).unwrap();
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let outcome = ripples::report::execute(
-        &loaded,
-        ripples::report::RunOptions {
-            out,
-            threads: 1,
-            force: false,
-            checkpoint_every: Some(100),
-            progress: &mut |t| stop.store(t >= 200, std::sync::atomic::Ordering::Relaxed),
-            stop: &stop,
-            lock: None,
-        },
-    )
-    .unwrap();
-    assert!(matches!(outcome, ripples::report::Outcome::Interrupted { step: 200, .. }));
+    crate::common::interrupted(out, "ripple-evolution", &["steps=400", "lattice.sites=256"]);
 }
 
 /// `resume` refuses a checkpoint written by another build (here: another

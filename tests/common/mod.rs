@@ -51,3 +51,25 @@ pub fn reseal(dir: &std::path::Path) {
     };
     m.write(dir).unwrap();
 }
+
+/// Run the bundled scene `name` with `sets` (of 400 steps or more) into
+/// `out` in this process, checkpointing every 100 steps, and stop it at
+/// step 200: `out.partial` holds its checkpoint.
+pub fn interrupted(out: &std::path::Path, name: &str, sets: &[&str]) {
+    let loaded = bundled(name, sets);
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let outcome = ripples::report::execute(
+        &loaded,
+        ripples::report::RunOptions {
+            out,
+            threads: 1,
+            force: false,
+            checkpoint_every: Some(100),
+            progress: &mut |t| stop.store(t >= 200, std::sync::atomic::Ordering::Relaxed),
+            stop: &stop,
+            lock: None,
+        },
+    )
+    .unwrap();
+    assert!(matches!(outcome, ripples::report::Outcome::Interrupted { step: 200, .. }));
+}
