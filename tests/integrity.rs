@@ -76,6 +76,7 @@ fn flip_every_bit(file: &Path, mut judge: impl FnMut() -> bool) -> usize {
     }
     put(&good);
     assert!(accepted.is_empty(), "{}: {} flips accepted, bits {accepted:?}", file.display(), accepted.len());
+    eprintln!("  {}: {} single-bit flips refused", file.display(), good.len() * 8);
     good.len() * 8
 }
 
@@ -552,6 +553,15 @@ fn a_killed_merge_is_told_apart_and_its_temporaries_go() {
         "kill -9 of sweep merge: {} kills, {told_apart} left outputs told apart by check, none taken as right",
         delays.len()
     );
+    // A folder that holds no plan is no sweep's: nothing in it is touched.
+    let other = root.path().join("mine");
+    std::fs::create_dir(&other).unwrap();
+    std::fs::write(other.join("notes.tmp-1"), "mine").unwrap();
+    for cmd in ["merge", "run"] {
+        refused(&ripples(&["sweep", cmd, other.to_str().unwrap()]));
+    }
+    let left: Vec<_> = std::fs::read_dir(&other).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(left, ["notes.tmp-1"], "a folder without a plan was changed");
 }
 
 /// Paths that are not UTF-8 cannot be kept exactly in what ripples writes

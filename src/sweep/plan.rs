@@ -95,10 +95,26 @@ pub const MERGE_FILES: [&str; 6] =
 /// The folder of the sweep folder's lock files.
 pub const LOCKS: &str = "locks";
 
-/// Take the lock of the sweep folder's own files (the plan, the merge
-/// outputs), which `sweep plan` and `sweep merge` hold, and remove what a
-/// killed holder left (temporary files).
+/// Take the lock of a planned sweep folder's own files (the plan, the
+/// merge outputs), which `sweep merge` holds, and remove what a killed
+/// holder left (temporary files). A folder without a plan is refused as
+/// [`open`] refuses it, touching nothing.
 pub fn lock_folder(dir: &Path) -> Result<Lock, Error> {
+    no_plan(dir)?;
+    lock_planned(dir)
+}
+
+/// Refuse a folder without a plan.
+fn no_plan(dir: &Path) -> Result<(), Error> {
+    let p = dir.join(PLAN_FILE);
+    match std::fs::metadata(&p) {
+        Ok(_) => Ok(()),
+        Err(e) => Err(folder(&p, format!("{e}; plan the sweep first (ripples sweep plan SWEEP --out DIR)"))),
+    }
+}
+
+/// [`lock_folder`] for a folder being planned.
+fn lock_planned(dir: &Path) -> Result<Lock, Error> {
     let locks = dir.join(LOCKS);
     std::fs::create_dir_all(&locks).map_err(|e| folder(&locks, e.to_string()))?;
     let l = Lock::acquire(&locks.join("folder.lock"), dir)?;
@@ -109,6 +125,7 @@ pub fn lock_folder(dir: &Path) -> Result<Lock, Error> {
 /// Take the lock of the runner of `shard` (`sweep run`): one runner per
 /// shard, while runners of other shards may run beside it.
 pub fn lock_runner(dir: &Path, shard: super::Shard) -> Result<Lock, Error> {
+    no_plan(dir)?;
     let locks = dir.join(LOCKS);
     std::fs::create_dir_all(&locks).map_err(|e| folder(&locks, e.to_string()))?;
     Ok(Lock::acquire(&locks.join(format!("run-{}-of-{}.lock", shard.k, shard.m)), dir)?)
@@ -182,7 +199,7 @@ pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> R
     no_percent(&dir)?;
     let empty =
         std::fs::read_dir(&dir).map_err(|e| folder(&dir, e.to_string()))?.flatten().all(|e| e.file_name() == LOCKS);
-    let _lock = lock_folder(&dir)?;
+    let _lock = lock_planned(&dir)?;
     if let Some(who) = live_writers(&dir).first() {
         return Err(folder(&dir, format!("is being run ({who}); plan here again once it has finished")));
     }
@@ -292,10 +309,8 @@ pub fn write(plan: &Plan, dir: &Path, bin: &str, slurm: Slurm, force: bool) -> R
 /// Read a planned sweep folder: its plan files must be those `sweep plan`
 /// wrote (the folder's manifest), and the plan must hold together.
 pub fn open(dir: &Path) -> Result<Plan, Error> {
+    no_plan(dir)?;
     let p = dir.join(PLAN_FILE);
-    if let Err(e) = std::fs::metadata(&p) {
-        return Err(folder(&p, format!("{e}; plan the sweep first (ripples sweep plan SWEEP --out DIR)")));
-    }
     let m = Manifest::read(dir).map_err(Error::Plan)?;
     let mut plan_bytes = Vec::new();
     for name in PLAN_FILES {
