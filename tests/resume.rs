@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 const BIN: &str = env!("CARGO_BIN_EXE_ripples");
 const FILES: [&str; 5] = ["scene.yaml", "observables.csv", "final.csv", "profiles.csv", "spacetime.png"];
 const PROVENANCE: &str = provenance::FILE;
+const MANIFEST: &str = ripples::report::manifest::FILE;
 
 fn args(out: &Path) -> Vec<String> {
     ["run", "ripple-evolution", "--threads", "1", "--set", "steps=40000", "--set", "output.profiles_every=2500"]
@@ -42,9 +43,15 @@ fn same_files(a: &Path, b: &Path) {
         v
     };
     assert_eq!(names(a), names(b), "the resumed and the uninterrupted folder hold different files");
-    let mut all: Vec<&str> = FILES.iter().copied().chain(["digest.txt", PROVENANCE]).collect();
+    let mut all: Vec<&str> = FILES.iter().copied().chain(["digest.txt", PROVENANCE, MANIFEST]).collect();
     all.sort();
     assert_eq!(names(a), all, "a file is not compared");
+    // The manifests differ in the provenance line alone.
+    let without_provenance = |d: &Path| {
+        let m = std::fs::read_to_string(d.join(MANIFEST)).unwrap();
+        m.lines().filter(|l| !l.ends_with(&format!("  {PROVENANCE}"))).map(String::from).collect::<Vec<_>>()
+    };
+    assert_eq!(without_provenance(a), without_provenance(b));
     let (resumed, whole) = (provenance::read(a).unwrap(), provenance::read(b).unwrap());
     assert_eq!((whole.resumed_at_step, whole.earlier.len()), (None, 0), "{whole:?}");
     let at = resumed.resumed_at_step.expect("the resumed run records the step it resumed at");
@@ -267,23 +274,7 @@ fn an_interrupted_run_with_force_resumes_with_force() {
 /// An interrupted run of a small scene, made in this process: its folder
 /// `DIR.partial` holds the checkpoint of step 200 of 400.
 fn interrupted(out: &Path) {
-    let b = ripples::bundled::find("ripple-evolution").unwrap();
-    let sets = ["steps=400".to_owned(), "lattice.sites=256".to_owned()];
-    let loaded = ripples::scene::load(&b.source(), &sets).unwrap();
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let outcome = ripples::report::execute(
-        &loaded,
-        ripples::report::RunOptions {
-            out,
-            threads: 1,
-            force: false,
-            checkpoint_every: Some(100),
-            progress: &mut |t| stop.store(t >= 200, std::sync::atomic::Ordering::Relaxed),
-            stop: &stop,
-        },
-    )
-    .unwrap();
-    assert!(matches!(outcome, ripples::report::Outcome::Interrupted { step: 200, .. }));
+    crate::common::interrupted(out, "ripple-evolution", &["steps=400", "lattice.sites=256"]);
 }
 
 /// `resume` refuses a checkpoint written by another build (here: another

@@ -4,6 +4,7 @@
 //! KIT/kit.json                  the index: cases, tiers, replicas, the protocol
 //! KIT/README.txt                how to run a check
 //! KIT/provenance.yaml           the build that wrote the kit
+//! KIT/manifest-sha256.txt       the SHA-256 of every file (`sha256sum -c` reads it)
 //! KIT/cases/<case>/scene.yaml   the scene (initial profile: initial.csv)
 //! KIT/cases/<case>/scene.json   the same scene as JSON
 //! KIT/cases/<case>/initial.csv  site,height,flowing
@@ -150,7 +151,7 @@ fn readme(cases: usize) -> String {
 /// Write the kit into `target` (complete or not at all).
 pub fn write(target: &Path, cases: &[KitCase], force: bool) -> Result<PathBuf, Error> {
     let files = files(cases)?;
-    let dir = crate::report::OutDir::create(target, force)?;
+    let mut dir = crate::report::OutDir::create(target, force, None)?;
     for (rel, bytes) in &files {
         let path = dir.path().join(rel);
         if let Some(parent) = path.parent() {

@@ -5,6 +5,8 @@ pub mod caption;
 pub mod checkpoint;
 mod ensemble;
 pub mod html;
+pub mod lock;
+pub mod manifest;
 pub mod memory_limit;
 mod outdir;
 pub mod plot;
@@ -20,8 +22,8 @@ mod memory;
 mod run;
 
 pub use ensemble::{EnsembleSummary, execute_ensemble};
-pub use error::Error;
 pub(crate) use error::io;
+pub use error::{Error, error_chain};
 pub use files::*;
 pub use memory::*;
 pub use outdir::{OutDir, partial_path};
