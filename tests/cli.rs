@@ -1420,10 +1420,10 @@ fn bench_refuses_an_unknown_case_and_a_wrong_fixture() {
 
 /// The regimes' fixtures written by `--write-fixtures` are the ones the
 /// bench builds (the same states after a counted step), and a timed run of
-/// a regime's kernel and baseline prints their ratio and carries it in the
-/// JSON.
+/// a regime's kernel and both baselines prints their ratios, named, and
+/// carries them in the JSON.
 #[test]
-fn bench_regimes_round_trip_and_print_the_baseline_ratio() {
+fn bench_regimes_round_trip_and_print_the_baseline_ratios() {
     let dir = tempfile::tempdir().unwrap();
     let fx = dir.path().join("fixtures");
     ripples(&["bench", "--write-fixtures", s(&fx)]).assert_success();
@@ -1441,7 +1441,7 @@ fn bench_regimes_round_trip_and_print_the_baseline_ratio() {
         "--fixtures",
         s(&fx),
         "--cases",
-        "growing/synchronous,growing/baseline",
+        "growing/synchronous,growing/baseline/literal,growing/baseline/sliding",
         "--samples",
         "3",
         "--json",
@@ -1449,14 +1449,28 @@ fn bench_regimes_round_trip_and_print_the_baseline_ratio() {
     ]);
     o.assert_success();
     let row = o.stdout.lines().find(|l| l.starts_with("growing ")).unwrap_or_else(|| panic!("{}", o.describe()));
-    assert!(row.contains('×'), "{row}");
+    assert!(row.contains('×') && row.contains("literal"), "{row}");
+    assert!(o.stdout.lines().any(|l| l.contains("sliding") && l.contains('×')), "{}", o.describe());
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let g = &v["regimes"][0];
-    assert_eq!((g["regime"].as_str(), g["baseline_case"].as_str()), (Some("growing"), Some("growing/baseline")), "{v}");
-    let (k, b) = (g["kernel_ns_per_site_update"].as_f64().unwrap(), g["baseline_ns_per_site_update"].as_f64().unwrap());
-    assert!(k > 0.0 && b > k, "the baseline is the slower one: {g}");
+    assert_eq!(g["regime"].as_str(), Some("growing"), "{v}");
+    let k = g["kernel_ns_per_site_update"].as_f64().unwrap();
+    let forms: Vec<(&str, &str)> = g["baselines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| (b["form"].as_str().unwrap(), b["case"].as_str().unwrap()))
+        .collect();
+    assert_eq!(forms, [("literal", "growing/baseline/literal"), ("sliding", "growing/baseline/sliding")], "{v}");
+    for b in g["baselines"].as_array().unwrap() {
+        let ns = b["ns_per_site_update"].as_f64().unwrap();
+        assert!(
+            k > 0.0 && ns > k && b["speedup"]["median"].as_f64().unwrap() > 1.0,
+            "the baseline is the slower one: {b}"
+        );
+    }
     assert!(
-        v["targets"].as_array().unwrap().iter().any(|t| t["name"] == "growing: baseline / kernel, 1 thread"),
+        v["targets"].as_array().unwrap().iter().any(|t| t["name"] == "growing: sliding baseline / kernel, 1 thread"),
         "{v}"
     );
 }

@@ -1,8 +1,9 @@
 //! The benchmark cases: the fixtures of three regimes (a shallow developed
 //! bed, a growing bed, a deep developed bed), the kernels that
 //! `benches/step.rs` times with criterion, `ripples bench` times by itself
-//! and `ci/perf-check` counts instructions of, and a straightforward
-//! implementation of the same rules ([`baseline`]) timed beside them. One
+//! and `ci/perf-check` counts instructions of, and two straightforward
+//! implementations of the same rules ([`baseline`]: the literal one and
+//! the sliding one) timed beside them. One
 //! definition for all three tools, so they measure the same thing.
 //!
 //! Every fixture is `N = 2^16`, `R = 32`, `S = 8`, `β_e = β_d = 1`, made by
@@ -12,6 +13,7 @@
 //! run into its performance targets, [`timing`] takes them.
 
 pub mod baseline;
+pub mod rates;
 pub mod targets;
 pub mod timing;
 
@@ -23,6 +25,7 @@ use crate::model::bfs::BfsParams;
 use crate::model::{Avalanche, KernelSpec, ModelParams, NoParams};
 use crate::report::probes::Observables;
 use crate::update::{Effects, Order, Sampler};
+use baseline::Sums;
 
 /// Sites of every fixture.
 pub const SITES: usize = 1 << 16;
@@ -169,9 +172,10 @@ pub enum Kind {
     /// disturbed by another tenant, give far less than 2×). Reported
     /// beside the thread-scaling targets, not as one.
     Machine,
-    /// The straightforward implementation of the synchronous step
-    /// ([`baseline::Baseline`]), what the kernel's speed is measured against.
-    Baseline,
+    /// A straightforward implementation of the synchronous step
+    /// ([`baseline::Baseline`]), what the kernel's speed is measured against:
+    /// its windows summed literally or sliding.
+    Baseline(Sums),
 }
 
 /// Iterations of each of the [`Kind::Machine`] loop's two halves per step
@@ -236,24 +240,28 @@ pub const CASES: &[Case] = &[
     simple("ensemble/64/2-threads", Kind::Ensemble { replicas: 64 }, 2),
     simple("machine/1-thread", Kind::Machine, 1),
     simple("machine/2-threads", Kind::Machine, 2),
-    simple("baseline", Kind::Baseline, 1),
+    simple("baseline/literal", Kind::Baseline(Sums::Literal), 1),
+    simple("baseline/sliding", Kind::Baseline(Sums::Sliding), 1),
     on(Regime::Growing, bfs("growing/synchronous", Synchronous, Binomial, 32, 1, 1)),
-    on(Regime::Growing, simple("growing/baseline", Kind::Baseline, 1)),
+    on(Regime::Growing, simple("growing/baseline/literal", Kind::Baseline(Sums::Literal), 1)),
+    on(Regime::Growing, simple("growing/baseline/sliding", Kind::Baseline(Sums::Sliding), 1)),
     on(Regime::Growing, bfs("growing/N=2^20/1-thread", Synchronous, Binomial, 32, 1, 16)),
     on(Regime::Growing, bfs("growing/N=2^20/2-threads", Synchronous, Binomial, 32, 2, 16)),
     on(Regime::Deep, bfs("deep/synchronous", Synchronous, Binomial, 32, 1, 1)),
-    on(Regime::Deep, simple("deep/baseline", Kind::Baseline, 1)),
+    on(Regime::Deep, simple("deep/baseline/literal", Kind::Baseline(Sums::Literal), 1)),
+    on(Regime::Deep, simple("deep/baseline/sliding", Kind::Baseline(Sums::Sliding), 1)),
     on(Regime::Deep, bfs("deep/N=2^20/1-thread", Synchronous, Binomial, 32, 1, 16)),
     on(Regime::Deep, bfs("deep/N=2^20/2-threads", Synchronous, Binomial, 32, 2, 16)),
 ];
 
 /// Per regime, the cases its figures compare: the kernel on one thread,
-/// the baseline, and `N = 2^20` on one and two threads.
+/// the two baselines, and `N = 2^20` on one and two threads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RegimeCases {
     pub regime: Regime,
     pub kernel: &'static str,
-    pub baseline: &'static str,
+    /// The literal baseline's case, then the sliding one's ([`Sums::ALL`]).
+    pub baselines: [&'static str; 2],
     pub one_thread: &'static str,
     pub two_threads: &'static str,
 }
@@ -262,21 +270,21 @@ pub const REGIME_CASES: [RegimeCases; 3] = [
     RegimeCases {
         regime: Regime::Shallow,
         kernel: "synchronous",
-        baseline: "baseline",
+        baselines: ["baseline/literal", "baseline/sliding"],
         one_thread: "synchronous/N=2^20/1-thread",
         two_threads: "synchronous/N=2^20/2-threads",
     },
     RegimeCases {
         regime: Regime::Growing,
         kernel: "growing/synchronous",
-        baseline: "growing/baseline",
+        baselines: ["growing/baseline/literal", "growing/baseline/sliding"],
         one_thread: "growing/N=2^20/1-thread",
         two_threads: "growing/N=2^20/2-threads",
     },
     RegimeCases {
         regime: Regime::Deep,
         kernel: "deep/synchronous",
-        baseline: "deep/baseline",
+        baselines: ["deep/baseline/literal", "deep/baseline/sliding"],
         one_thread: "deep/N=2^20/1-thread",
         two_threads: "deep/N=2^20/2-threads",
     },
@@ -338,7 +346,7 @@ impl Case {
                 k.avalanche = avalanche.then_some(Avalanche { slope: 3, lee_only: false });
                 k
             }
-            Kind::Scene | Kind::Ensemble { .. } | Kind::Machine | Kind::Baseline => {
+            Kind::Scene | Kind::Ensemble { .. } | Kind::Machine | Kind::Baseline(_) => {
                 bfs_kernel(self.sites(), Synchronous, Binomial, 32)
             }
         }
@@ -371,7 +379,9 @@ impl Case {
                     .collect(),
                 pool: pool(self.threads)?,
             },
-            Kind::Baseline => Work::Baseline(Box::new(baseline::Baseline::new(s, 32, 8, 1.0, 1.0, FIXTURE_SEED))),
+            Kind::Baseline(sums) => {
+                Work::Baseline(Box::new(baseline::Baseline::new(sums, s, 32, 8, 1.0, 1.0, FIXTURE_SEED)))
+            }
             Kind::Machine => Work::Machine {
                 halves: [[1, 2, 3, 4, 5, 6, 7, 8], [9, 10, 11, 12, 13, 14, 15, 16]],
                 pool: (self.threads > 1).then(|| pool(self.threads)).transpose()?,

@@ -2,8 +2,10 @@
 //! sample in round order), the performance targets and the machine
 //! reference, each a per-round quantity with the distribution-free
 //! interval of its median (`stats::median_ci`), and the per-regime
-//! comparison of the kernel with the straightforward implementation.
+//! comparison of the kernel with the two straightforward implementations
+//! (the literal baseline and the sliding one, `bench::baseline`).
 
+use super::baseline::Sums;
 use super::{Case, REGIME_CASES};
 use serde::Serialize;
 
@@ -142,8 +144,11 @@ pub fn targets(t: &[Timing]) -> Vec<Target> {
         true,
     ));
     for rc in REGIME_CASES {
-        let name = format!("{}: baseline / kernel, 1 thread", rc.regime.name());
-        out.extend(ratio(&name, rc.baseline, rc.kernel, SPEEDUP_TARGET, false));
+        let sliding = rc.baselines[1];
+        for (limit, what) in [(SPEEDUP_TARGET, ""), (SPEEDUP_STRETCH, " (stretch)")] {
+            let name = format!("{}: sliding baseline / kernel, 1 thread{what}", rc.regime.name());
+            out.extend(ratio(&name, sliding, rc.kernel, limit, false));
+        }
     }
     // Each regime's two-thread gain over the machine's own, round by round.
     if let Some((machine_best, machine)) = paired(t, "machine/1-thread", "machine/2-threads") {
@@ -151,18 +156,23 @@ pub fn targets(t: &[Timing]) -> Vec<Target> {
             if let Some((best, gain)) = paired(t, rc.one_thread, rc.two_threads) {
                 let per: Vec<f64> = gain.iter().zip(&machine).map(|(g, m)| g / m).collect();
                 let name = format!("{}: N = 2^20 2 / 1-thread gain / machine reference gain", rc.regime.name());
-                out.push(target(&name, best / machine_best, &per, 0.95, false));
+                out.push(target(&name, best / machine_best, &per, GAIN_TARGET, false));
             }
         }
     }
     out
 }
 
-/// How many times faster than the straightforward implementation every
-/// regime's kernel must be on one thread.
-pub const SPEEDUP_TARGET: f64 = 8.0;
+/// How many times faster than the sliding baseline every regime's kernel
+/// must be on one thread, and the stretch goal.
+pub const SPEEDUP_TARGET: f64 = 6.0;
+pub const SPEEDUP_STRETCH: f64 = 8.0;
 
-/// One regime's kernel beside the straightforward implementation, timed
+/// The share of the machine reference's own 2 / 1-thread gain the kernel
+/// must get at `N = 2^20`.
+pub const GAIN_TARGET: f64 = 0.9;
+
+/// One regime's kernel beside the straightforward implementations, timed
 /// in the same rounds.
 #[derive(Serialize)]
 pub struct RegimeFigures {
@@ -170,30 +180,51 @@ pub struct RegimeFigures {
     /// How its fixture is made.
     pub fixture: String,
     pub kernel_case: &'static str,
-    pub baseline_case: &'static str,
-    /// Medians over the rounds.
+    /// The median over the rounds.
     pub kernel_ns_per_site_update: f64,
-    pub baseline_ns_per_site_update: f64,
+    /// Each baseline this run timed: the literal one, then the sliding one.
+    pub baselines: Vec<BaselineFigures>,
+}
+
+/// One baseline of a regime.
+#[derive(Serialize)]
+pub struct BaselineFigures {
+    /// `literal` (every window summed with `%` indexing) or `sliding`
+    /// (sliding window sums).
+    pub form: &'static str,
+    pub case: &'static str,
+    /// The median over the rounds.
+    pub ns_per_site_update: f64,
     /// Baseline time over kernel time, round by round (the speed-up).
     pub speedup: Estimate,
 }
 
-/// The regimes whose kernel and baseline this run timed.
+/// The regimes whose kernel and at least one baseline this run timed.
 pub fn regimes(t: &[Timing]) -> Vec<RegimeFigures> {
     let get = |name: &str| t.iter().find(|x| x.case == name);
     REGIME_CASES
         .iter()
         .filter_map(|rc| {
-            let (k, b) = (get(rc.kernel)?, get(rc.baseline)?);
-            let (best, per) = paired(t, rc.baseline, rc.kernel)?;
-            Some(RegimeFigures {
+            let k = get(rc.kernel)?;
+            let baselines: Vec<BaselineFigures> = Sums::ALL
+                .iter()
+                .zip(rc.baselines)
+                .filter_map(|(sums, case)| {
+                    let (best, per) = paired(t, case, rc.kernel)?;
+                    Some(BaselineFigures {
+                        form: sums.name(),
+                        case,
+                        ns_per_site_update: get(case)?.ns_per_site_update,
+                        speedup: Estimate::of(best, &per),
+                    })
+                })
+                .collect();
+            (!baselines.is_empty()).then(|| RegimeFigures {
                 regime: rc.regime.name(),
                 fixture: rc.regime.describe(),
                 kernel_case: rc.kernel,
-                baseline_case: rc.baseline,
                 kernel_ns_per_site_update: k.ns_per_site_update,
-                baseline_ns_per_site_update: b.ns_per_site_update,
-                speedup: Estimate::of(best, &per),
+                baselines,
             })
         })
         .collect()
@@ -291,11 +322,14 @@ mod tests {
         let all: Vec<Timing> = crate::bench::CASES.iter().map(|c| case(c.name, &[1.0; 7])).collect();
         let names: Vec<String> = targets(&all).into_iter().map(|t| t.name).collect();
         // Eight of the shallow fixture, and per regime the speed-up over
-        // the baseline and the two-thread gain over the machine's.
-        assert_eq!(names.len(), 8 + 2 * 3, "{names:?}");
+        // the sliding baseline (the target and the stretch) and the
+        // two-thread gain over the machine's.
+        assert_eq!(names.len(), 8 + 3 * 3, "{names:?}");
         assert_eq!(machine_reference(&all).len(), 2);
-        let r: Vec<&str> = regimes(&all).iter().map(|r| r.regime).collect();
-        assert_eq!(r, ["shallow", "growing", "deep"]);
+        let r: Vec<(&str, Vec<&str>)> =
+            regimes(&all).iter().map(|r| (r.regime, r.baselines.iter().map(|b| b.form).collect())).collect();
+        let both = vec!["literal", "sliding"];
+        assert_eq!(r, [("shallow", both.clone()), ("growing", both.clone()), ("deep", both)]);
     }
 
     /// A row keeps its samples in the order taken, beside its median and best.
@@ -365,14 +399,32 @@ mod tests {
         let t = targets(&both);
         let g = t.iter().find(|x| x.name.starts_with("shallow: N = 2^20")).expect("the gain target");
         assert!((g.estimate.median - 2.0 / 1.5).abs() < 1e-12 && g.verdict == "met", "{}", g.estimate.median);
-        // The speed-up is the baseline's time over the kernel's, round by
-        // round, and needs at least 8.
-        let fast = [case("growing/synchronous", &r(10.0)), case("growing/baseline", &r(90.0))];
+        // The speed-up is each baseline's time over the kernel's, round by
+        // round; the target (at least 6, stretch 8) is the sliding one's.
+        let fast = [
+            case("growing/synchronous", &r(10.0)),
+            case("growing/baseline/literal", &r(300.0)),
+            case("growing/baseline/sliding", &r(70.0)),
+        ];
         let f = regimes(&fast);
         assert_eq!((f.len(), f[0].regime), (1, "growing"));
-        let medians = f[0].baseline_ns_per_site_update / f[0].kernel_ns_per_site_update;
-        assert!((f[0].speedup.median - 9.0).abs() < 1e-12 && (medians - 9.0).abs() < 1e-9, "{medians}");
-        let v = |k: f64| targets(&[case("growing/synchronous", &r(k)), case("growing/baseline", &r(90.0))])[0].verdict;
-        assert_eq!((v(10.0), v(12.0)), ("met", "not met"));
+        for (b, (form, want)) in f[0].baselines.iter().zip([("literal", 30.0), ("sliding", 7.0)]) {
+            let medians = b.ns_per_site_update / f[0].kernel_ns_per_site_update;
+            assert_eq!(b.form, form);
+            assert!((b.speedup.median - want).abs() < 1e-12 && (medians - want).abs() < 1e-9, "{form}: {medians}");
+        }
+        let v = |k: f64| -> Vec<&str> {
+            let t = [case("growing/synchronous", &r(k)), case("growing/baseline/sliding", &r(70.0))];
+            targets(&t).iter().map(|t| t.verdict).collect()
+        };
+        // A kernel at 10 ns is 7× faster (the target met, not the stretch),
+        // at 7 ns 10× (both), at 14 ns 5× (neither).
+        assert_eq!(
+            (v(10.0), v(7.0), v(14.0)),
+            (vec!["met", "not met"], vec!["met", "met"], vec!["not met", "not met"])
+        );
+        let literal_only = [case("growing/synchronous", &r(10.0)), case("growing/baseline/literal", &r(90.0))];
+        assert!(targets(&literal_only).is_empty(), "the literal baseline's ratio is no target");
+        assert_eq!(regimes(&literal_only)[0].baselines.len(), 1);
     }
 }

@@ -39,6 +39,11 @@ pub struct BenchArgs {
     /// `ripples::bench::measured_steps`, for an instruction counter).
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u64).range(1..))]
     count_steps: Option<u64>,
+    /// Print, per regime, what the rules must decide per site-update in
+    /// one step from its fixture (the rates the floor is derived from) and
+    /// exit.
+    #[arg(long, conflicts_with_all = ["json", "count_steps", "cases"])]
+    rates: bool,
     /// Timed samples per case; the table shows their median (the targets'
     /// intervals need at least 6).
     #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u64).range(3..=1000))]
@@ -57,8 +62,8 @@ struct Report {
     /// Every fixture the timed cases ran on.
     fixtures: Vec<String>,
     cases: Vec<Timing>,
-    /// Per regime: the kernel and the straightforward implementation, and
-    /// their ratio round by round.
+    /// Per regime: the kernel and the straightforward implementations (the
+    /// literal baseline and the sliding one), and each ratio round by round.
     regimes: Vec<RegimeFigures>,
     targets: Vec<Target>,
     /// When the `machine/*` cases ran: the machine's own 2 / 1-thread ratio
@@ -121,6 +126,9 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     if let Some(e) = failure {
         return Err(e.into());
     }
+    if a.rates {
+        return print_rates(&fixtures);
+    }
     if let Some(k) = a.count_steps {
         for c in &cases {
             let mut work = c.work(fixtures.of(c.regime))?;
@@ -145,19 +153,34 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     let regimes = targets::regimes(&timings);
     if !regimes.is_empty() {
         say!();
-        say!("per regime, 1 thread: ns per site-update (medians) and baseline / kernel round by round");
-        say!("{:<10} {:>10} {:>10} {:>8}  {}", "regime", "kernel", "baseline", "ratio", "ratio's interval, best");
+        say!("per regime, 1 thread: ns per site-update (medians) and baseline / kernel round by round;");
+        say!("the literal baseline sums every window with % indexing, the sliding one keeps sliding sums");
+        say!(
+            "{:<10} {:>10} {:<8} {:>10} {:>8}  {}",
+            "regime",
+            "kernel",
+            "baseline",
+            "ns",
+            "ratio",
+            "ratio's interval, best"
+        );
         for r in &regimes {
-            let e = &r.speedup;
-            say!(
-                "{:<10} {:>10.2} {:>10.2} {:>7.2}×  {}, best {:.2}",
-                r.regime,
-                r.kernel_ns_per_site_update,
-                r.baseline_ns_per_site_update,
-                e.median,
-                e.interval_text(),
-                e.best
-            );
+            for (i, b) in r.baselines.iter().enumerate() {
+                let e = &b.speedup;
+                let (regime, kernel) = if i == 0 {
+                    (r.regime, format!("{:.2}", r.kernel_ns_per_site_update))
+                } else {
+                    ("", String::new())
+                };
+                say!(
+                    "{regime:<10} {kernel:>10} {:<8} {:>10.2} {:>7.2}×  {}, best {:.2}",
+                    b.form,
+                    b.ns_per_site_update,
+                    e.median,
+                    e.interval_text(),
+                    e.best
+                );
+            }
         }
     }
     let targets = targets::targets(&timings);
@@ -233,6 +256,33 @@ fn print_targets(targets: &[Target]) -> anyhow::Result<()> {
             t.limit,
             t.verdict
         );
+    }
+    Ok(())
+}
+
+/// Each regime's rates, one column per regime.
+fn print_rates(fixtures: &Fixtures) -> anyhow::Result<()> {
+    use bench::rates::Rates;
+    let rows: Vec<Rates> = Regime::ALL.map(|r| bench::rates::of(r, fixtures.of(r))).into();
+    type Line = (&'static str, fn(&Rates) -> f64);
+    let lines: [Line; 12] = [
+        ("sites with flowing grains", |r| r.flowing),
+        ("  flowing grains there (mean)", |r| r.flowing_per_flowing_site),
+        ("  deposition certain", |r| r.deposition_certain),
+        ("  deposition impossible", |r| r.deposition_impossible),
+        ("  deposition draws", |r| r.deposition_draws),
+        ("    rarer outcome >= 1 (inversion search)", |r| r.deposition_outcomes_at_least_1),
+        ("    search terms", |r| r.search_terms),
+        ("    rejection sampling (mean >= 10)", |r| r.deposition_rejection),
+        ("sites with grains after deposition", |r| r.grains),
+        ("  erosion certain", |r| r.erosion_certain),
+        ("  erosion impossible", |r| r.erosion_impossible),
+        ("  erosion draws", |r| r.erosion_draws),
+    ];
+    say!("per site-update, one synchronous step from each regime's fixture:");
+    say!("{:<44} {:>9} {:>9} {:>9}", "", "shallow", "growing", "deep");
+    for (name, f) in lines {
+        say!("{name:<44} {:>9.4} {:>9.4} {:>9.4}", f(&rows[0]), f(&rows[1]), f(&rows[2]));
     }
     Ok(())
 }
