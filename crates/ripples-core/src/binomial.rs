@@ -11,7 +11,7 @@
 //! builds). The same scene would then give different values in `cargo test`
 //! and in the release binary. Here every transcendental is `libm`.
 
-use crate::metropolis::Accept;
+use crate::metropolis::{Accept, Rarer};
 use crate::rng::{substream, unit, unit_open0};
 use rand::Rng;
 
@@ -62,7 +62,8 @@ impl SearchRow<'_> {
 }
 
 /// Most numerators with a search row ([`SearchRows`]), and the trials each
-/// row tabulates `P(X = 0)` for: at most `ROWS · ROW_TRIALS` values (1 MiB).
+/// row tabulates `P(X = 0)` for: at most `ROWS · ROW_TRIALS` values
+/// (1 MiB), and as many pairs of thresholds ([`Firsts`], 1 MiB).
 const ROWS: usize = 1024;
 const ROW_TRIALS: usize = 128;
 
@@ -74,7 +75,9 @@ const ROW_MIN_P: f64 = 1.0 / 18_446_744_073_709_551_616.0;
 /// [`SearchRow`]s of the acceptances `Accept::of(k, β/R)` of the first
 /// numerators `k` of one parity (from `k = parity`, while `p ≥ 2^-64`, at
 /// most [`ROWS`]), flat; other numerators have none and the search computes
-/// its constants itself.
+/// its constants itself. Beside them, per numerator and number of trials,
+/// the thresholds of the first two outcomes ([`Firsts`]), which let a
+/// kernel decide the common outcomes in a comparison or two.
 #[derive(Clone, Debug)]
 pub struct SearchRows {
     parity: i64,
@@ -82,6 +85,106 @@ pub struct SearchRows {
     consts: std::sync::Arc<[(f64, f64)]>,
     /// `P(X = 0)` for `n < ROW_TRIALS`, `ROW_TRIALS` per numerator.
     f0: std::sync::Arc<[f64]>,
+    firsts: std::sync::Arc<Firsts>,
+}
+
+/// For numerator `k > 0` at row `(k >> 1) + 1` (the layout of the
+/// acceptance tables, `metropolis::AcceptTable::index_of_parity`) and
+/// `1 ≤ n < ROW_TRIALS` trials at column `n`: the thresholds of the first
+/// two outcomes for the draw's top 32 bits, decided by [`first_deposits`].
+/// Every other entry is `[0, 0]`, which decides nothing: row 0 (the certain
+/// moves are settled before any row), the rows past the search rows, the
+/// columns 0 and `ROW_TRIALS` (counts from `ROW_TRIALS` on), and means of
+/// 10 or more (rejection sampling). Fixed in size, so that a kernel clamps
+/// its indices into it instead of testing them.
+pub type Firsts = [[[u16; 2]; FIRSTS_LAST + 1]; FIRSTS_ROWS];
+
+/// Rows of [`Firsts`] (the last one all `[0, 0]`), and its last column.
+pub const FIRSTS_ROWS: usize = ROWS + 2;
+pub const FIRSTS_LAST: usize = ROW_TRIALS;
+
+/// The inversion search's state at outcome `k`: its term `f = P(X = k)`
+/// and `cdf = P(X ≤ k)`, as [`search_from`] computes them.
+struct Search {
+    n: u64,
+    nf: f64,
+    mean: f64,
+    ratio: f64,
+    k: u64,
+    f: f64,
+    cdf: f64,
+}
+
+impl Search {
+    fn new(n: u64, s: f64, f: f64, ratio: f64) -> Search {
+        let nf = n as f64;
+        Search { n, nf, mean: nf * s, ratio, k: 0, f, cdf: f }
+    }
+
+    /// Whether the search goes past `k` for the uniform `u`.
+    #[inline]
+    fn goes_on(&self, u: f64) -> bool {
+        u >= self.cdf && self.k < self.n
+    }
+
+    /// On to `k + 1`; whether the terms left are negligible (the search
+    /// stops there whatever `u`).
+    #[inline]
+    fn advance(&mut self) -> bool {
+        self.f *= (self.nf - self.k as f64) / (self.k as f64 + 1.0) * self.ratio;
+        self.k += 1;
+        self.cdf += self.f;
+        // Past the mean the terms fall faster than geometrically; once they
+        // are below the draw's 2^-53 resolution the remaining mass cannot
+        // change the outcome except through rounding of `cdf` itself.
+        self.k as f64 > self.mean && self.f < 1e-17
+    }
+}
+
+/// The integer thresholds `[t0, t1]` of [`rarer`] from a row (`s`,
+/// `P(X = 0) = f0`, `s / (1 − s)`), `1 ≤ n`, `n·s < 10`: the outcome is 0
+/// exactly when `draw >> 11 < t0`, 1 when `t0 ≤ draw >> 11 < t1`
+/// (`metropolis::threshold` of the probabilities the sampler compares
+/// `unit(draw)` with). 0 is the shortcut's outcome below its bound (where
+/// it applies) and the search's below `P(X = 0)`; 1 the search's below
+/// `P(X ≤ 1)`, or wherever it stops at 1 (one trial, or negligible terms
+/// past 1).
+fn first_thresholds(n: u64, s: f64, f0: f64, ratio: f64) -> [u64; 2] {
+    let ns = n as f64 * s;
+    let bound = if ns <= 0.5 { (1.0 - ns) * (1.0 - SHORTCUT_MARGIN) } else { 0.0 };
+    let mut search = Search::new(n, s, f0, ratio);
+    let t0 = crate::metropolis::threshold(search.cdf.max(bound));
+    let stops = search.advance() || search.k >= n;
+    let t1 = if stops { 1 << 53 } else { crate::metropolis::threshold(search.cdf) };
+    [t0, t1.max(t0)]
+}
+
+/// The deposits of `n` trials decided from the top 32 bits of the draw by
+/// their entry `[t0, t1]` of [`Firsts`], if it decides them: none of the
+/// rarer outcome when `top < t0`, one when `t0 < top < t1'` (`t1'` is `t1`
+/// with its lowest bit cleared, and that bit is the row's `flip`: set when
+/// the rarer outcome is the failure, see `metropolis::Rarer`). `t0` and
+/// `t1'` are the sampler's integer thresholds ([`first_thresholds`]) shifted
+/// right by 21 bits, rounded down, so a `top` equal to `t0` could fall
+/// either side and is left open; clearing a bit of `t1` only leaves more
+/// draws open. An entry with `t1 ≤ 1` decides nothing (and its sites need
+/// not take a draw).
+#[inline]
+pub fn first_deposits([t0, t1]: [u16; 2], n: u64, top: u16) -> Option<u64> {
+    let flip = (t1 & 1).wrapping_neg() as i16 as u64;
+    if top < t0 {
+        Some(flip & n)
+    } else if top > t0 && top < t1 & !1 {
+        Some(Rarer { s: 0.0, flip }.deposits(n, 1))
+    } else {
+        None
+    }
+}
+
+/// A threshold's top 32 of its 53 bits (`t >> 21`; `2^53` itself, every
+/// draw, as the largest: the top equal to it is left open).
+fn top_bits(t: u64) -> u16 {
+    (t >> 37).min(u16::MAX as u64) as u16
 }
 
 impl SearchRows {
@@ -89,19 +192,24 @@ impl SearchRows {
         let parity = parity & 1;
         let k = |m: usize| 2 * m as i64 + parity;
         let len = (0..ROWS).take_while(|&m| Accept::of(k(m), beta_over_r).p >= ROW_MIN_P).count();
+        // The rarer outcome as `sample` takes it (the rows of certain or
+        // impossible moves are never read).
+        let rarer = |m: usize| Rarer::of(Accept::of(k(m), beta_over_r));
         let mut f0 = vec![0.0; len * ROW_TRIALS];
-        let consts = f0
-            .chunks_mut(ROW_TRIALS)
-            .enumerate()
-            .map(|(m, row)| {
-                let a = Accept::of(k(m), beta_over_r);
-                // The rarer outcome's probability, as `sample` takes it
-                // (rows of certain or impossible moves are never read).
-                let s = if a.p <= 0.5 { a.p } else { a.q };
-                SearchRow::fill(s, row)
-            })
-            .collect();
-        SearchRows { parity, consts, f0: f0.into() }
+        let consts: std::sync::Arc<[(f64, f64)]> =
+            f0.chunks_mut(ROW_TRIALS).enumerate().map(|(m, row)| SearchRow::fill(rarer(m).s, row)).collect();
+        let firsts: Box<[[[u16; 2]; FIRSTS_LAST + 1]]> = vec![[[0; 2]; FIRSTS_LAST + 1]; FIRSTS_ROWS].into();
+        let mut firsts: Box<Firsts> = firsts.try_into().expect("FIRSTS_ROWS rows");
+        for (m, row) in firsts[1..=len].iter_mut().enumerate() {
+            let (r, (_, ratio)) = (rarer(m), consts[m]);
+            for n in 1..ROW_TRIALS {
+                if (n as f64) * r.s < INVERSION_MEAN {
+                    let [t0, t1] = first_thresholds(n as u64, r.s, f0[m * ROW_TRIALS + n], ratio).map(top_bits);
+                    row[n] = [t0, (t1 & !1) | (r.flip & 1) as u16];
+                }
+            }
+        }
+        SearchRows { parity, consts, f0: f0.into(), firsts: firsts.into() }
     }
 
     /// The row of numerator `k`, if it has one.
@@ -115,9 +223,15 @@ impl SearchRows {
         Some(SearchRow { log_q, ratio, f0: &self.f0[m * ROW_TRIALS..(m + 1) * ROW_TRIALS] })
     }
 
+    /// The thresholds of the first two outcomes (see [`Firsts`]).
+    #[inline]
+    pub fn firsts(&self) -> &Firsts {
+        &self.firsts
+    }
+
     /// Bytes held at most (for memory estimates, without building them).
     pub fn bytes_max() -> u64 {
-        (ROWS * (16 + 8 * ROW_TRIALS)) as u64
+        (ROWS * (16 + 8 * ROW_TRIALS) + std::mem::size_of::<Firsts>()) as u64
     }
 }
 
@@ -137,12 +251,33 @@ pub fn sample_with<'a>(
     if a.q == 0.0 {
         return n;
     }
-    let draw = draw();
     // Sample the rarer outcome; both p and q are accurate (see Accept).
-    let (s, flip) = if a.p <= 0.5 { (a.p, false) } else { (a.q, true) };
-    let k = if (n as f64) * s < INVERSION_MEAN { inversion(n, s, unit(draw), row) } else { btrs(n, s, draw) };
-    if flip { n - k } else { k }
+    let r = Rarer::of(a);
+    r.deposits(n, rarer(n, r.s, draw(), row))
 }
+
+/// Number of rarer outcomes (of probability `s ≤ ½`) in `n` trials, from
+/// the draw: the part of [`sample_with`] after it has settled `n = 0`, `p = 0`
+/// and `q = 0` and chosen the side.
+/// For `s = 0` (a certain or impossible move) it is 0.
+#[inline]
+pub fn rarer<'a>(n: u64, s: f64, draw: u64, row: impl FnOnce() -> Option<SearchRow<'a>>) -> u64 {
+    if (n as f64) * s < INVERSION_MEAN { inversion(n, s, unit(draw), row) } else { btrs(n, s, draw) }
+}
+
+/// The inversion's shortcut: whether the draw whose 53 bits are `bits`
+/// (`draw >> 11`, as `f64`, exact) gives no rarer outcome in trials whose
+/// mean is `ns = n·s` (rounded as `n as f64 * s`), decided without the
+/// search (see [`inversion`]). `unit(draw) < (1 − ns)(1 − margin)` is
+/// `bits < (1 − ns)·((1 − margin)·2^53)`: scaling by a power of two is
+/// exact, before or after the rounding of the product.
+#[inline]
+pub fn shortcut(ns: f64, bits: f64) -> bool {
+    ns <= 0.5 && bits < (1.0 - ns) * SHORTCUT_SCALED
+}
+
+/// `(1 − margin)·2^53`, exact.
+const SHORTCUT_SCALED: f64 = (1.0 - SHORTCUT_MARGIN) * 9_007_199_254_740_992.0;
 
 /// Relative margin of [`inversion`]'s shortcut: far above the rounding of
 /// both sides (the computed `P(X = 0)` is within about `30·2^-52` of
@@ -157,8 +292,7 @@ const SHORTCUT_MARGIN: f64 = 1e-13;
 /// A row, when given, holds the search's constants for `s`.
 #[inline]
 fn inversion<'a>(n: u64, s: f64, u: f64, row: impl FnOnce() -> Option<SearchRow<'a>>) -> u64 {
-    let ns = n as f64 * s;
-    if ns <= 0.5 && u < (1.0 - ns) * (1.0 - SHORTCUT_MARGIN) {
+    if shortcut(n as f64 * s, u * 9_007_199_254_740_992.0) {
         return 0;
     }
     match row() {
@@ -179,23 +313,14 @@ fn inversion_search(n: u64, s: f64, u: f64) -> u64 {
 
 /// The search from `P(X = 0) = f` with the ratio `s / (1 − s)`.
 #[inline(never)]
-fn search_from(n: u64, s: f64, u: f64, mut f: f64, ratio: f64) -> u64 {
-    let nf = n as f64;
-    let mut cdf = f;
-    let mean = nf * s;
-    let mut k: u64 = 0;
-    while u >= cdf && k < n {
-        f *= (nf - k as f64) / (k as f64 + 1.0) * ratio;
-        k += 1;
-        cdf += f;
-        // Past the mean the terms fall faster than geometrically; once they
-        // are below the draw's 2^-53 resolution the remaining mass cannot
-        // change the outcome except through rounding of `cdf` itself.
-        if k as f64 > mean && f < 1e-17 {
+fn search_from(n: u64, s: f64, u: f64, f: f64, ratio: f64) -> u64 {
+    let mut search = Search::new(n, s, f, ratio);
+    while search.goes_on(u) {
+        if search.advance() {
             break;
         }
     }
-    k
+    search.k
 }
 
 /// `ln k! - [(k + 1/2) ln(k + 1) - (k + 1) + ln √(2π)]`, the Stirling
@@ -369,6 +494,66 @@ mod tests {
             }
         }
         assert!(searched > 100_000, "the search must run: {searched}");
+    }
+
+    /// The thresholds of the first two outcomes are the sampler's own
+    /// decisions: over every row and count of several tables, the draw just
+    /// below `t0` gives no rarer outcome and the one at `t0` some, the one
+    /// just below `t1` exactly one and the one at `t1` more (where `t1` is
+    /// not every draw); and the decision from the top bits agrees with the
+    /// sampler wherever it decides, for draws at and around both.
+    #[test]
+    fn the_first_thresholds_are_the_samplers_decisions() {
+        let (mut ones, mut twos) = (0u64, 0u64);
+        for (b, parity) in [(1.0 / 32.0, 0), (1.0 / 33.0, 1), (0.3 / 1024.0, 0), (2.0, 0)] {
+            let rows = SearchRows::build(b, parity);
+            for m in 0..rows.consts.len() {
+                let k = 2 * m as i64 + parity;
+                let a = Accept::of(k, b);
+                let r = Rarer::of(a);
+                let (_, ratio) = rows.consts[m];
+                for n in 1..ROW_TRIALS as u64 {
+                    let entry = rows.firsts[m + 1][n as usize];
+                    if (n as f64) * r.s >= INVERSION_MEAN {
+                        assert_eq!(entry, [0, 0], "rejection sampling decides nothing: k {k} n {n}");
+                        continue;
+                    }
+                    let [t0, t1] = first_thresholds(n, r.s, rows.f0[m * ROW_TRIALS + n as usize], ratio);
+                    // The rarer outcomes of the draw whose 53 bits are `bits`.
+                    let rarer_at = |bits: u64| {
+                        let d = bits << 11 | 0x7ff;
+                        let deposits = sample(n, a, || d);
+                        if r.flip == 0 { deposits } else { n - deposits }
+                    };
+                    assert!(t0 <= t1 && t1 <= 1 << 53, "k {k} n {n}");
+                    if t0 > 0 {
+                        assert_eq!(rarer_at(t0 - 1), 0, "below t0: k {k} n {n}");
+                    }
+                    if t0 < 1 << 53 {
+                        assert!(rarer_at(t0) >= 1, "at t0: k {k} n {n}");
+                    }
+                    if t1 > t0 {
+                        assert_eq!(rarer_at(t1 - 1), 1, "below t1: k {k} n {n}");
+                        ones += 1;
+                    }
+                    if t1 < 1 << 53 {
+                        assert!(rarer_at(t1) >= 2, "at t1: k {k} n {n}");
+                        twos += 1;
+                    }
+                    for t in [t0, t1] {
+                        for top in [(t >> 37).saturating_sub(1), t >> 37, (t >> 37) + 1] {
+                            for low in [0, 0x5555_5555_5555, (1 << 48) - 1] {
+                                let d = (top.min(0xffff) << 48) | low;
+                                if let Some(dep) = first_deposits(entry, n, (d >> 48) as u16) {
+                                    assert_eq!(dep, sample(n, a, || d), "k {k} n {n} draw {d:#x}");
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(ones > 10_000 && twos > 10_000, "both thresholds must be exercised: {ones} {twos}");
     }
 
     #[test]

@@ -30,31 +30,49 @@ impl Accept {
     }
 }
 
-/// Entries of a function of `k > 0`, for `k` of one parity only. BFS
-/// numerators are `k = 2m + c` with a constant `c` (`R`, or a planted
-/// defect's constant), so half the entries of a dense table would never be
-/// read; storing one parity halves the bytes the kernel's random lookups
-/// touch. A `k` of the other parity, or beyond the table, is `None`.
+/// Entries of a function of `k`, for `k ≤ 0` (one value, the certain move)
+/// and for `k > 0` of one parity only. BFS numerators are `k = 2m + c` with
+/// a constant `c` (`R`, or a planted defect's constant), so half the
+/// entries of a dense table would never be read; storing one parity halves
+/// the bytes the kernel's random lookups touch. Every `k ≤ 0` reads entry
+/// 0, so a lookup needs no branch for the certain moves. A `k > 0` of the
+/// other parity, or beyond the table, is `None`.
 #[derive(Clone, Debug)]
 struct Parity<T> {
     parity: i64,
+    /// `f(0)` (the value of every `k ≤ 0`), then `f(2m + parity)` at `m + 1`.
     entries: std::sync::Arc<[T]>,
 }
 
 impl<T: Copy> Parity<T> {
-    /// Entries for `0 < k < 2·len` of the given parity.
+    /// Entries for `k ≤ 0` and for `0 < k < 2·len` of the given parity.
     fn build(len: usize, parity: i64, f: impl Fn(i64) -> T) -> Parity<T> {
         let parity = parity & 1;
-        Parity { parity, entries: (0..len as i64).map(|m| f(2 * m + parity)).collect() }
+        Parity { parity, entries: std::iter::once(0).chain((0..len as i64).map(|m| 2 * m + parity)).map(f).collect() }
+    }
+
+    /// Where `k`'s entry is (for `k > 0`, if it has the table's parity).
+    #[inline]
+    fn index(k: i64) -> usize {
+        if k <= 0 { 0 } else { (k >> 1) as usize + 1 }
     }
 
     #[inline]
     fn get(&self, k: i64) -> Option<T> {
-        if (k ^ self.parity) & 1 == 0 { self.entries.get((k >> 1) as usize).copied() } else { None }
+        if k > 0 && (k ^ self.parity) & 1 != 0 { None } else { self.get_of_parity(k) }
+    }
+
+    /// [`Parity::get`] for a `k ≤ 0` or of the table's parity (a BFS rule's
+    /// numerators, whose `h` and `Σ` coefficients are even), without the
+    /// parity test.
+    #[inline]
+    fn get_of_parity(&self, k: i64) -> Option<T> {
+        debug_assert!(k <= 0 || (k ^ self.parity) & 1 == 0, "numerator {k} of the other parity");
+        self.entries.get(Self::index(k)).copied()
     }
 
     fn bytes(len: usize) -> u64 {
-        (len * std::mem::size_of::<T>()) as u64
+        ((len + 1) * std::mem::size_of::<T>()) as u64
     }
 }
 
@@ -70,33 +88,78 @@ fn len_for_window(window: u64) -> usize {
 const MIN_LEN: usize = 4096;
 const MAX_LEN: usize = 1 << 17;
 
-/// [`Accept::of`] for a fixed `β/R`, tabulated (16 bytes per entry). Every
-/// entry is computed by the formula itself, so the table changes the speed
-/// of the kernel, never its values; other `k` fall back to the formula.
+/// [`Accept::of`] for a fixed `β/R`, tabulated (16 bytes per entry), and
+/// beside it what the binomial sampler takes of it ([`Rarer`], 16 bytes
+/// more). Every entry is computed by the formula itself, so the table
+/// changes the speed of the kernel, never its values; other `k` fall back
+/// to the formula.
 #[derive(Clone, Debug)]
 pub struct AcceptTable {
     beta_over_r: f64,
     table: Parity<Accept>,
+    rarer: Parity<Rarer>,
+}
+
+/// The rarer outcome of an acceptance as the binomial sampler takes it
+/// (`binomial::sample_with`): its probability `s` (`p` when `p ≤ ½`, else
+/// `q`) and whether it is the failure (`flip`, all ones, or 0), so that a
+/// kernel counting `r` rarer outcomes deposits `r + (flip & (n − 2r))`.
+/// A certain move is `s = 0` with `flip`: no rare failure, every grain
+/// deposits; an impossible one `s = 0` without.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rarer {
+    pub s: f64,
+    pub flip: u64,
+}
+
+impl Rarer {
+    #[inline]
+    pub fn of(a: Accept) -> Rarer {
+        if a.p <= 0.5 { Rarer { s: a.p, flip: 0 } } else { Rarer { s: a.q, flip: u64::MAX } }
+    }
+
+    /// The deposits of `n` grains with `r` rarer outcomes.
+    #[inline]
+    pub fn deposits(&self, n: u64, r: u64) -> u64 {
+        r.wrapping_add(self.flip & n.wrapping_sub(2 * r))
+    }
 }
 
 impl AcceptTable {
     /// The table for window `R`, for numerators `k ≡ parity (mod 2)`.
     pub fn for_window(beta_over_r: f64, window: u64, parity: i64) -> AcceptTable {
+        let len = len_for_window(window);
         AcceptTable {
             beta_over_r,
-            table: Parity::build(len_for_window(window), parity, |k| Accept::of(k, beta_over_r)),
+            table: Parity::build(len, parity, |k| Accept::of(k, beta_over_r)),
+            rarer: Parity::build(len, parity, |k| Rarer::of(Accept::of(k, beta_over_r))),
         }
     }
 
-    /// Bytes of [`AcceptTable::for_window`]'s table (for memory estimates,
-    /// without building it).
+    /// Bytes of [`AcceptTable::for_window`]'s tables (for memory estimates,
+    /// without building them).
     pub fn bytes_for_window(window: u64) -> u64 {
-        Parity::<Accept>::bytes(len_for_window(window))
+        Parity::<Accept>::bytes(len_for_window(window)) + Parity::<Rarer>::bytes(len_for_window(window))
     }
 
     #[inline]
     pub fn get(&self, k: i64) -> Accept {
-        if k <= 0 { Accept::CERTAIN } else { self.table.get(k).unwrap_or_else(|| Accept::of(k, self.beta_over_r)) }
+        self.table.get(k).unwrap_or_else(|| Accept::of(k, self.beta_over_r))
+    }
+
+    /// The [`Rarer`] entries, numerator `k` (of the table's parity, or
+    /// `k ≤ 0`) at [`AcceptTable::index_of_parity`]`(k)`, for a kernel's
+    /// loop.
+    #[inline]
+    pub fn rarer_entries(&self) -> &[Rarer] {
+        &self.rarer.entries
+    }
+
+    /// Where numerator `k` (of the table's parity, or `k ≤ 0`) is in
+    /// [`AcceptTable::rarer_entries`] (past its end when beyond it).
+    #[inline]
+    pub fn index_of_parity(k: i64) -> usize {
+        Parity::<Rarer>::index(k)
     }
 }
 
@@ -106,6 +169,13 @@ impl AcceptTable {
 #[inline]
 pub fn threshold(p: f64) -> u64 {
     libm::ceil(p * (1u64 << 53) as f64) as u64
+}
+
+/// `m < t` for the draw's 53 bits `m`, taking the draw only when `t`
+/// leaves the outcome open (`0 < t < 2^53`).
+#[inline]
+fn decide(t: u64, draw: impl FnOnce() -> u64) -> bool {
+    if t.wrapping_sub(1) < (1 << 53) - 1 { draw() >> 11 < t } else { t != 0 }
 }
 
 /// The erosion test `unit(draw) < p(k)` for a fixed `β/R`, as tabulated
@@ -127,14 +197,33 @@ impl ThresholdTable {
     }
 
     /// Whether a draw accepts the move of numerator `k`. A certain move
-    /// (`k ≤ 0`) or an impossible one (threshold 0) takes no draw.
+    /// (`k ≤ 0`, or a threshold of `2^53`: every draw is below it) or an
+    /// impossible one (threshold 0) takes no draw.
     #[inline]
     pub fn accepts(&self, k: i64, draw: impl FnOnce() -> u64) -> bool {
-        if k <= 0 {
-            return true;
-        }
         let t = self.table.get(k).unwrap_or_else(|| threshold(Accept::of(k, self.beta_over_r).p));
-        t != 0 && draw() >> 11 < t
+        decide(t, draw)
+    }
+
+    /// [`ThresholdTable::accepts`] for a numerator of the table's parity
+    /// (or `k ≤ 0`): a BFS rule's.
+    #[inline]
+    pub fn accepts_of_parity(&self, k: i64, draw: impl FnOnce() -> u64) -> bool {
+        // The certain moves first: on a developed bed they are most moves.
+        k <= 0 || self.accepts_at(k, Parity::<u64>::index(k), draw)
+    }
+
+    /// [`ThresholdTable::accepts_of_parity`] for a numerator `k > 0` whose
+    /// index (`(k >> 1) + 1`) the caller has at hand.
+    #[inline]
+    pub fn accepts_at(&self, k: i64, index: usize, draw: impl FnOnce() -> u64) -> bool {
+        debug_assert!(k > 0 && (k ^ self.table.parity) & 1 == 0 && index == Parity::<u64>::index(k), "numerator {k}");
+        match self.table.entries.get(index) {
+            // The impossible moves (0) and those of threshold 2^53 compare
+            // right with any draw; they are too rare to skip it for.
+            Some(&t) => draw() >> 11 < t,
+            None => decide(threshold(Accept::of(k, self.beta_over_r).p), draw),
+        }
     }
 
     /// The acceptance itself (diagnostics).
@@ -158,16 +247,46 @@ mod tests {
                 for k in (-5..4 * len).step_by(3).chain([i64::MAX / 4, i64::MIN]) {
                     let a = Accept::of(k, b);
                     assert_eq!(t.get(k), a, "k {k} b {b} R {window}");
+                    let of_parity = k <= 0 || (k - parity) % 2 == 0;
+                    if of_parity {
+                        // Held up to the table's end, and then the formula's.
+                        let held = t.rarer_entries().get(AcceptTable::index_of_parity(k)).copied();
+                        assert_eq!(held.is_some(), k < 2 * len, "k {k} R {window}");
+                        assert_eq!(held.unwrap_or(Rarer::of(a)), Rarer::of(a), "rarer k {k} b {b} R {window}");
+                    }
                     for draw in
                         [0, 1 << 11, u64::MAX, 0x8000_0000_0000_0000, (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)]
                     {
                         assert_eq!(e.accepts(k, || draw), unit(draw) < a.p, "threshold k {k} b {b} draw {draw}");
+                        if of_parity {
+                            assert_eq!(e.accepts_of_parity(k, || draw), unit(draw) < a.p, "k {k} b {b} draw {draw}");
+                        }
                     }
                 }
             }
         }
-        assert_eq!(AcceptTable::bytes_for_window(1024), 16 << 17);
-        assert_eq!(ThresholdTable::bytes_for_window(2), 8 * 4096);
+        // One entry for every k ≤ 0, then one per numerator of the parity.
+        assert_eq!(AcceptTable::bytes_for_window(1024), 2 * 16 * ((1 << 17) + 1));
+        assert_eq!(ThresholdTable::bytes_for_window(2), 8 * 4097);
+    }
+
+    /// A certain move (threshold `2^53` and above) and an impossible one
+    /// (0) are decided without the draw; the rarer outcome is the failure
+    /// exactly when `p > ½`, and counts back to deposits on either side.
+    #[test]
+    fn decided_moves_take_no_draw_and_the_rarer_side_counts_back() {
+        let never = || -> u64 { panic!("a draw was taken") };
+        assert!(decide(1 << 53, never) && decide(u64::MAX, never) && !decide(0, never));
+        assert!(decide((1 << 53) - 1, || u64::MAX - (1 << 11)) && !decide((1 << 53) - 1, || u64::MAX));
+        assert_eq!(Rarer::of(Accept::CERTAIN), Rarer { s: 0.0, flip: u64::MAX });
+        assert_eq!(Rarer::of(Accept { p: 0.0, q: 1.0 }), Rarer { s: 0.0, flip: 0 });
+        let half = Accept { p: 0.5, q: 0.5 };
+        assert_eq!(Rarer::of(half).flip, 0, "p = ½ samples the successes");
+        let (hi, lo) = (Rarer::of(Accept { p: 0.75, q: 0.25 }), Rarer::of(Accept { p: 0.25, q: 0.75 }));
+        assert_eq!((hi.s, lo.s), (0.25, 0.25));
+        for (n, r) in [(0, 0), (7, 0), (7, 3), (7, 7), (u64::MAX / 2, 5)] {
+            assert_eq!((hi.deposits(n, r), lo.deposits(n, r)), (n - r, r), "n {n} r {r}");
+        }
     }
 
     /// The integer test is `unit(draw) < p` at the edges of the draw's grid.

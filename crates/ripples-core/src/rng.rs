@@ -137,7 +137,9 @@ impl Positions {
     /// Draw `j` of the stream, `j < CHUNK`.
     #[inline]
     pub fn at(&self, j: usize) -> u64 {
-        output(self.start.wrapping_mul(POWERS[j]))
+        debug_assert!(j < CHUNK, "draw {j} of a chunk");
+        // The mask is the bounds check's cheaper equal (`CHUNK` is a power of two).
+        output(self.start.wrapping_mul(POWERS[j % CHUNK]))
     }
 }
 

@@ -6,11 +6,12 @@
 //! integers `k_er = 2Σ − 2R·h_i + R` and `k_dep = 2R·h_i − 2Σ + R`.
 
 mod sequential;
+mod slide;
 mod synchronous;
 
 use crate::binomial;
 use crate::metropolis::{Accept, AcceptTable, ThresholdTable};
-use crate::rng::{substream, unit_open0};
+use crate::rng::{Positions, substream, unit_open0};
 use crate::update::{Effects, Order, Sampler};
 use rand::Rng;
 
@@ -121,11 +122,11 @@ impl Slider {
         let mut done = 0;
         while done < out.len() {
             let m = (out.len() - done).min(self.n - self.lo).min(self.n - self.hi);
-            let run = h[self.lo..self.lo + m].iter().zip(&h[self.hi..self.hi + m]);
-            for (o, (a, b)) in out[done..done + m].iter_mut().zip(run) {
-                *o = self.sum;
-                self.sum = self.sum - a + b;
-            }
+            // Each site's sum is the one before the slide.
+            out[done] = self.sum;
+            let (leave, enter) = (&h[self.lo..self.lo + m], &h[self.hi..self.hi + m]);
+            self.sum = slide::slide(self.sum, &leave[..m - 1], &enter[..m - 1], &mut out[done + 1..done + m]);
+            self.sum = self.sum + h[self.hi + m - 1] - h[self.lo + m - 1];
             self.lo = if self.lo + m == self.n { 0 } else { self.lo + m };
             self.hi = if self.hi + m == self.n { 0 } else { self.hi + m };
             done += m;
@@ -142,16 +143,15 @@ impl Slider {
 }
 
 /// The per-site rule, shared by every update order. The energy numerators
-/// are `k_dep = dep_h·h − dep_s·Σ + dep_c` and `k_er = er_s·Σ − er_h·h + er_c`;
-/// the coefficients are `(2R, 2, R)` for the model and differ only for a
-/// planted [`Defect`], so a defect costs no branch.
+/// are `k_dep = 2·((R·h − Σ) & dep_mask) + dep_c` and
+/// `k_er = 2·(Σ − R·h) + er_c`: `dep_mask` is all ones and both constants
+/// `R` for the model, and they differ only for a planted [`Defect`], so a
+/// defect costs no branch.
 #[derive(Clone, Debug)]
 pub struct Rule {
-    dep_h: i64,
-    dep_s: i64,
+    r: i64,
+    dep_mask: i64,
     dep_c: i64,
-    er_h: i64,
-    er_s: i64,
     er_c: i64,
     dep: AcceptTable,
     /// The binomial search's constants for the deposition acceptances.
@@ -167,33 +167,37 @@ impl Rule {
     pub fn new(p: &BfsParams, geo: &Geometry) -> Rule {
         let r = p.window as i64;
         let half = if p.defect == Defect::DropHalf { 0 } else { r };
-        let (dep_h, dep_s) = if p.defect == Defect::FrozenDeposition { (0, 0) } else { (2 * r, 2) };
-        let dep_c = if p.defect == Defect::FrozenDeposition { r } else { half };
+        let frozen = p.defect == Defect::FrozenDeposition;
+        let dep_c = if frozen { r } else { half };
         Rule {
-            dep_h,
-            dep_s,
+            r,
+            dep_mask: if frozen { 0 } else { -1 },
             dep_c,
-            er_h: 2 * r,
-            er_s: 2,
             er_c: half,
             // Numerators have the parity of their constant (the `h` and `Σ`
             // coefficients are even).
             dep: AcceptTable::for_window(p.beta_deposition / p.window as f64, p.window, dep_c),
             dep_rows: binomial::SearchRows::build(p.beta_deposition / p.window as f64, dep_c),
             ero: ThresholdTable::for_window(p.beta_erosion / p.window as f64, p.window, half),
-            dep_step: dep_h - dep_s * geo.self_count as i64,
+            dep_step: if frozen { 0 } else { 2 * r - 2 * geo.self_count as i64 },
             self_count: geo.self_count,
         }
     }
 
+    /// `(R·h − Σ) & dep_mask`: `k_dep` is twice it plus `dep_c`.
+    #[inline]
+    fn dep_part(&self, h: u64, sum: u64) -> i64 {
+        (self.r * h as i64 - sum as i64) & self.dep_mask
+    }
+
     #[inline]
     pub fn k_dep(&self, h: u64, sum: u64) -> i64 {
-        self.dep_h * h as i64 - self.dep_s * sum as i64 + self.dep_c
+        2 * self.dep_part(h, sum) + self.dep_c
     }
 
     #[inline]
     pub fn k_er(&self, h: u64, sum: u64) -> i64 {
-        self.er_s * sum as i64 - self.er_h * h as i64 + self.er_c
+        2 * (sum as i64 - self.r * h as i64) + self.er_c
     }
 
     #[inline]
@@ -202,11 +206,17 @@ impl Rule {
     }
 
     /// Whether a site erodes one grain, from its draw; a bare site (`h = 0`)
-    /// erodes none, and it and a certain or impossible erosion take no draw
-    /// (see [`Deposit`]).
+    /// erodes none, and it and a certain erosion take no draw (see
+    /// [`Deposit`]).
     #[inline]
     pub fn erodes(&self, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> bool {
-        h > 0 && self.ero.accepts(self.k_er(h, sum), draw)
+        if h == 0 {
+            return false;
+        }
+        // k_er = 2x + c, and its index (k_er >> 1) + 1 = x + (c >> 1) + 1.
+        let x = sum as i64 - self.r * h as i64;
+        let k = 2 * x + self.er_c;
+        k <= 0 || self.ero.accepts_at(k, (x + (self.er_c >> 1) + 1) as usize, draw)
     }
 }
 
@@ -230,6 +240,27 @@ pub trait Deposit: Send + Sync + 'static {
     fn deposits(rule: &Rule, n: u64, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> u64 {
         Self::deposits_inline(rule, n, h, sum, draw)
     }
+
+    /// Deposition of one chunk of the synchronous step against start-of-step
+    /// heights `h` (window sums `sums`, draws `g`): each site's deposits
+    /// taken from `n`, `h + d` written to `post`. Site by site, as
+    /// [`Deposit::deposits_inline`] decides them; a sampler may settle its
+    /// common outcomes faster, with the same values.
+    #[inline]
+    fn deposit_chunk(rule: &Rule, g: &Positions, sums: &[u64], h: &[u64], n: &mut [u64], post: &mut [u64]) {
+        let len = h.len();
+        let (sums, n, post) = (&sums[..len], &mut n[..len], &mut post[..len]);
+        for j in 0..len {
+            let (hj, nj) = (h[j], n[j]);
+            post[j] = hj;
+            // A site without flowing grains writes nothing else.
+            if nj != 0 {
+                let d = Self::deposits_inline(rule, nj, hj, sums[j], move || g.at(j));
+                n[j] = nj - d;
+                post[j] = hj + d;
+            }
+        }
+    }
 }
 
 pub struct BinomialDeposit;
@@ -237,15 +268,46 @@ pub struct PerGrainDeposit;
 pub struct Grain16Deposit;
 
 impl Deposit for BinomialDeposit {
+    /// The common outcomes from the tables: a certain move (no draw), then
+    /// no rarer outcome or one, from the draw's top bits and the row of the
+    /// numerator and the trials (`binomial::Firsts`); the rest by the whole
+    /// sampler.
     #[inline(always)]
     fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> u64 {
         // No flowing grains, no lookup and no draw.
         if n == 0 {
             return 0;
         }
-        let k = rule.k_dep(h, sum);
-        binomial::sample_with(n, rule.dep.get(k), || rule.dep_rows.get(k), draw)
+        let x = rule.dep_part(h, sum);
+        let k = 2 * x + rule.dep_c;
+        if k <= 0 {
+            return n;
+        }
+        // Index (k >> 1) + 1 = x + (c >> 1) + 1 (k > 0, so at least 1).
+        let i = (x + (rule.dep_c >> 1) + 1) as usize;
+        let Some(r) = rule.dep.rarer_entries().get(i) else { return deposits_rest(rule, n, k, draw) };
+        let d = draw();
+        // Small means: the inversion's shortcut, from the rarer side's
+        // probability alone. The loader's mass bound keeps `n` below 2^63,
+        // where the signed conversion is `n as f64`.
+        if binomial::shortcut(n as i64 as f64 * r.s, (d >> 11) as f64) {
+            return r.flip & n;
+        }
+        // Larger ones, from the thresholds of the first two outcomes; the
+        // clamps land numerators past the rows, and counts past the
+        // columns, on [0, 0], which decides nothing.
+        let e = rule.dep_rows.firsts()[i.min(FIRSTS_ROWS - 1)][(n as usize).min(FIRSTS_LAST)];
+        binomial::first_deposits(e, n, (d >> 48) as u16).unwrap_or_else(|| deposits_rest(rule, n, k, move || d))
     }
+}
+
+use binomial::{FIRSTS_LAST, FIRSTS_ROWS};
+
+/// The deposits of `n` grains at numerator `k > 0` by the whole sampler,
+/// with the tables' constants where they hold them.
+#[inline(never)]
+fn deposits_rest(rule: &Rule, n: u64, k: i64, draw: impl FnOnce() -> u64) -> u64 {
+    binomial::sample_with(n, rule.dep.get(k), || rule.dep_rows.get(k), draw)
 }
 
 /// Most flowing grains per site that [`Grain16Deposit`] tries one by one
@@ -649,6 +711,51 @@ pub(crate) mod tests {
         assert_eq!(BinomialDeposit::deposits(&rule, 7, 1, 40, never), 7);
         assert_eq!(Grain16Deposit::deposits(&rule, 3, 1, 40, never), 3);
         assert!(rule.erodes(3, 2, never));
+    }
+
+    /// The binomial kernel's tabulated decisions (certain moves, the
+    /// shortcut, the first two outcomes' thresholds) are the plain
+    /// sampler's, draw for draw: over numerators inside and past the rows
+    /// and the tables, counts inside and past the columns, random draws and
+    /// draws whose top bits sit at and around each entry's thresholds, for
+    /// both parities, several windows and a planted defect.
+    #[test]
+    fn the_binomial_kernels_tables_are_the_sampler() {
+        let mut g = crate::rng::stream(23, 0, 0, crate::rng::Lane::Deposition);
+        let mut decided = 0u64;
+        for (window, beta, defect) in
+            [(32, 1.0, Defect::None), (33, 0.7, Defect::None), (1024, 0.3, Defect::None), (2, 2.0, Defect::DropHalf)]
+        {
+            let p = BfsParams { window, shift: 1, beta_erosion: 1.0, beta_deposition: beta, defect };
+            let rule = Rule::new(&p, &Geometry::new(4096, window, 1));
+            for _ in 0..200_000 {
+                let h = g.next_u64() % 60;
+                // Window sums around R·h, and far below it (numerators past the tables).
+                let spread = if g.next_u64().is_multiple_of(8) { 4000 * window } else { 16 * window };
+                let sum = (window * h + spread).saturating_sub(g.next_u64() % (2 * spread));
+                let n = 1 + g.next_u64() % 160;
+                let k = rule.k_dep(h, sum);
+                let i = ((k >> 1) + 1).max(0) as usize;
+                let entry = rule.dep_rows.firsts()[i.min(FIRSTS_ROWS - 1)][(n as usize).min(FIRSTS_LAST)];
+                let mut draws = vec![g.next_u64()];
+                for t in entry {
+                    let t = t as u64;
+                    draws.extend(
+                        [t.saturating_sub(1), t, t + 1].map(|top| (top.min(0xffff) << 48) | g.next_u64() >> 16),
+                    );
+                }
+                for d in draws {
+                    let want = binomial::sample(n, rule.dep.get(k), || d);
+                    assert_eq!(
+                        BinomialDeposit::deposits(&rule, n, h, sum, || d),
+                        want,
+                        "R {window} h {h} Σ {sum} n {n}"
+                    );
+                    decided += (binomial::first_deposits(entry, n, (d >> 48) as u16).is_some()) as u64;
+                }
+            }
+        }
+        assert!(decided > 100_000, "the thresholds must decide: {decided}");
     }
 
     #[test]

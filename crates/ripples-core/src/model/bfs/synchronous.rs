@@ -24,6 +24,7 @@
 //! windows reaching over a quarter of it would need buffers larger than a
 //! scratch lattice: both take one sweep per process.
 
+use super::slide::slide;
 use super::{Deposit, Geometry, Kernel, Slider};
 use crate::lattice::State;
 use crate::model::Stepper;
@@ -340,10 +341,7 @@ fn window_sums(k: &Kernel, reach: Reach, view: &View, start: usize, total: u64, 
         let a = view.run(lo, out.len() - done);
         let b = view.run(hi, a.len());
         let m = b.len();
-        for (o, (x, y)) in out[done..done + m].iter_mut().zip(a.iter().zip(b)) {
-            sum = sum - x + y;
-            *o = sum;
-        }
+        sum = slide(sum, &a[..m], b, &mut out[done..done + m]);
         lo += m as i64;
         hi += m as i64;
         done += m;
@@ -371,11 +369,7 @@ fn remember(ring: &mut [u64], start: usize, chunk: &[u64]) {
 fn deposit_chunk<D: Deposit>(k: &Kernel, t: u64, c: usize, sums: &[u64], h: &[u64], n: &mut [u64], post: &mut [u64]) {
     // Draws by position, taken only by sites that use them.
     let g = Positions::new(k.seed, t, c as u64, Lane::Deposition);
-    for (j, (((n, p), &h), &sum)) in n.iter_mut().zip(post.iter_mut()).zip(h).zip(sums).enumerate() {
-        let dep = D::deposits_inline(&k.rule, *n, h, sum, || g.at(j));
-        *n -= dep;
-        *p = h + dep;
-    }
+    D::deposit_chunk(&k.rule, &g, sums, h, n, post);
 }
 
 /// Erosion of one chunk against post-deposition heights `post`: writes the
@@ -396,14 +390,22 @@ fn erode_chunk(
     slot: &mut [u64],
 ) {
     let g = Positions::new(k.seed, t, c as u64, Lane::Erosion);
-    for (j, (((h, n), &f), &sum)) in h.iter_mut().zip(n.iter_mut()).zip(post).zip(sums).enumerate() {
-        let e = k.rule.erodes(f, sum, || g.at(j)) as u64;
-        *h = f - e;
-        *n += e;
+    let len = h.len();
+    let (sums, post, n) = (&sums[..len], &post[..len], &mut n[..len]);
+    for j in 0..len {
+        let f = post[j];
+        h[j] = f;
+        // A bare site neither reads its window nor writes its flowing
+        // count; the others apply their outcome without a branch on it.
+        if f != 0 {
+            let e = k.rule.erodes(f, sums[j], move || g.at(j)) as u64;
+            h[j] = f - e;
+            n[j] += e;
+        }
         // An `exp` per site (about 50 instructions, ≈ 30 %), result
         // discarded: values are unchanged.
         #[cfg(feature = "planted-slowdown")]
-        std::hint::black_box(libm::exp(-(std::hint::black_box(sum) as f64) * 1e-9));
+        std::hint::black_box(libm::exp(-(std::hint::black_box(sums[j]) as f64) * 1e-9));
     }
     if !slot.is_empty() {
         let (len, hop) = (n.len(), slot.len());
