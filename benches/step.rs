@@ -2,7 +2,8 @@
 //! order and sampler, R = 2 … 1024, N = 2^16 and 2^20 on 1 and 2 threads,
 //! the comparison models, the full scene path, a 64-replica ensemble on
 //! 1 and 2 threads, the machine's own reference loop on 1 and 2 threads,
-//! and per regime the straightforward implementation beside the kernel)
+//! and per regime the two straightforward implementations (literal and
+//! sliding) beside the kernel)
 //! on the fixtures of three regimes (N = 2^16, R = 32, S = 8,
 //! β_e = β_d = 1): the shallow developed bed (the reference), a growing
 //! bed and a deep developed bed (`ripples::bench::Regime`).
