@@ -311,3 +311,49 @@ fn a_failing_statistical_case_gets_a_figure() {
     let png = std::fs::read(plots.join("statistical-synchronous.png")).unwrap();
     assert!(png.starts_with(b"\x89PNG") && png.len() > 10_000);
 }
+
+/// `--plan-only` makes the check a sweep: `sweep run` runs its tasks,
+/// `sweep merge` judges their files as one check would — and refuses a file
+/// changed after its task wrote it.
+#[test]
+fn a_check_runs_as_a_sweep_and_its_merge_verifies_every_file() {
+    let root = tempfile::tempdir().unwrap();
+    let kit_dir = root.path().join("kit");
+    ok(&ripples(&["conform", "kit", "--out", kit_dir.to_str().unwrap()]));
+    let plan = root.path().join("plan");
+    let cmd = format!("{BIN} conform run {{case}} {{seed}} {{out}}");
+    let k = kit_dir.to_str().unwrap();
+    let p = plan.to_str().unwrap();
+    let cases = "exact-wide-window,first-step-deposition-ascending,statistical-nishimori-ouchi";
+    let out =
+        ok(&ripples(&["conform", "check", k, "--exec", &cmd, "--cases", cases, "--replicas", "120", "--plan-only", p]));
+    assert!(out.contains("planned 4 tasks of conform"), "{out}");
+    ok(&ripples(&["sweep", "run", p]));
+    let out = ok(&ripples(&["sweep", "merge", p]));
+    assert!(out.contains("conformance: pass: 3 of 3 cases passed"), "{out}");
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(plan.join("conform.json")).unwrap()).unwrap();
+    assert_eq!(doc["replicas"]["statistical"], 120);
+    assert_eq!(doc["result"], "pass");
+    // One height changed in a task's file after the task sealed it.
+    let f = plan.join("runs/t000003/101.csv");
+    let csv = std::fs::read_to_string(&f).unwrap();
+    std::fs::write(&f, csv.replacen("\n0,0,", "\n0,0,1", 1)).unwrap();
+    let o = ripples(&["sweep", "merge", p]);
+    assert_ne!(o.status.code(), Some(0));
+    assert!(text(&o).contains("101.csv"), "{}", text(&o));
+
+    // A program that writes garbage for one case: its task records the
+    // failure, and the merge fails that case alone.
+    let broken = root.path().join("broken");
+    let b = broken.to_str().unwrap();
+    let cmd =
+        format!("case {{case}} in *wide*) echo bad > {{out}};; *) {BIN} conform run {{case}} {{seed}} {{out}};; esac");
+    ok(&ripples(&["conform", "check", k, "--exec", &cmd, "--cases", "exact-wide-window,exact-hop", "--plan-only", b]));
+    ok(&ripples(&["sweep", "run", b]));
+    let o = ripples(&["sweep", "merge", b]);
+    assert_eq!(o.status.code(), Some(1), "{}", text(&o));
+    let out = text(&o);
+    let row = |name: &str| out.lines().find(|l| l.contains(name)).unwrap_or_default().to_owned();
+    assert!(row("exact-wide-window").contains("FAIL") && row("exact-wide-window").contains("found \"bad\""), "{out}");
+    assert!(row("exact-hop ").contains("pass"), "{out}");
+}

@@ -45,6 +45,28 @@ enum ConformCommand {
         #[arg(long, value_name = "NAME", value_parser = parse_defect)]
         defect: Option<Defect>,
     },
+    /// One task of a conformance plan (`check --exec … --plan-only`): run
+    /// the program for a batch of one case's replicas and keep its validated
+    /// files in the folder OUT.
+    Exec {
+        /// The kit folder.
+        kit: PathBuf,
+        /// The case.
+        #[arg(long)]
+        case: String,
+        /// The replicas' seeds, FIRST-LAST.
+        #[arg(long, value_name = "FIRST-LAST")]
+        seeds: String,
+        /// The program, as for `check --exec`.
+        #[arg(long, value_name = "CMD")]
+        exec: String,
+        /// Stop a run of the program after this many seconds.
+        #[arg(long, value_name = "SECS", default_value_t = 600)]
+        timeout: u64,
+        /// The task's folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
     /// Measure the kit's false-alarm rate and power: kit runs of this
     /// engine over independent seeds, correct and with each planted defect.
     Calibrate {
@@ -111,6 +133,14 @@ pub struct CheckArgs {
     /// With --exec: stop a run of the program after this many seconds.
     #[arg(long, value_name = "SECS", default_value_t = 600, requires = "exec")]
     timeout: u64,
+    /// With --exec: write the work as a sweep into DIR instead (one task per
+    /// case and batch of up to 100 replicas), to run with `ripples sweep
+    /// run DIR`, GNU parallel or Slurm; `ripples sweep merge DIR` judges it.
+    #[arg(long, value_name = "DIR", requires = "exec", conflicts_with_all = ["keep", "json", "junit", "plots", "report"])]
+    plan_only: Option<PathBuf>,
+    /// With --plan-only: replace a different plan in DIR.
+    #[arg(long, requires = "plan_only")]
+    force: bool,
     /// Replicas of each statistical case (exact cases take 1, first-step
     /// cases 16).
     #[arg(long, default_value_t = kit::STATISTICAL_REPLICAS)]
@@ -170,6 +200,9 @@ pub fn conform(a: ConformArgs) -> anyhow::Result<()> {
         ConformCommand::Cases => list(),
         ConformCommand::Check(c) => check(*c),
         ConformCommand::Run { case, seed, out, defect } => run_case(&case, seed, &out, defect),
+        ConformCommand::Exec { kit, case, seeds, exec, timeout, out } => {
+            exec_task(&kit, &case, &seeds, &exec, timeout, &out)
+        }
         ConformCommand::Calibrate { runs, defect_runs, replicas, variants, models, threads } => {
             calibrate(runs, defect_runs.unwrap_or(runs), replicas, variants.as_deref(), models.as_deref(), threads)
         }
@@ -233,6 +266,11 @@ fn check(a: CheckArgs) -> anyhow::Result<()> {
     kit::folder::verify(&a.kit, &all)?;
     let opt = Options { statistical: a.replicas, seed_base: a.seed_base, threads };
     let template = a.exec.as_deref().map(kit::exec::Template::parse).transpose()?;
+    if let (Some(dir), Some(cmd)) = (&a.plan_only, &a.exec) {
+        let kit_abs = std::fs::canonicalize(&a.kit)?;
+        let tasks = kit::sweep::tasks(&kit_abs, &cases, &opt, cmd, a.timeout);
+        return super::plan_suite("conform", ripples::sweep::Suite::Conform, tasks, dir, a.force);
+    }
     let temp;
     let results_dir: Option<PathBuf> = match (&template, &a.keep) {
         (Some(_), Some(k)) => Some(k.clone()),
@@ -284,17 +322,7 @@ fn check(a: CheckArgs) -> anyhow::Result<()> {
             eprintln!("{} ({}, {reps}): {state}, {secs:.1} s", r.case, r.tier.name());
         }
     })?;
-    say!("{:<11} {:<40} {:>5}  {:<7} evidence", "tier", "case", "reps", "verdict");
-    for (c, r) in cases.iter().zip(&outcome.results) {
-        say!(
-            "{:<11} {:<40} {:>5}  {:<7} {}",
-            r.tier.name(),
-            r.case,
-            r.replicas,
-            kit::report::verdict(r),
-            kit::report::evidence(c, r)
-        );
-    }
+    print_rows(&cases, &outcome)?;
     let provenance = ripples::report::provenance::Provenance::capture(threads);
     let checked =
         kit::report::Checked { cases: &cases, outcome: &outcome, not_run: &not_run, subject: &name, options: &opt };
@@ -415,5 +443,83 @@ fn reference(out: Option<&Path>, check: bool, threads: Option<usize>) -> anyhow:
     ripples::report::write_atomic(&dir.join(kit::reference::REFERENCE_FILE), table.as_bytes())?;
     ripples::report::write_atomic(&dir.join(kit::reference::BLOCKS_FILE), blocks.as_bytes())?;
     say!("wrote {} and {} in {}", kit::reference::REFERENCE_FILE, kit::reference::BLOCKS_FILE, dir.display());
+    Ok(())
+}
+
+fn exec_task(kit_dir: &Path, case: &str, seeds: &str, exec: &str, timeout: u64, out: &Path) -> anyhow::Result<()> {
+    let all = kit::cases::all()?;
+    let c = all.iter().find(|c| c.name() == case).ok_or_else(|| InputError(format!("--case {case}: no such case")))?;
+    let seeds = kit::sweep::parse_seeds(seeds)
+        .ok_or_else(|| InputError(format!("--seeds {seeds}: expected FIRST-LAST, e.g. 1-100")))?;
+    let template = kit::exec::Template::parse(exec)?;
+    let record = ripples::sweep::SuiteRecord {
+        version: ripples::VERSION.to_owned(),
+        args: super::args_without_value_of("--out"),
+        rows: Vec::new(),
+        provenance: None,
+    };
+    let timeout = std::time::Duration::from_secs(timeout);
+    let (dir, failure) = kit::sweep::exec_task(kit_dir, &all, c, &seeds, &template, timeout, out, &record)?;
+    match failure {
+        // The program's failure is this task's result: the merge fails the case with it.
+        Some(why) => say!("{case}: {why}; recorded in {}", dir.join(kit::sweep::FAILURE_FILE).display()),
+        None => say!("wrote {} replicas of {case} into {}", seeds.len(), dir.display()),
+    }
+    Ok(())
+}
+
+/// `sweep merge` of a conformance plan: every task's files judged as one
+/// check, `conform.json` and `conform.xml` written into the plan's folder
+/// with its manifest.
+pub fn merge_plan(plan: &ripples::sweep::Plan, dir: &Path, c: &ripples::sweep::suite::Collected) -> anyhow::Result<()> {
+    let threads = super::run::threads(None)?;
+    let all = kit::cases::all()?;
+    let m = kit::sweep::merged(plan, dir, &all, threads)?;
+    kit::folder::verify(&m.kit, &all)?;
+    let not_run: Vec<&KitCase> = all.iter().filter(|k| !m.cases.iter().any(|x| x.name() == k.name())).collect();
+    let outcome = kit::check::check(&m.cases, &Subject::Sweep(&m), &m.options, &mut |_, _| {})?;
+    print_rows(&m.cases, &outcome)?;
+    let name = format!("the conformance plan in {}", dir.display());
+    let provenance = ripples::sweep::suite::merge_provenance(&c.accepted, threads);
+    let checked = kit::report::Checked {
+        cases: &m.cases,
+        outcome: &outcome,
+        not_run: &not_run,
+        subject: &name,
+        options: &m.options,
+    };
+    let json = serde_json::to_string_pretty(&kit::report::json(&checked, &provenance))? + "\n";
+    let xml = kit::report::junit(&checked, &provenance);
+    ripples::sweep::write_outputs(
+        dir,
+        &[
+            ("conform.json", json.as_bytes()),
+            ("conform.xml", xml.as_bytes()),
+            (ripples::report::provenance::FILE, provenance.to_yaml().as_bytes()),
+        ],
+    )
+    .map_err(super::sweep::wrap)?;
+    say!(
+        "{} ({} tasks); wrote {}/conform.json and conform.xml",
+        kit::report::summary(&outcome.results, not_run.len(), outcome.passed),
+        c.records.len(),
+        dir.display()
+    );
+    if outcome.passed { Ok(()) } else { Err(Failed.into()) }
+}
+
+/// The table of a check.
+fn print_rows(cases: &[KitCase], outcome: &kit::check::Outcome) -> anyhow::Result<()> {
+    say!("{:<11} {:<40} {:>5}  {:<7} evidence", "tier", "case", "reps", "verdict");
+    for (c, r) in cases.iter().zip(&outcome.results) {
+        say!(
+            "{:<11} {:<40} {:>5}  {:<7} {}",
+            r.tier.name(),
+            r.case,
+            r.replicas,
+            kit::report::verdict(r),
+            kit::report::evidence(c, r)
+        );
+    }
     Ok(())
 }

@@ -326,6 +326,7 @@ fn merge_suite(plan: &sweep::Plan, dir: &std::path::Path, other: OtherBuilds) ->
             );
             if failed == 0 { Ok(()) } else { Err(super::verify::Failed.into()) }
         }
+        Some(sweep::Suite::Conform) => super::conform::merge_plan(plan, &dir, &c),
         _ => {
             let (figures, n) = sweep::suite::gather_figures(plan, &dir, &c).map_err(wrap)?;
             say!("gathered {n} files of {} figure groups into {}", c.records.len(), figures.display());
@@ -370,6 +371,7 @@ fn status(dir: &std::path::Path, other: OtherBuilds) -> anyhow::Result<()> {
         None => "sweep",
         Some(sweep::Suite::Verify) => "verify plan",
         Some(sweep::Suite::Reproduce) => "reproduce plan",
+        Some(sweep::Suite::Conform) => "conformance plan",
     };
     say!(
         "{kind} {} in {}: {n} tasks: {done} done, {} failed, {} missing",

@@ -34,6 +34,15 @@ pub fn case_dir(kit: &Path, case: &str) -> PathBuf {
 
 /// The kit's files as `(relative path, bytes)`, in a fixed order.
 pub fn files(cases: &[KitCase]) -> Result<Vec<(PathBuf, Vec<u8>)>, Error> {
+    let mut out = index_files(cases);
+    for c in cases {
+        out.extend(case_files(c)?);
+    }
+    Ok(out)
+}
+
+/// `kit.json` and `README.txt`.
+fn index_files(cases: &[KitCase]) -> Vec<(PathBuf, Vec<u8>)> {
     let mut out = Vec::new();
     let index: Vec<serde_json::Value> = cases
         .iter()
@@ -56,71 +65,75 @@ pub fn files(cases: &[KitCase]) -> Result<Vec<(PathBuf, Vec<u8>)>, Error> {
     });
     out.push((PathBuf::from(KIT_FILE), pretty(&kit)));
     out.push((PathBuf::from("README.txt"), readme(cases.len()).into_bytes()));
-    for c in cases {
-        let dir = PathBuf::from(CASES_DIR).join(c.name());
-        let initial_csv = crate::report::final_csv(&c.initial);
-        let mut scene = c.loaded.scene.clone();
-        scene.ripples_version = Some(crate::VERSION.to_owned());
-        scene.initial = crate::scene::schema::Initial {
-            kind: InitialKind::File,
-            flowing: 0,
-            height: None,
-            noise: None,
-            lo: None,
-            hi: None,
-            mean: None,
-            amplitude: None,
-            periods: None,
-            base: None,
-            bumps: None,
-            path: Some("initial.csv".into()),
-            xxh3: Some(crate::scene::file_hash(initial_csv.as_bytes())),
-        };
-        let yaml = serde_yaml::to_string(&scene).map_err(|e| Error::Cases(e.to_string()))?;
-        let scene_json = serde_json::to_string_pretty(&scene).map_err(|e| Error::Cases(e.to_string()))? + "\n";
-        let replicas = super::replicas(c.case.tier, super::STATISTICAL_REPLICAS);
-        let mut meta = json!({
-            "name": c.name(),
-            "tier": c.case.tier.name(),
-            "model": c.model(),
-            "pins": c.pins,
-            "replicas": replicas,
-            "record_steps": c.case.record_steps(),
-            "sites": c.case.spec.kernel.sites,
-            "mass": c.initial.mass(),
-        });
-        out.push((dir.join("scene.yaml"), yaml.into_bytes()));
-        out.push((dir.join("scene.json"), scene_json.into_bytes()));
-        out.push((dir.join("initial.csv"), initial_csv.into_bytes()));
-        match c.case.tier {
-            Tier::Exact => {
-                let expected = subject::run(&c.case, c.case.spec.kernel.seed, None);
-                out.push((dir.join("expected.csv"), protocol::render(&expected).into_bytes()));
-            }
-            Tier::Statistical => {
-                meta["quantities"] = json!(c.case.quantities.iter().map(|q| q.name()).collect::<Vec<_>>());
-                let mut t = String::from("quantity,step,n,mean,sd,se_mean,se_sd,var,m4\n");
-                for p in reference::bundled(c)? {
-                    let m = &p.moments;
-                    t += &format!(
-                        "{},{},{},{},{},{},{},{},{}\n",
-                        p.quantity.name(),
-                        p.step,
-                        m.n,
-                        m.mean,
-                        m.sd(),
-                        m.se_mean(),
-                        m.se_sd(),
-                        m.var,
-                        m.m4
-                    );
-                }
-                out.push((dir.join("reference.csv"), t.into_bytes()));
-            }
-            Tier::FirstStep => {}
+    out
+}
+
+/// The files of one case's folder.
+fn case_files(c: &KitCase) -> Result<Vec<(PathBuf, Vec<u8>)>, Error> {
+    let mut out = Vec::new();
+    let dir = PathBuf::from(CASES_DIR).join(c.name());
+    let initial_csv = crate::report::final_csv(&c.initial);
+    let mut scene = c.loaded.scene.clone();
+    scene.ripples_version = Some(crate::VERSION.to_owned());
+    scene.initial = crate::scene::schema::Initial {
+        kind: InitialKind::File,
+        flowing: 0,
+        height: None,
+        noise: None,
+        lo: None,
+        hi: None,
+        mean: None,
+        amplitude: None,
+        periods: None,
+        base: None,
+        bumps: None,
+        path: Some("initial.csv".into()),
+        xxh3: Some(crate::scene::file_hash(initial_csv.as_bytes())),
+    };
+    let yaml = serde_yaml::to_string(&scene).map_err(|e| Error::Cases(e.to_string()))?;
+    let scene_json = serde_json::to_string_pretty(&scene).map_err(|e| Error::Cases(e.to_string()))? + "\n";
+    let replicas = super::replicas(c.case.tier, super::STATISTICAL_REPLICAS);
+    let mut meta = json!({
+        "name": c.name(),
+        "tier": c.case.tier.name(),
+        "model": c.model(),
+        "pins": c.pins,
+        "replicas": replicas,
+        "record_steps": c.case.record_steps(),
+        "sites": c.case.spec.kernel.sites,
+        "mass": c.initial.mass(),
+    });
+    out.push((dir.join("scene.yaml"), yaml.into_bytes()));
+    out.push((dir.join("scene.json"), scene_json.into_bytes()));
+    out.push((dir.join("initial.csv"), initial_csv.into_bytes()));
+    match c.case.tier {
+        Tier::Exact => {
+            let expected = subject::run(&c.case, c.case.spec.kernel.seed, None);
+            out.push((dir.join("expected.csv"), protocol::render(&expected).into_bytes()));
         }
-        out.push((dir.join("case.json"), pretty(&meta)));
+        Tier::Statistical => {
+            meta["quantities"] = json!(c.case.quantities.iter().map(|q| q.name()).collect::<Vec<_>>());
+            let mut t = String::from("quantity,step,n,mean,sd,se_mean,se_sd,var,m4\n");
+            for p in reference::bundled(c)? {
+                let m = &p.moments;
+                t += &format!(
+                    "{},{},{},{},{},{},{},{},{}\n",
+                    p.quantity.name(),
+                    p.step,
+                    m.n,
+                    m.mean,
+                    m.sd(),
+                    m.se_mean(),
+                    m.se_sd(),
+                    m.var,
+                    m.m4
+                );
+            }
+            out.push((dir.join("reference.csv"), t.into_bytes()));
+        }
+        Tier::FirstStep => {}
     }
+    out.push((dir.join("case.json"), pretty(&meta)));
     Ok(out)
 }
 
@@ -166,6 +179,17 @@ pub fn write(target: &Path, cases: &[KitCase], force: bool) -> Result<PathBuf, E
 /// Check that `kit` holds this build's kit for `cases`: every file present
 /// and equal to what [`files`] gives.
 pub fn verify(kit: &Path, cases: &[KitCase]) -> Result<(), Error> {
+    compare(kit, files(cases)?)
+}
+
+/// [`verify`] for the index and one case's folder (a sweep task's).
+pub fn verify_case(kit: &Path, all: &[KitCase], case: &KitCase) -> Result<(), Error> {
+    let mut want = index_files(all);
+    want.extend(case_files(case)?);
+    compare(kit, want)
+}
+
+fn compare(kit: &Path, want: Vec<(PathBuf, Vec<u8>)>) -> Result<(), Error> {
     let index = kit.join(KIT_FILE);
     if !index.is_file() {
         return Err(Error::Folder {
@@ -173,7 +197,7 @@ pub fn verify(kit: &Path, cases: &[KitCase]) -> Result<(), Error> {
             message: format!("holds no {KIT_FILE}; write a kit with `ripples conform kit --out {}`", kit.display()),
         });
     }
-    for (rel, bytes) in files(cases)? {
+    for (rel, bytes) in want {
         let path = kit.join(&rel);
         let found = std::fs::read(&path).map_err(|e| Error::Folder {
             path: path.clone(),

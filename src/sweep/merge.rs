@@ -282,7 +282,7 @@ pub fn merge(plan: &Plan, dir: &Path, other: OtherBuilds) -> Merged {
 pub fn suite_other_build(plan: &Plan, dir: &Path, t: &Task, r: &super::SuiteRecord) -> Option<String> {
     let path = plan.result_path(dir, t);
     match plan.suite {
-        Some(super::Suite::Reproduce) => other_build(&path),
+        Some(s) if s.folder_results() => other_build(&path),
         _ => match &r.provenance {
             Some(p) => p.other_build().map(|why| format!("{}: {why}", path.display())),
             None => Some(format!("{}: its build is unknown (no provenance)", path.display())),
@@ -302,7 +302,7 @@ pub fn suite_record(plan: &Plan, dir: &Path, t: &Task, other: OtherBuilds) -> Re
     };
     let bad = |m: String| Problem::Bad(m);
     let mut unsealed = None;
-    let text = if plan.suite == Some(super::Suite::Reproduce) {
+    let text = if plan.suite.is_some_and(super::Suite::folder_results) {
         if !result.join(manifest::FILE).is_file() && !path.is_file() {
             return Err(Problem::Missing);
         }
@@ -325,7 +325,7 @@ pub fn suite_record(plan: &Plan, dir: &Path, t: &Task, other: OtherBuilds) -> Re
     if r.args != t.args {
         return Err(bad(format!("{} was written by `ripples {}`, not by this task", path.display(), r.args.join(" "))));
     }
-    if plan.suite != Some(super::Suite::Reproduce) {
+    if !plan.suite.is_some_and(super::Suite::folder_results) {
         // A verify task's rows carry the provenance of the build that wrote them.
         let why = match &r.provenance {
             Some(p) => p.other_build(),

@@ -59,6 +59,18 @@ pub enum Suite {
     Verify,
     /// One task per figure group; each writes a figure folder `runs/<id>/`.
     Reproduce,
+    /// One task per conformance case and batch of replicas
+    /// (`conform check --exec … --plan-only`); each writes the outside
+    /// program's validated files into a folder `runs/<id>/`.
+    Conform,
+}
+
+impl Suite {
+    /// Whether a task's result is a folder with its record (`task.yaml`),
+    /// provenance and manifest, rather than a rows file.
+    pub fn folder_results(self) -> bool {
+        matches!(self, Suite::Reproduce | Suite::Conform)
+    }
 }
 
 /// What a suite task records beside its output, to be matched to its task.

@@ -90,8 +90,16 @@ pub const PLAN_FILE: &str = "plan.yaml";
 /// manifest lists them, and every command that reads the plan checks them.
 pub const PLAN_FILES: [&str; 4] = ["manifest.tsv", "commands.txt", "slurm.sh", PLAN_FILE];
 /// What merges write beside the plan (listed in the manifest with it).
-pub const MERGE_FILES: [&str; 6] =
-    ["merged.csv", "summary.csv", crate::report::provenance::FILE, "verify.tsv", "junit.xml", "verify.json"];
+pub const MERGE_FILES: [&str; 8] = [
+    "merged.csv",
+    "summary.csv",
+    crate::report::provenance::FILE,
+    "verify.tsv",
+    "junit.xml",
+    "verify.json",
+    "conform.json",
+    "conform.xml",
+];
 /// The folder of the sweep folder's lock files.
 pub const LOCKS: &str = "locks";
 
