@@ -170,7 +170,7 @@ fn merge_refuses_results_that_are_not_their_tasks_and_names_missing_ones() {
     std::fs::remove_dir_all(runs.join("t000000")).unwrap();
     copy_dir(&runs.join("t000001"), &runs.join("t000000"));
     let o = ripples(&["sweep", "merge", d]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(err(&o).contains("t000000: scene.yaml is not the task's scene"), "{}", err(&o));
     // `sweep run` replaces it, as it does not verify.
     assert!(ok(&ripples(&["sweep", "run", d])).contains("ran 1, skipped 11"));
@@ -181,12 +181,12 @@ fn merge_refuses_results_that_are_not_their_tasks_and_names_missing_ones() {
     let text = std::fs::read_to_string(&f).unwrap().replacen("\n0,", "\n0,1", 1);
     std::fs::write(&f, text).unwrap();
     let o = ripples(&["sweep", "merge", d]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     let named = format!("t000005: {} does not match its hash in", f.display());
     assert!(err(&o).contains(&named), "{}", err(&o));
     common::reseal(&runs.join("t000005"));
     let o = ripples(&["sweep", "merge", d]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(err(&o).contains("t000005: digest.txt says"), "{}", err(&o));
 
     // Observables edited after the run (and the manifest written anew).
@@ -195,7 +195,7 @@ fn merge_refuses_results_that_are_not_their_tasks_and_names_missing_ones() {
     std::fs::write(&f, text.replacen(",", ",9", 2)).unwrap();
     common::reseal(&runs.join("t000006"));
     let o = ripples(&["sweep", "merge", d]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(err(&o).contains("t000006: observables.csv does not match the hash in digest.txt"), "{}", err(&o));
 }
 
@@ -321,7 +321,7 @@ fn a_failing_task_does_not_stop_the_rest_of_its_slurm_element() {
 /// `sweep status` after a runner was killed part-way and one task failed:
 /// the finished tasks are done, the failed one is named with its log, the
 /// rest are missing, and the merge it would give is said; exit code 1
-/// until every task is done, then 0.
+/// until every task is done (2 while a result does not verify), then 0.
 #[test]
 fn sweep_status_reports_done_failed_and_missing_tasks() {
     let root = tempfile::tempdir().unwrap();
@@ -373,7 +373,7 @@ fn sweep_status_reports_done_failed_and_missing_tasks() {
     // A result that is another task's: merge would refuse it.
     let runs = dir.join("runs");
     copy_dir(&runs.join("t000002"), &runs.join("t000000"));
-    let out = status(1);
+    let out = status(2);
     assert!(out.contains("failed   t000000: its result does not verify: scene.yaml is not the task's scene"), "{out}");
     assert!(out.contains("merge: would refuse: 1 result does not match its task"), "{out}");
     // Fixed and finished: complete.
@@ -592,7 +592,7 @@ fn verify_plan_only_runs_as_a_sweep_and_merges_to_the_direct_table() {
     let runs = dir.join("runs");
     std::fs::copy(runs.join("t000001.yaml"), runs.join("t000000.yaml")).unwrap();
     let o = ripples(&["sweep", "merge", d]);
-    assert_eq!(o.status.code(), Some(1));
+    assert_eq!(o.status.code(), Some(2));
     assert!(err(&o).contains("not by this task"), "{}", err(&o));
 }
 
@@ -614,7 +614,7 @@ fn a_verify_plan_refuses_rows_of_another_build_unless_accepted() {
     // Rows of another build are sealed by it; rows edited here are not.
     std::fs::write(&rows, text.replace(commit, theirs)).unwrap();
     let o = ripples(&["sweep", "merge", d]);
-    assert_eq!(o.status.code(), Some(1), "{}", err(&o));
+    assert_eq!(o.status.code(), Some(2), "{}", err(&o));
     assert!(err(&o).contains("t000000.yaml: it does not match the hash in its last line"), "{}", err(&o));
     let body = |t: &str| ripples::report::manifest::unseal(t, &rows).unwrap().to_owned();
     let text = body(&text);
@@ -624,7 +624,7 @@ fn a_verify_plan_refuses_rows_of_another_build_unless_accepted() {
     assert!(err(&o).contains("commit 0123456789ab") && err(&o).contains("--accept-other-build"), "{}", err(&o));
     assert!(!dir.join("verify.json").exists(), "a refused merge wrote its outputs");
     let o = ripples(&["sweep", "status", d]);
-    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stdout));
+    assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stdout));
     ok(&ripples(&["sweep", "merge", d, "--accept-other-build"]));
     let merged = ripples::report::provenance::read(&dir).unwrap();
     assert!(merged.accepted_other_builds.iter().any(|l| l.contains("commit 0123456789ab")), "{merged:?}");

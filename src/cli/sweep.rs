@@ -267,9 +267,9 @@ pub fn this_executable() -> anyhow::Result<String> {
     }
 }
 
-/// Refuse a merge with bad results (exit code 1) or, when they are all
-/// fine but some are another build's, with those (exit code 2: the user
-/// decides whether to rerun them or accept them).
+/// Refuse a merge with results that do not verify or, when they all do
+/// but some are another build's, with those (exit code 2 for both: a
+/// mismatch is refused, and the user decides whether to rerun or accept).
 fn refuse_bad(
     bad: &[(String, String)],
     other_builds: &[(String, String)],
@@ -283,10 +283,11 @@ fn refuse_bad(
             0 => String::new(),
             n => format!(", and {n} were written by another build"),
         };
-        anyhow::bail!(
+        return Err(InputError(format!(
             "{} results do not match their tasks{more} (listed above); rerun them with ripples sweep run",
             bad.len()
-        );
+        ))
+        .into());
     }
     if !other_builds.is_empty() {
         return Err(InputError(format!(
@@ -444,5 +445,13 @@ fn status(dir: &std::path::Path, other: OtherBuilds) -> anyhow::Result<()> {
             ),
         }
     }
-    if done == n { Ok(()) } else { Err(Incomplete(format!("{} of {n} tasks are not done", n - done)).into()) }
+    let not_done = format!("{} of {n} tasks are not done", n - done);
+    if refused > 0 {
+        // A result that does not verify is a mismatch, not work still to do.
+        Err(InputError(format!("{not_done}; {refused} of their results do not verify")).into())
+    } else if done == n {
+        Ok(())
+    } else {
+        Err(Incomplete(not_done).into())
+    }
 }
