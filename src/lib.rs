@@ -8,8 +8,8 @@
 //! `bench` holds the benchmark cases. See ARCHITECTURE.md.
 
 pub use ripples_core::{
-    binomial, compare, conformance, cost, engine, ensemble, fenwick, init, lattice, metropolis, model, observe, rng,
-    stats, tracers, update, verify,
+    binomial, compare, conformance, cost, engine, ensemble, fenwick, init, junit, lattice, metropolis, model, observe,
+    rng, stats, tracers, update, verify,
 };
 
 pub mod bench;

@@ -214,6 +214,7 @@ fn the_reports_carry_every_case_once_and_skip_those_not_run() {
     assert_eq!(rows.len() + doc["not_run"].as_array().unwrap().len(), cases().len());
     assert!(rows.iter().all(|r| r["tier"] == "exact"));
     assert!(rows.iter().any(|r| r["verdict"] == "fail" && r["failure"].as_str().unwrap().contains("sites differ")));
+    crate::common::process::junit_consumer_agrees(&junit, &json);
     let x = std::fs::read_to_string(&junit).unwrap();
     assert_eq!(x.matches("<testcase ").count(), cases().len());
     assert_eq!(x.matches("<skipped ").count(), doc["not_run"].as_array().unwrap().len());

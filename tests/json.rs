@@ -231,6 +231,7 @@ fn verify_quick_json_and_junit_say_what_the_table_prints() {
     assert_eq!(json["mode"], "quick");
     assert_eq!(json["laws"].as_array().unwrap().len(), 8, "every law");
     check_verify_outputs(&o.stdout, &json, &std::fs::read_to_string(&j).unwrap(), 2);
+    crate::common::process::junit_consumer_agrees(&j, &v);
 }
 
 /// A verify plan merged from its tasks writes the same JSON fields.
@@ -247,6 +248,7 @@ fn a_merged_verify_plan_writes_verify_json() {
     assert_eq!(json["rows"].as_array().unwrap().len(), 7, "{json}");
     // The merge itself ran on one thread.
     check_verify_outputs(&stdout, &json, &std::fs::read_to_string(plan.join("junit.xml")).unwrap(), 1);
+    crate::common::process::junit_consumer_agrees(&plan.join("junit.xml"), &plan.join("verify.json"));
 }
 
 #[test]

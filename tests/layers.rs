@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 /// own layer and the ones before it. `cli` stands for the binary
 /// (`src/main.rs` and `src/cli/`), which sees the library as `ripples`.
 const CORE: &[&[&str]] = &[
-    &["lattice", "rng", "fenwick", "update", "threads"],
+    &["lattice", "rng", "fenwick", "update", "threads", "junit"],
     &["metropolis", "binomial", "init", "observe", "stats"],
     &["model"],
     &["tracers"],

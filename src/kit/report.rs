@@ -187,38 +187,42 @@ pub fn json(c: &Checked, provenance: &Provenance) -> serde_json::Value {
 /// JUnit XML: one test case per kit case (named by the case, unique; class
 /// `ripples.conform.<tier>`); a case not run is `<skipped>`.
 pub fn junit(c: &Checked, p: &Provenance) -> String {
-    let (cases, results, not_run, seconds) = (c.cases, &c.outcome.results, c.not_run, c.outcome.seconds);
-    let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;");
-    let failures = results.iter().filter(|r| !r.passed()).count();
-    let mut x = format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n<testsuite name=\"ripples conform\" tests=\"{}\" failures=\"{failures}\" errors=\"0\" skipped=\"{}\" time=\"{seconds:.3}\" timestamp=\"{}\">\n",
-        results.len() + not_run.len(),
-        not_run.len(),
-        esc(&p.started_utc)
-    );
-    x += &format!(
-        "<properties>\n<property name=\"provenance.ripples_version\" value=\"{}\"/>\n<property name=\"provenance.git_commit\" value=\"{}\"/>\n<property name=\"provenance.host\" value=\"{}\"/>\n</properties>\n",
-        esc(&p.ripples_version),
-        esc(&p.git_commit),
-        esc(&p.host)
-    );
-    for (c, r) in cases.iter().zip(results) {
-        x += &format!("<testcase classname=\"ripples.conform.{}\" name=\"{}\">\n", r.tier.name(), esc(&r.case));
-        let ev = esc(&evidence(c, r));
-        if !r.passed() {
-            x += &format!("<failure message=\"{ev}\"/>\n");
-        }
-        x += &format!("<system-out>{ev}</system-out>\n</testcase>\n");
-    }
-    for c in not_run {
-        x += &format!(
-            "<testcase classname=\"ripples.conform.{}\" name=\"{}\">\n<skipped message=\"not run: not selected\"/>\n</testcase>\n",
-            c.case.tier.name(),
-            esc(c.name())
-        );
-    }
-    x += "</testsuite>\n</testsuites>\n";
-    x
+    use crate::junit::{Case, Outcome, Suite};
+    let mut cases: Vec<Case> = c
+        .cases
+        .iter()
+        .zip(&c.outcome.results)
+        .map(|(k, r)| {
+            let ev = evidence(k, r);
+            Case {
+                class: format!("ripples.conform.{}", r.tier.name()),
+                name: r.case.clone(),
+                seconds: None,
+                outcome: if r.passed() { Outcome::Pass } else { Outcome::Failure(ev.clone()) },
+                out: ev,
+            }
+        })
+        .collect();
+    cases.extend(c.not_run.iter().map(|k| Case {
+        class: format!("ripples.conform.{}", k.case.tier.name()),
+        name: k.name().to_owned(),
+        seconds: None,
+        outcome: Outcome::Skipped("not run: not selected".into()),
+        out: String::new(),
+    }));
+    let properties = vec![
+        ("provenance.ripples_version".to_owned(), p.ripples_version.clone()),
+        ("provenance.git_commit".to_owned(), p.git_commit.clone()),
+        ("provenance.host".to_owned(), p.host.clone()),
+    ];
+    let suite = Suite {
+        name: "ripples conform".into(),
+        timestamp: p.started_utc.clone(),
+        seconds: c.outcome.seconds,
+        properties,
+        cases,
+    };
+    crate::junit::render(&suite)
 }
 
 /// A figure per failing statistical case in `dir` (see [`figure`]).

@@ -68,3 +68,23 @@ axes:
 seeds: { from: 5, count: 3 }
 keep: { quantities: [sigma, h_max], every: 50, from_step: 200 }
 ";
+
+/// Hold a JUnit file against its JSON document with a real JUnit consumer
+/// (`ci/junit_check.py`, junitparser in the environment of
+/// `ci/python-env`, or the python in `RIPPLES_CI_PYTHON`): the counts a
+/// dashboard shows, findings skipped, names ASCII and unique. Skips with a
+/// note where that environment is missing, unless the runners are required.
+pub fn junit_consumer_agrees(xml: &Path, json: &Path) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let python = std::env::var_os("RIPPLES_CI_PYTHON")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| root.join("target/ci-venv/bin/python"));
+    let has = Command::new(&python).args(["-c", "import junitparser"]).output().is_ok_and(|o| o.status.success());
+    if !has {
+        assert!(!runners_required(), "{}: no junitparser; make it with ci/python-env", python.display());
+        eprintln!("skipped the JUnit consumer: {} has no junitparser (ci/python-env makes it)", python.display());
+        return;
+    }
+    let o = Command::new(&python).arg(root.join("ci/junit_check.py")).arg(xml).arg(json).output().unwrap();
+    assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+}

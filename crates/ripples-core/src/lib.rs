@@ -15,6 +15,7 @@ pub mod engine;
 pub mod ensemble;
 pub mod fenwick;
 pub mod init;
+pub mod junit;
 pub mod lattice;
 pub mod metropolis;
 pub mod model;

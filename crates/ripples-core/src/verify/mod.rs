@@ -267,39 +267,34 @@ pub(crate) fn bfs(sites: usize, height: u64, shift: i64, beta_e: f64, beta_d: f6
     }
 }
 
-/// The suite as JUnit XML: one test case per row, its `time` the row's
-/// wall time and its measured row in `<system-out>`; `timestamp` (RFC 3339)
-/// is when the suite started, `seconds` its wall time, and `properties`
-/// (name, value) go into `<properties>` (the run's provenance).
+/// The suite as JUnit XML (see [`crate::junit`]): a test case per row in
+/// the class `ripples.<law>`; a finding is skipped with `finding: …`, an
+/// undetermined row is an error.
 pub fn junit(rows: &[Row], seconds: f64, timestamp: &str, properties: &[(String, String)]) -> String {
-    let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;");
-    let failures = rows.iter().filter(|r| r.verdict == Verdict::Fail).count();
-    let errors = rows.iter().filter(|r| r.verdict == Verdict::Undetermined).count();
-    let mut x = format!(
-        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites>\n<testsuite name=\"ripples verify\" tests=\"{}\" failures=\"{failures}\" errors=\"{errors}\" time=\"{seconds:.3}\" timestamp=\"{}\">\n",
-        rows.len(),
-        esc(timestamp)
-    );
-    x.push_str("<properties>\n");
-    for (name, value) in properties {
-        x.push_str(&format!("<property name=\"{}\" value=\"{}\"/>\n", esc(name), esc(value)));
-    }
-    x.push_str("</properties>\n");
-    for r in rows {
-        let name = esc(&format!("{}: {}", r.law, r.regime));
-        x.push_str(&format!("<testcase classname=\"ripples.{}\" name=\"{name}\" time=\"{:.3}\">\n", r.law, r.seconds));
-        let body = esc(&format!("{} {}: measured {}; expected {}", r.verdict.key(), r.law, r.measured, r.expected));
-        let reason = esc(&r.reason);
-        match r.verdict {
-            Verdict::Fail => x.push_str(&format!("<failure message=\"{reason}\"/>\n")),
-            Verdict::Undetermined => x.push_str(&format!("<error message=\"undetermined: {reason}\"/>\n")),
-            Verdict::Finding | Verdict::Pass => {}
-        }
-        x.push_str(&format!("<system-out>{body}</system-out>\n"));
-        x.push_str("</testcase>\n");
-    }
-    x.push_str("</testsuite>\n</testsuites>\n");
-    x
+    use crate::junit::{Case, Outcome, Suite};
+    let cases = rows
+        .iter()
+        .map(|r| Case {
+            class: format!("ripples.{}", r.law),
+            name: format!("{}: {}", r.law, r.regime),
+            seconds: Some(r.seconds),
+            outcome: match r.verdict {
+                Verdict::Pass => Outcome::Pass,
+                Verdict::Fail => Outcome::Failure(r.reason.clone()),
+                Verdict::Undetermined => Outcome::Error(format!("undetermined: {}", r.reason)),
+                Verdict::Finding => Outcome::Skipped(format!("finding: {}", r.reason)),
+            },
+            out: format!("{} {}: measured {}; expected {}", r.verdict.key(), r.law, r.measured, r.expected),
+        })
+        .collect();
+    let suite = Suite {
+        name: "ripples verify".into(),
+        timestamp: timestamp.to_owned(),
+        seconds,
+        properties: properties.to_vec(),
+        cases,
+    };
+    crate::junit::render(&suite)
 }
 
 #[cfg(test)]
