@@ -14,7 +14,7 @@ fn table(rows: &[verify::Row]) -> String {
 
 #[test]
 fn the_quick_suite_passes_for_the_model() {
-    let rows = verify::run(&Config::new(Mode::Quick, 2), None, &mut |_| {});
+    let rows = verify::run(&Config::new(Mode::Quick, 2), None, &mut |_, _| {});
     println!("{}", table(&rows));
     assert!(rows.len() >= 7, "every law reports");
     for (law, _) in verify::LAWS {
@@ -27,7 +27,7 @@ fn the_quick_suite_passes_for_the_model() {
 fn the_quick_suite_fails_for_every_planted_defect() {
     for defect in Planted::DEFECTS {
         let cfg = Config { planted: defect, ..Config::new(Mode::Quick, 2) };
-        let rows = verify::run(&cfg, None, &mut |_| {});
+        let rows = verify::run(&cfg, None, &mut |_, _| {});
         let mut failed: Vec<&str> = rows.iter().filter(|r| r.verdict.fails()).map(|r| r.law).collect();
         failed.dedup();
         println!("{}: caught by {failed:?}", defect.name());

@@ -47,7 +47,7 @@ fn planned(root: &Path, text: &str, name: &str, run: bool) -> (sweep::Plan, Path
     let slurm = Slurm { per_element: 10, max_running: 64 };
     let dir = sweep::write(&plan, &root.join(name), BIN, slurm, false).unwrap_or_else(|e| panic!("{e}"));
     if run {
-        let r = sweep::run_local(&plan, &dir, 2, Shard { k: 1, m: 1 }, OtherBuilds::Refuse, &|| {});
+        let r = sweep::run_local(&plan, &dir, 2, Shard { k: 1, m: 1 }, OtherBuilds::Refuse, &|_, _, _| {});
         assert!(r.failed.is_empty() && r.busy.is_empty(), "{r:?}");
     }
     (plan, dir)

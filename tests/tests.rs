@@ -18,6 +18,7 @@ mod json;
 mod layers;
 mod models;
 mod no_alloc;
+mod progress;
 mod properties;
 mod reference;
 mod resume;

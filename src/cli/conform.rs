@@ -308,20 +308,19 @@ fn check(a: CheckArgs) -> anyhow::Result<()> {
     if !a.quiet {
         eprintln!("checking {} of {} cases: {name}", cases.len(), all.len());
     }
-    let quiet = a.quiet;
+    let progress = super::progress::Progress::new(cases.len() as u64, a.quiet);
     let outcome = kit::check::check(&cases, &subject, &opt, &mut |r, secs| {
-        if !quiet {
-            // The verdict of a test needs the whole kit's p-values (Holm);
-            // only a failure that needs no statistics is known here.
-            let state = match (&r.failure, r.weakest()) {
-                (Some(_), _) => "FAIL".to_owned(),
-                (None, Some(t)) => format!("{} tests, smallest p {:.2e}", r.tests.len(), t.p),
-                (None, None) => "equal".to_owned(),
-            };
-            let reps = if r.replicas == 1 { "1 replica".to_owned() } else { format!("{} replicas", r.replicas) };
-            eprintln!("{} ({}, {reps}): {state}, {secs:.1} s", r.case, r.tier.name());
-        }
+        // The verdict of a test needs the whole kit's p-values (Holm);
+        // only a failure that needs no statistics is known here.
+        let state = match (&r.failure, r.weakest()) {
+            (Some(_), _) => "FAIL".to_owned(),
+            (None, Some(t)) => format!("{} tests, smallest p {:.2e}", r.tests.len(), t.p),
+            (None, None) => "equal".to_owned(),
+        };
+        let reps = if r.replicas == 1 { "1 replica".to_owned() } else { format!("{} replicas", r.replicas) };
+        progress.item(&r.case, &format!("{}, {reps}: {state}", r.tier.name()), secs);
     })?;
+    progress.finish();
     print_rows(&cases, &outcome)?;
     let provenance = ripples::report::provenance::Provenance::capture(threads);
     let checked =

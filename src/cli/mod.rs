@@ -23,6 +23,7 @@ mod check_folder;
 mod compare;
 mod conform;
 mod cost;
+mod progress;
 mod reproduce;
 mod run;
 mod sweep;

@@ -1,8 +1,8 @@
 //! `ripples sweep`: plan a sweep into tasks, run them here, merge results.
 
 use super::InputError;
+use super::progress::Progress;
 use clap::{Args, Subcommand};
-use indicatif::ProgressBar;
 use ripples::report::provenance::{self, OtherBuilds};
 use ripples::sweep::{self, Shard, Slurm};
 use std::path::PathBuf;
@@ -53,6 +53,9 @@ enum SweepCommand {
         /// instead of running their tasks again.
         #[arg(long)]
         accept_other_build: bool,
+        /// No progress on stderr (a bar on a terminal, else a line per task).
+        #[arg(long)]
+        quiet: bool,
     },
     /// Verify every task's result and write merged.csv (one row per task)
     /// and summary.csv (per cell: means and 95% CIs).
@@ -104,7 +107,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             super::print_hints(&dir)?;
             Ok(())
         }
-        SweepCommand::Run { dir, jobs, shard, accept_other_build } => {
+        SweepCommand::Run { dir, jobs, shard, accept_other_build, quiet } => {
             let other = OtherBuilds::accept(accept_other_build);
             let plan = sweep::open(&dir).map_err(wrap)?;
             let jobs = super::run::workers(jobs, "--jobs")?;
@@ -116,12 +119,14 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
             // One runner per shard; the tasks are claimed one by one.
             let lock = sweep::lock_runner(&dir, shard).map_err(wrap)?;
             note_taken_over(&lock);
-            let bar = ProgressBar::new(shard.tasks(&plan).len() as u64);
+            let progress = Progress::new(shard.tasks(&plan).len() as u64, quiet);
             if plan.suite.is_some() {
-                return run_suite(&plan, &dir, jobs, shard, other, &bar);
+                return run_suite(&plan, &dir, jobs, shard, other, &progress);
             }
-            let r = sweep::run_local(&plan, &dir, jobs, shard, other, &|| bar.inc(1));
-            bar.finish_and_clear();
+            let r = sweep::run_local(&plan, &dir, jobs, shard, other, &|id, r, secs| {
+                progress.item(id, &task_outcome(r), secs)
+            });
+            progress.finish();
             report_run(&r, jobs)
         }
         SweepCommand::Status { dir, accept_other_build } => status(&dir, OtherBuilds::accept(accept_other_build)),
@@ -179,7 +184,7 @@ fn run_suite(
     jobs: usize,
     shard: Shard,
     other: OtherBuilds,
-    bar: &ProgressBar,
+    progress: &Progress,
 ) -> anyhow::Result<()> {
     use rayon::prelude::*;
     use sweep::Outcome;
@@ -189,6 +194,7 @@ fn run_suite(
     let results: Vec<(String, Result<Outcome, String>)> = pool.install(|| {
         mine.par_iter()
             .map(|t| {
+                let start = std::time::Instant::now();
                 // The task's process takes its lock (a figure folder's, a
                 // rows file's); one that another process holds is left to it.
                 let r = if let Some(who) = ripples::report::lock::Lock::held_by(&sweep::task_lock(plan, dir, t)) {
@@ -215,13 +221,23 @@ fn run_suite(
                         Err(e) => Err(e.to_string()),
                     }
                 };
-                bar.inc(1);
+                progress.item(&t.id, &task_outcome(&r), start.elapsed().as_secs_f64());
                 (t.id.clone(), r)
             })
             .collect()
     });
-    bar.finish_and_clear();
+    progress.finish();
     report_run(&sweep::LocalRun::of(results), jobs)
+}
+
+/// A task's outcome in a progress line.
+fn task_outcome(r: &Result<sweep::Outcome, String>) -> String {
+    match r {
+        Ok(sweep::Outcome::Ran) => "ran".into(),
+        Ok(sweep::Outcome::Done) => "already done".into(),
+        Ok(sweep::Outcome::Busy(who)) => format!("left to {who}, which runs it"),
+        Err(why) => format!("FAILED: {}", why.lines().next().unwrap_or_default()),
+    }
 }
 
 /// What a runner did, as `sweep run` prints it; failed tasks fail it

@@ -53,6 +53,9 @@ pub struct VerifyArgs {
     /// sweep task does.
     #[arg(long, value_name = "FILE")]
     rows: Option<PathBuf>,
+    /// No progress on stderr (a bar on a terminal, else a line per law).
+    #[arg(long)]
+    quiet: bool,
 }
 
 pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
@@ -99,13 +102,14 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
         let name = if a.full { "verify-full" } else { "verify-quick" };
         return super::plan_suite(name, ripples::sweep::Suite::Verify, tasks, dir, a.force);
     }
-    let bar = ProgressBar::new(verify::LAWS.len() as u64);
+    let progress = super::progress::Progress::new(law_names(a.law.as_deref()).len() as u64, a.quiet);
     let start = std::time::Instant::now();
-    let rows = verify::run(&Config::new(mode, threads), a.law.as_deref(), &mut |name| {
-        bar.set_message(name.to_owned());
-        bar.inc(1)
+    let mut last = start;
+    let rows = verify::run(&Config::new(mode, threads), a.law.as_deref(), &mut |name, rows| {
+        progress.item(name, &tally(rows), last.elapsed().as_secs_f64());
+        last = std::time::Instant::now();
     });
-    bar.finish_and_clear();
+    progress.finish();
     print_table(&rows)?;
     let secs = start.elapsed().as_secs_f64();
     let provenance = ripples::report::provenance::Provenance::capture(threads);
@@ -130,14 +134,27 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     }
     let count = |v: verify::Verdict| rows.iter().filter(|r| r.verdict == v).count();
     say!(
-        "{} rows, {} failed, {} undetermined, {:.0} s, {}",
+        "{} rows, {} failed, {} undetermined, {} findings, {:.0} s, {}",
         rows.len(),
         count(verify::Verdict::Fail),
         count(verify::Verdict::Undetermined),
+        count(verify::Verdict::Finding),
         secs,
         super::threads_word(threads)
     );
     if verify::passed(&rows) { Ok(()) } else { Err(Failed.into()) }
+}
+
+/// `3 rows: 2 pass, 1 finding`: a law's rows by verdict, for progress lines.
+fn tally(rows: &[Row]) -> String {
+    let mut parts = Vec::new();
+    for v in [verify::Verdict::Pass, verify::Verdict::Finding, verify::Verdict::Fail, verify::Verdict::Undetermined] {
+        let n = rows.iter().filter(|r| r.verdict == v).count();
+        if n > 0 {
+            parts.push(format!("{n} {}", v.name()));
+        }
+    }
+    format!("{} {}: {}", rows.len(), if rows.len() == 1 { "row" } else { "rows" }, parts.join(", "))
 }
 
 pub fn print_table(rows: &[Row]) -> anyhow::Result<()> {

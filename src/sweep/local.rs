@@ -71,7 +71,7 @@ pub fn run_local(
     jobs: usize,
     shard: Shard,
     other: OtherBuilds,
-    progress: &(dyn Fn() + Sync),
+    progress: &(dyn Fn(&str, &Result<Outcome, String>, f64) + Sync),
 ) -> LocalRun {
     use rayon::prelude::*;
     let mine = shard.tasks(plan);
@@ -79,11 +79,12 @@ pub fn run_local(
     let outcomes: Vec<(String, Result<Outcome, String>)> = pool.install(|| {
         mine.par_iter()
             .map(|t| {
+                let start = std::time::Instant::now();
                 let r = run_task(plan, dir, t, other);
                 if let Err(why) = &r {
                     status::log::write(dir, t, why, status::log::FAILED);
                 }
-                progress();
+                progress(&t.id, &r, start.elapsed().as_secs_f64());
                 (t.id.clone(), r)
             })
             .collect()

@@ -159,14 +159,15 @@ pub fn selects(filter: Option<&str>, name: &str) -> bool {
 
 /// Run every law (or those [`selects`] picks), calling `progress` after
 /// each.
-pub fn run(cfg: &Config, filter: Option<&str>, progress: &mut dyn FnMut(&str)) -> Vec<Row> {
+pub fn run(cfg: &Config, filter: Option<&str>, progress: &mut dyn FnMut(&str, &[Row])) -> Vec<Row> {
     let mut rows = Vec::new();
     for (name, law) in LAWS {
         if !selects(filter, name) {
             continue;
         }
-        rows.extend(law(cfg));
-        progress(name);
+        let these = law(cfg);
+        progress(name, &these);
+        rows.extend(these);
     }
     rows
 }
