@@ -290,6 +290,33 @@ fn two_sweep_runners_never_run_one_task_twice() {
     assert_eq!(std::fs::read(result.join("provenance.yaml")).unwrap(), before, "the task ran again");
 }
 
+/// A suite plan's task (a verify law, a conformance batch) finished by one
+/// runner is kept by another that runs its command line (a Slurm array
+/// after a local runner): nothing runs twice, the result is untouched.
+#[test]
+fn a_finished_suite_task_is_not_run_again_by_its_command() {
+    let root = tempfile::tempdir().unwrap();
+    let kit = root.path().join("kit");
+    ok(&ripples(&["conform", "kit", "--out", kit.to_str().unwrap()]));
+    let program = format!("{BIN} conform run {{case}} {{seed}} {{out}}");
+    let conform = root.path().join("c");
+    let (k, c) = (kit.to_str().unwrap(), conform.to_str().unwrap());
+    ok(&ripples(&["conform", "check", k, "--exec", &program, "--cases", "exact-hop", "--plan-only", c]));
+    let verify = root.path().join("v");
+    ok(&ripples(&["verify", "--law", "deposition", "--plan-only", verify.to_str().unwrap()]));
+    for (dir, result) in
+        [(&conform, conform.join("runs/t000000/provenance.yaml")), (&verify, verify.join("runs/t000000.yaml"))]
+    {
+        ok(&ripples(&["sweep", "run", dir.to_str().unwrap()]));
+        let before = std::fs::read(&result).unwrap();
+        let command = std::fs::read_to_string(dir.join("commands.txt")).unwrap().lines().next().unwrap().to_owned();
+        let o = Command::new("bash").args(["-c", &command]).output().unwrap();
+        assert!(o.status.success() && err(&o).contains("holds this task's result already"), "{}", err(&o));
+        assert_eq!(std::fs::read(&result).unwrap(), before, "{}: the task ran again", dir.display());
+        ok(&ripples(&["sweep", "merge", dir.to_str().unwrap()]));
+    }
+}
+
 /// A checkpoint holds the hash of `profiles.csv` as far as it was written:
 /// a byte changed before that point is refused (and `check DIR.partial`
 /// says so), one after it is cut off and harmless: the resumed run ends

@@ -66,6 +66,10 @@ enum ConformCommand {
         /// The task's folder.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        /// Do nothing when DIR already holds this task's result, written
+        /// by this build.
+        #[arg(long)]
+        skip_if_done: bool,
     },
     /// Measure the kit's false-alarm rate and power: kit runs of this
     /// engine over independent seeds, correct and with each planted defect.
@@ -200,7 +204,10 @@ pub fn conform(a: ConformArgs) -> anyhow::Result<()> {
         ConformCommand::Cases => list(),
         ConformCommand::Check(c) => check(*c),
         ConformCommand::Run { case, seed, out, defect } => run_case(&case, seed, &out, defect),
-        ConformCommand::Exec { kit, case, seeds, exec, timeout, out } => {
+        ConformCommand::Exec { kit, case, seeds, exec, timeout, out, skip_if_done } => {
+            if skip_if_done && super::suite_task_done(&out, "--out") {
+                return Ok(());
+            }
             exec_task(&kit, &case, &seeds, &exec, timeout, &out)
         }
         ConformCommand::Calibrate { runs, defect_runs, replicas, variants, models, threads } => {
@@ -416,7 +423,15 @@ fn calibrate(
                 }
             }
             kit_fails += u64::from(!o.passed);
-            eprintln!("{key}: run {} of {n}: {}", k + 1, if o.passed { "pass" } else { "FAIL" });
+            // The smallest Holm-adjusted p-value says at which α this run
+            // would have failed: the rate at any other α is read off the log.
+            let smallest = o.results.iter().flat_map(|r| &r.tests).map(|t| t.adjusted).fold(f64::INFINITY, f64::min);
+            let why = o.results.iter().find(|r| !r.passed()).map_or(String::new(), |r| format!(" ({})", r.case));
+            eprintln!(
+                "{key}: run {} of {n}: {}{why}; smallest Holm-adjusted p {smallest:.3e}",
+                k + 1,
+                if o.passed { "pass" } else { "FAIL" }
+            );
         }
         let per = start.elapsed().as_secs_f64() / n.max(1) as f64;
         let name = defect.map_or("correct implementation", |d| d.name());

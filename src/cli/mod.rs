@@ -288,11 +288,26 @@ fn print_hints(dir: &std::path::Path) -> anyhow::Result<()> {
 
 /// The arguments of this process, without the value of `flag` (the output
 /// path), as a suite task's record names them.
+/// `--skip-if-done` of a suite task whose result goes to `result` (given
+/// as the value of `flag`): true, after saying so, when that result is
+/// there and done, so the task need not run again.
+pub fn suite_task_done(result: &std::path::Path, flag: &str) -> bool {
+    let done = ripples::sweep::suite::task_done(result, &args_without_value_of(flag));
+    if done {
+        eprintln!("kept {}: it holds this task's result already (--skip-if-done)", result.display());
+    }
+    done
+}
+
 pub fn args_without_value_of(flag: &str) -> Vec<String> {
     let mut out = Vec::new();
     let mut skip = false;
     for a in std::env::args().skip(1) {
         if std::mem::take(&mut skip) {
+            continue;
+        }
+        // How a task is run is not what it is.
+        if a == ripples::sweep::SKIP_IF_DONE {
             continue;
         }
         if a == flag {

@@ -26,9 +26,16 @@ pub struct ReproduceArgs {
     /// run elsewhere: ripples sweep run|merge DIR, GNU parallel or Slurm.
     #[arg(long, value_name = "DIR")]
     plan_only: Option<PathBuf>,
+    /// As a sweep task: do nothing when the output folder already holds
+    /// this task's figures, written by this build.
+    #[arg(long, conflicts_with = "plan_only")]
+    skip_if_done: bool,
 }
 
 pub fn reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
+    if a.skip_if_done && super::suite_task_done(&a.out, "--out") {
+        return Ok(());
+    }
     use ripples::report::reproduce::{GROUPS, group_of};
     let mut only: Vec<&str> = Vec::new();
     for g in &a.only {

@@ -56,9 +56,16 @@ pub struct VerifyArgs {
     /// No progress on stderr (a bar on a terminal, else a line per law).
     #[arg(long)]
     quiet: bool,
+    /// With --rows, as a sweep task: do nothing when FILE already holds
+    /// this task's rows, written by this build.
+    #[arg(long, requires = "rows")]
+    skip_if_done: bool,
 }
 
 pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
+    if a.skip_if_done && a.rows.as_deref().is_some_and(|r| super::suite_task_done(r, "--rows")) {
+        return Ok(());
+    }
     let threads = super::run::threads(a.threads)?;
     let mode = if a.full { Mode::Full } else { Mode::Quick };
     if let Some(f) = &a.law {

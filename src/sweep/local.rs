@@ -62,6 +62,9 @@ pub fn guard_memory(plan: &Plan, jobs: usize) -> Result<(), Error> {
     })
 }
 
+/// Told of each finished task: its id, its outcome, its seconds.
+pub type TaskDone<'a> = dyn Fn(&str, &Result<Outcome, String>, f64) + Sync + 'a;
+
 /// Run the sweep's tasks on this machine, `jobs` at a time (one thread
 /// each), skipping tasks whose result already verifies (a result of another
 /// build only when `other` accepts it) and tasks another process runs.
@@ -71,7 +74,7 @@ pub fn run_local(
     jobs: usize,
     shard: Shard,
     other: OtherBuilds,
-    progress: &(dyn Fn(&str, &Result<Outcome, String>, f64) + Sync),
+    progress: &TaskDone<'_>,
 ) -> LocalRun {
     use rayon::prelude::*;
     let mine = shard.tasks(plan);

@@ -31,6 +31,8 @@ impl Plan {
             let mut args = vec![bin.to_owned()];
             args.extend(t.args.iter().cloned());
             args.push(self.result_path(dir, t).display().to_string());
+            // A result that is done is kept (another runner finished it).
+            args.push(SKIP_IF_DONE.into());
             return args.iter().map(|a| shell_quote(a)).collect::<Vec<_>>().join(" ");
         }
         let scene = match self.bundled() {
@@ -47,10 +49,13 @@ impl Plan {
         // A result that verifies is kept (another runner finished it); one
         // that does not is replaced.
         args.push("--force".into());
-        args.push("--skip-if-done".into());
+        args.push(SKIP_IF_DONE.into());
         args.iter().map(|a| shell_quote(a)).collect::<Vec<_>>().join(" ")
     }
 }
+
+/// The flag of every task's command: keep a result that is done.
+pub const SKIP_IF_DONE: &str = "--skip-if-done";
 
 pub fn result_dir(dir: &Path, t: &Task) -> PathBuf {
     dir.join("runs").join(&t.id)

@@ -22,6 +22,20 @@ pub struct Collected<'p> {
     pub accepted: Vec<(String, String)>,
 }
 
+/// Whether `result` is the result of a task of the plan two folders up
+/// (`DIR/runs/ID…`), run with `args`, and is done as `merge` checks it
+/// (this build's): what a suite task given `--skip-if-done` asks before
+/// working, so that a Slurm array and a local runner never run one task
+/// twice. `false` for anything else.
+pub fn task_done(result: &Path, args: &[String]) -> bool {
+    let (Some(runs), Some(stem)) = (result.parent(), result.file_stem().and_then(|s| s.to_str())) else {
+        return false;
+    };
+    let Some(dir) = runs.parent().filter(|_| runs.file_name().is_some_and(|n| n == "runs")) else { return false };
+    let Ok(plan) = super::open(dir) else { return false };
+    plan.tasks.iter().find(|t| t.id == stem && t.args == args).is_some_and(|t| plan.done(dir, t, OtherBuilds::Refuse))
+}
+
 pub fn collect<'p>(plan: &'p Plan, dir: &Path, other: OtherBuilds) -> Collected<'p> {
     let mut c = Collected::default();
     for t in &plan.tasks {

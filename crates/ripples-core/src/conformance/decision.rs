@@ -8,8 +8,13 @@
 //! the kit in at most `α` of runs when the p-values are valid; the kit's
 //! calibration measures the rate actually reached.
 
-/// The kit's family-wise false-alarm level.
-pub const ALPHA: f64 = 0.01;
+/// The kit's family-wise false-alarm level: half the rate the kit
+/// promises (1 % of runs of a correct implementation), because the
+/// p-values that decide lie far in the tails (Holm looks at `p ≈ α/m`,
+/// `m ≈ 300`), where the normal approximations behind them (the mean of
+/// 10^3 skewed `h_max` values, say) are least exact; the margin absorbs
+/// that error, and the calibration measures the rate reached.
+pub const ALPHA: f64 = 0.005;
 
 /// Holm-adjusted p-values, in the order of `p`: the smallest `α` at which
 /// each hypothesis is rejected. `p_(i)·(m − i)` (0-based rank `i`), made
