@@ -79,7 +79,7 @@ fn interrupted(partial: &Path, target: &Path) -> anyhow::Result<()> {
 
 fn sweep_folder(dir: &Path) -> anyhow::Result<()> {
     use rayon::prelude::*;
-    let plan = sweep::open(dir).map_err(super::sweep::wrap)?;
+    let plan = sweep::open(dir).map_err(super::sweep_error)?;
     say!("plan:    {} match the folder's manifest", sweep::PLAN_FILES.join(", "));
     let results: Vec<Result<(), Problem>> =
         plan.tasks.par_iter().map(|t| plan.verify(dir, t, OtherBuilds::Refuse)).collect();

@@ -491,7 +491,7 @@ pub fn merge_plan(plan: &ripples::sweep::Plan, dir: &Path, c: &ripples::sweep::s
     let m = kit::sweep::merged(plan, dir, &all, threads)?;
     kit::folder::verify(&m.kit, &all)?;
     let not_run: Vec<&KitCase> = all.iter().filter(|k| !m.cases.iter().any(|x| x.name() == k.name())).collect();
-    let outcome = kit::check::check(&m.cases, &Subject::Sweep(&m), &m.options, &mut |_, _| {})?;
+    let outcome = kit::check::check(&m.cases, &Subject::Files(&m), &m.options, &mut |_, _| {})?;
     print_rows(&m.cases, &outcome)?;
     let name = format!("the conformance plan in {}", dir.display());
     let provenance = ripples::sweep::suite::merge_provenance(&c.accepted, threads);
@@ -512,7 +512,7 @@ pub fn merge_plan(plan: &ripples::sweep::Plan, dir: &Path, c: &ripples::sweep::s
             (ripples::report::provenance::FILE, provenance.to_yaml().as_bytes()),
         ],
     )
-    .map_err(super::sweep::wrap)?;
+    .map_err(super::sweep_error)?;
     say!(
         "{} ({} tasks); wrote {}/conform.json and conform.xml",
         kit::report::summary(&outcome.results, not_run.len(), outcome.passed),

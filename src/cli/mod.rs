@@ -265,7 +265,7 @@ pub fn plan_suite(
     let plan = ripples::sweep::suite_plan(name, suite, tasks);
     let bin = sweep::this_executable()?;
     let dir = ripples::sweep::write(&plan, dir, &bin, ripples::sweep::Slurm { per_element: 1, max_running: 64 }, force)
-        .map_err(sweep::wrap)?;
+        .map_err(sweep_error)?;
     say!("planned {} tasks of {name} in {}", plan.tasks.len(), dir.display());
     print_hints(&dir)?;
     Ok(())
@@ -288,6 +288,11 @@ fn print_hints(dir: &std::path::Path) -> anyhow::Result<()> {
 
 /// The arguments of this process, without the value of `flag` (the output
 /// path), as a suite task's record names them.
+/// Sweep errors keep their exit code: bad input is 2.
+pub fn sweep_error(e: ripples::sweep::Error) -> anyhow::Error {
+    if e.is_input() { InputError(ripples::report::error_chain(&e)).into() } else { e.into() }
+}
+
 /// `--skip-if-done` of a suite task whose result goes to `result` (given
 /// as the value of `flag`): true, after saying so, when that result is
 /// there and done, so the task need not run again.

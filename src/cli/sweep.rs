@@ -2,6 +2,7 @@
 
 use super::InputError;
 use super::progress::Progress;
+use super::sweep_error as wrap;
 use clap::{Args, Subcommand};
 use ripples::report::provenance::{self, OtherBuilds};
 use ripples::sweep::{self, Shard, Slurm};
@@ -350,11 +351,6 @@ fn merge_suite(plan: &sweep::Plan, dir: &std::path::Path, other: OtherBuilds) ->
             Ok(())
         }
     }
-}
-
-/// Sweep errors keep their exit code: bad input is 2.
-pub fn wrap(e: sweep::Error) -> anyhow::Error {
-    if e.is_input() { InputError(ripples::report::error_chain(&e)).into() } else { e.into() }
 }
 
 fn parse_shard(s: &str) -> anyhow::Result<Shard> {

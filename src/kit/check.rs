@@ -20,9 +20,16 @@ pub enum Subject<'a> {
     Results(&'a Path),
     /// An outside program, run now; its files go into `results`.
     Exec { template: &'a Template, kit: &'a Path, results: &'a Path, jobs: usize, timeout: Duration },
-    /// The task folders of a conformance plan (`sweep merge`): each file is
-    /// read as its folder's manifest verifies it.
-    Sweep(&'a super::sweep::Merged),
+    /// Files found another way (the task folders of a conformance plan,
+    /// read through their manifests by `sweep merge`).
+    Files(&'a dyn Replicas),
+}
+
+/// Where a check finds each replica's file, read and checked through the
+/// protocol.
+pub trait Replicas: Sync {
+    /// The profiles of `case`'s replica `seed` at `steps`, or why not.
+    fn read(&self, case: &KitCase, seed: u64, steps: &[u64]) -> Result<Vec<State>, String>;
 }
 
 /// How a check runs.
@@ -104,7 +111,7 @@ fn judge(c: &KitCase, subject: &Subject, opt: &Options) -> Result<CaseResult, Er
                     Subject::Engine(defect) => Ok(subject::run(&c.case, seed, *defect)),
                     Subject::Results(dir) => read_replica(dir, c, seed, &steps),
                     Subject::Exec { results, .. } => read_replica(results, c, seed, &steps),
-                    Subject::Sweep(m) => read_task_file(m, c, seed, &steps),
+                    Subject::Files(f) => f.read(c, seed, &steps),
                 })
                 .collect()
         });
@@ -128,19 +135,6 @@ fn judge(c: &KitCase, subject: &Subject, opt: &Options) -> Result<CaseResult, Er
 fn read_replica(dir: &Path, c: &KitCase, seed: u64, steps: &[u64]) -> Result<Vec<State>, String> {
     let path = replica_file(dir, c.name(), seed);
     protocol::read(&path, steps, &c.initial).map_err(|b| format!("{}: {b}", path.display()))
-}
-
-fn read_task_file(m: &super::sweep::Merged, c: &KitCase, seed: u64, steps: &[u64]) -> Result<Vec<State>, String> {
-    let dir = m.located.get(&(c.name().to_owned(), seed)).ok_or_else(|| "no task of the plan holds it".to_owned())?;
-    let name = format!("{seed}.csv");
-    let manifest = crate::report::manifest::Manifest::read(dir).map_err(|e| e.to_string())?;
-    if manifest.contains(super::sweep::FAILURE_FILE) {
-        let why = manifest.read_file(dir, super::sweep::FAILURE_FILE).map_err(|e| e.to_string())?;
-        return Err(format!("its task's run failed: {}", String::from_utf8_lossy(&why).trim_end()));
-    }
-    let bytes = manifest.read_file(dir, &name).map_err(|e| e.to_string())?;
-    let text = String::from_utf8(bytes).map_err(|_| format!("{}: not UTF-8", dir.join(&name).display()))?;
-    protocol::parse(&text, steps, &c.initial).map_err(|b| format!("{}: {b}", dir.join(&name).display()))
 }
 
 /// Run the outside program for every case, all invocations in parallel.

@@ -114,6 +114,24 @@ pub struct Merged {
     pub located: std::collections::HashMap<(String, u64), PathBuf>,
 }
 
+/// Each replica's file from its task's folder, read through the folder's
+/// manifest: a file changed after its task wrote it is refused, not judged.
+impl super::check::Replicas for Merged {
+    fn read(&self, c: &KitCase, seed: u64, steps: &[u64]) -> Result<Vec<crate::lattice::State>, String> {
+        let dir =
+            self.located.get(&(c.name().to_owned(), seed)).ok_or_else(|| "no task of the plan holds it".to_owned())?;
+        let name = format!("{seed}.csv");
+        let manifest = crate::report::manifest::Manifest::read(dir).map_err(|e| e.to_string())?;
+        if manifest.contains(FAILURE_FILE) {
+            let why = manifest.read_file(dir, FAILURE_FILE).map_err(|e| e.to_string())?;
+            return Err(format!("its task's run failed: {}", String::from_utf8_lossy(&why).trim_end()));
+        }
+        let bytes = manifest.read_file(dir, &name).map_err(|e| e.to_string())?;
+        let text = String::from_utf8(bytes).map_err(|_| format!("{}: not UTF-8", dir.join(&name).display()))?;
+        protocol::parse(&text, steps, &c.initial).map_err(|b| format!("{}: {b}", dir.join(&name).display()))
+    }
+}
+
 /// Read a conformance plan's tasks back into a check.
 pub fn merged(plan: &Plan, dir: &Path, all: &[KitCase], threads: usize) -> Result<Merged, Error> {
     let arg = |t: &Task, flag: &str| -> Result<String, Error> {
