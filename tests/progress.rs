@@ -42,6 +42,8 @@ fn verify_logs_each_law_and_its_summary_counts_findings() {
     assert!(lines[0].starts_with("[1/2] deposition-length: 5 rows: "), "{lines:?}");
     assert!(lines[1].starts_with("[2/2] collisions: ") && lines[1].ends_with(" s)"), "{lines:?}");
     let summary = out.lines().last().unwrap();
+    let findings = out.lines().filter(|l| l.starts_with("finding ")).count();
+    assert!(summary.contains(&format!(" {findings} findings, ")), "{summary}");
     assert!(
         summary.contains(" failed, ") && summary.contains(" undetermined, ") && summary.contains(" findings, "),
         "{summary}"

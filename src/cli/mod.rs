@@ -286,8 +286,6 @@ fn print_hints(dir: &std::path::Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The arguments of this process, without the value of `flag` (the output
-/// path), as a suite task's record names them.
 /// Sweep errors keep their exit code: bad input is 2.
 pub fn sweep_error(e: ripples::sweep::Error) -> anyhow::Error {
     if e.is_input() { InputError(ripples::report::error_chain(&e)).into() } else { e.into() }
@@ -304,6 +302,8 @@ pub fn suite_task_done(result: &std::path::Path, flag: &str) -> bool {
     done
 }
 
+/// The arguments of this process, without the value of `flag` (the output
+/// path), as a suite task's record names them.
 pub fn args_without_value_of(flag: &str) -> Vec<String> {
     let mut out = Vec::new();
     let mut skip = false;

@@ -46,9 +46,6 @@ pub enum Error {
     /// Something the user asked for cannot be done as asked (exit 2).
     #[error("{0}")]
     Input(String),
-    /// The outside program failed or broke the protocol (exit 1).
-    #[error("{0}")]
-    Outside(String),
     #[error("{path}: {message}")]
     Folder { path: PathBuf, message: String },
     #[error("{}: {source}", path.display())]
@@ -62,7 +59,7 @@ impl Error {
         match self {
             Error::Input(_) | Error::Folder { .. } => true,
             Error::Report(e) => e.is_input(),
-            Error::Cases(_) | Error::Outside(_) | Error::Io { .. } => false,
+            Error::Cases(_) | Error::Io { .. } => false,
         }
     }
 }

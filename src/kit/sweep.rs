@@ -19,6 +19,9 @@ pub fn parse_seeds(s: &str) -> Option<Vec<u64>> {
     (a <= b && b - a < 1_000_000).then(|| (a..=b).collect())
 }
 
+/// Where a task's arguments name the kit folder (`conform exec KIT …`).
+const KIT_ARG: usize = 2;
+
 /// The tasks of a check of `cases` by `command`: `(label, arguments)`, one
 /// per case and batch of at most [`exec::BATCH`] replicas.
 pub fn tasks(kit: &Path, cases: &[KitCase], opt: &Options, command: &str, timeout: u64) -> Vec<(String, Vec<String>)> {
@@ -30,7 +33,7 @@ pub fn tasks(kit: &Path, cases: &[KitCase], opt: &Options, command: &str, timeou
             let args = [
                 "conform",
                 "exec",
-                &kit,
+                &kit, // KIT_ARG
                 "--case",
                 c.name(),
                 "--seeds",
@@ -143,7 +146,7 @@ pub fn merged(plan: &Plan, dir: &Path, all: &[KitCase], threads: usize) -> Resul
     let mut located = std::collections::HashMap::new();
     let (mut statistical, mut seed_base) = (None, u64::MAX);
     for t in &plan.tasks {
-        let k = PathBuf::from(t.args.get(2).cloned().unwrap_or_default());
+        let k = PathBuf::from(t.args.get(KIT_ARG).cloned().unwrap_or_default());
         if kit.get_or_insert_with(|| k.clone()) != &k {
             return Err(Error::Input(format!("task {} names another kit folder, {}", t.id, k.display())));
         }
