@@ -25,6 +25,9 @@ fn the_quick_suite_passes_for_the_model() {
 
 #[test]
 fn the_quick_suite_fails_for_every_planted_defect() {
+    if !crate::common::process::slow_tier("the quick suite once per planted defect") {
+        return;
+    }
     for defect in Planted::DEFECTS {
         let cfg = Config { planted: defect, ..Config::new(Mode::Quick, 2) };
         let rows = verify::run(&cfg, None, &mut |_, _| {});

@@ -1570,6 +1570,9 @@ fn cost_killed_during_its_work_leaves_no_out_folder() {
 
 #[test]
 fn cost_prints_the_three_tables_and_writes_its_files() {
+    if !crate::common::process::slow_tier("the three tables of ripples cost") {
+        return;
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cost");
     // About 15 s alone on 2 cores; the limit only guards against a hang.

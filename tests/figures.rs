@@ -1,7 +1,9 @@
 //! Figures through the binary: `spacetime.png` is a deterministic function
 //! of the scene (the same bytes whatever the thread count), drawn with the
-//! layout the library promises, and `compare --models --plot` writes its
-//! figure (or refuses before the work).
+//! layout the library promises (a run of no steps as a strip at step 0),
+//! and `compare --models --plot` and `compare --every --plot` over orders
+//! write their figures (or refuse before the work), with bands inside the
+//! support of the quantity.
 
 use crate::common;
 
@@ -103,11 +105,76 @@ fn compare_models_plot_writes_its_figure() {
     let (w, h, px) = decode(&p);
     assert_eq!((w, h), (1000, 1100));
     assert!(px.chunks(3).filter(|c| c.iter().any(|&v| v < 200)).count() > 5000, "nearly blank");
-    // --plot belongs to --models; an unwritable file is refused before the work.
-    let o = ripples(&["compare", "ripple-evolution", "--plot", p.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
+    // An unwritable file is refused before the work.
     let bad = dir.path().join("missing").join("x.png");
     let o = ripples(&["compare", "ripple-evolution", "--models", "bfs", "--plot", bad.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(o.stdout.is_empty(), "the work ran before the check");
+}
+
+#[test]
+fn a_run_of_no_steps_draws_its_one_record_as_a_strip_at_step_0() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    ok(&ripples(&["run", "ripple-evolution", "--set", "steps=0", "--out", out.to_str().unwrap()]));
+    let (w, h, _) = decode(&out.join("spacetime.png"));
+    // 64 pixel rows of raster with the header, axis and note: not a record
+    // stretched over 480 rows.
+    assert!(w > 1000 && h < 260, "{w}×{h}");
+    use ripples::engine::Probe;
+    let mut rec = spacetime::Recorder::new(1, 1024, String::new());
+    rec.record(&ripples::lattice::State { step: 0, h: vec![5; 1024], n: vec![0; 1024] });
+    let m = rec.heatmap();
+    assert_eq!((m.y, m.height), ((0.0, 0.0), 64));
+    assert!(m.title.contains("at step 0") && m.note.ends_with("one record: the run made no step"), "{m:?}");
+}
+
+/// `compare --every` over update orders: a row per order, observable and
+/// step in the JSON; the figure's bands are percentile-bootstrap intervals
+/// of the mean (none from 2 replicas), inside the values' range where the
+/// t interval of the table reaches below zero.
+#[test]
+fn compare_orders_over_time_has_bands_inside_the_support() {
+    use ripples::compare::models::{self, HMAX, SIGMA};
+    let dir = tempfile::tempdir().unwrap();
+    let (p, j) = (dir.path().join("o.png"), dir.path().join("o.json"));
+    let small = ["--set", "steps=300", "--set", "lattice.sites=256"];
+    let mut args = vec!["compare", "ripple-evolution", "--orders", "synchronous,ascending", "--replicas", "3"];
+    args.extend(["--every", "150", "--plot", p.to_str().unwrap(), "--json", j.to_str().unwrap()]);
+    args.extend(small);
+    ok(&ripples(&args));
+    let (w, h, px) = decode(&p);
+    assert_eq!((w, h), (1000, 1100));
+    assert!(px.chunks(3).filter(|c| c.iter().any(|&v| v < 200)).count() > 5000, "nearly blank");
+    let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&j).unwrap()).unwrap();
+    assert_eq!(doc["kind"], "ripples-compare-orders");
+    assert_eq!(doc["orders"], serde_json::json!(["synchronous", "ascending"]));
+    assert_eq!(doc["rows"].as_array().unwrap().len(), 2 * 2 * 3, "observables × orders × steps 0, 150, 300");
+
+    // The figure's bands, from the same runs.
+    let l = ripples::scene::load(
+        &ripples::bundled::find("ripple-evolution").unwrap().source(),
+        &["steps=300".into(), "lattice.sites=256".into()],
+    )
+    .unwrap();
+    let order = |n: &str| ripples::update::Order::ALL.into_iter().find(|o| o.name() == n).unwrap();
+    for replicas in [2, 5] {
+        let runs = models::orders(&l.run, &[order("synchronous"), order("random")], replicas, 100, 2);
+        for r in &runs {
+            for col in [SIGMA, HMAX] {
+                let s = ripples::report::reproduce::mean_band(r.name.into(), &r.replicas, col);
+                let Some(band) = &s.band else {
+                    assert!(replicas < 3, "no band from {replicas} replicas");
+                    continue;
+                };
+                assert!(replicas >= 3, "a band from {replicas} replicas");
+                for &(t, lo, hi) in band {
+                    let k = r.steps().iter().position(|&x| x as f64 == t).unwrap();
+                    let xs: Vec<f64> = r.replicas.iter().map(|rep| rep.series[k][col]).collect();
+                    let (min, max) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                    assert!(min <= lo && lo <= hi && hi <= max, "{} col {col} at {t}: [{lo}, {hi}] outside {xs:?}", r.name);
+                }
+            }
+        }
+    }
 }

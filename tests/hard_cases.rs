@@ -175,6 +175,9 @@ fn the_loader_accepts_the_mass_limit_and_rejects_one_grain_more() {
 /// order: no thread pool in the loop).
 #[test]
 fn hundred_million_steps_do_not_overflow_a_counter() {
+    if !crate::common::process::slow_tier("10^8 steps of one run") {
+        return;
+    }
     use ripples::tracers::{TracerSpec, Tracers};
     let c = case("long_run", 2);
     let init = State::new(vec![3, 4], vec![1, 0]);

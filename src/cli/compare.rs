@@ -19,12 +19,14 @@ pub struct CompareArgs {
     /// than the scene's uses its bundled scene's parameters.
     #[arg(long, value_delimiter = ',', value_name = "KINDS", conflicts_with = "orders")]
     models: Vec<String>,
-    /// With --models: observe every this many steps [default: steps / 10].
-    #[arg(long, requires = "models", value_parser = clap::value_parser!(u64).range(1..))]
+    /// Observe every this many steps and compare sigma(t) and h_max(t) of
+    /// every model or order over time [default with --models: steps / 10].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     every: Option<u64>,
-    /// With --models: also draw sigma(t) and h_max(t) of every model
-    /// (mean and 95% CI band) into this PNG file.
-    #[arg(long, requires = "models", value_name = "FILE")]
+    /// Also draw sigma(t) and h_max(t) of every model or order (mean, and
+    /// its 95% percentile-bootstrap band from 3 replicas on) into this PNG
+    /// file; for orders, implies the comparison over time.
+    #[arg(long, value_name = "FILE")]
     plot: Option<std::path::PathBuf>,
     /// Replicas per order (the same seeds in every order).
     #[arg(long, default_value_t = 16, value_parser = clap::value_parser!(u64).range(2..=1_000_000))]
@@ -91,11 +93,14 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
         ripples::report::check_output_file(path)?;
     }
     if !a.models.is_empty() {
-        return models(&a, &loaded);
+        return over_time(&a, &loaded, Variants::Models);
     }
     let orders = a.orders.iter().map(|o| order(o)).collect::<anyhow::Result<Vec<_>>>()?;
     if let Some(twice) = scene::first_repeat(&orders) {
         return Err(InputError(format!("--orders: {} is listed twice", twice.name())).into());
+    }
+    if a.every.is_some() || a.plot.is_some() {
+        return over_time(&a, &loaded, Variants::Orders(orders));
     }
     let threads = super::run::threads(a.threads)?;
     // compare keeps each replica's last observation only.
@@ -224,19 +229,30 @@ fn guard(loaded: &scene::Loaded, orders: &[Order], every: u64, replicas: u64, th
     Ok(())
 }
 
-fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
+/// What a comparison over time runs: model kinds, or the scene's orders.
+enum Variants {
+    Models,
+    Orders(Vec<Order>),
+}
+
+/// sigma(t) and h_max(t) of every model kind or order, as a table, JSON,
+/// CSV and a figure.
+fn over_time(a: &CompareArgs, loaded: &scene::Loaded, variants: Variants) -> anyhow::Result<()> {
     use ripples::compare::models::{self, HMAX, SIGMA};
     use ripples::model::Kind;
-    if let Some(m) = scene::first_repeat(&a.models) {
-        return Err(InputError(format!("--models: {m} is listed twice")).into());
-    }
+    use ripples::report::reproduce::Compared;
     let mut kinds = Vec::new();
-    for m in &a.models {
-        let Some(k) = Kind::from_name(m) else {
-            let allowed = Kind::names().join(", ");
-            return Err(InputError(format!("--models: unknown model {m:?}; allowed: {allowed}")).into());
-        };
-        kinds.push(k.name());
+    if let Variants::Models = variants {
+        if let Some(m) = scene::first_repeat(&a.models) {
+            return Err(InputError(format!("--models: {m} is listed twice")).into());
+        }
+        for m in &a.models {
+            let Some(k) = Kind::from_name(m) else {
+                let allowed = Kind::names().join(", ");
+                return Err(InputError(format!("--models: unknown model {m:?}; allowed: {allowed}")).into());
+            };
+            kinds.push(k.name());
+        }
     }
     let threads = super::run::threads(a.threads)?;
     if let Some(p) = &a.plot {
@@ -244,27 +260,42 @@ fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
     }
     let steps = loaded.run.steps;
     let every = a.every.unwrap_or_else(|| steps.max(1).div_ceil(10));
-    // The other kinds run on the same lattice; their buffers are of the
-    // same order as this scene's.
-    guard(loaded, &[loaded.run.kernel.order], every, a.replicas, threads)?;
-    let runs = models::compare(&loaded.run, &kinds, a.replicas as usize, every, threads)
-        .map_err(|e| InputError(format!("--models: {e}")))?;
+    let (runs, what) = match &variants {
+        Variants::Models => {
+            // The other kinds run on the same lattice; their buffers are of
+            // the same order as this scene's.
+            guard(loaded, &[loaded.run.kernel.order], every, a.replicas, threads)?;
+            let runs = models::compare(&loaded.run, &kinds, a.replicas as usize, every, threads)
+                .map_err(|e| InputError(format!("--models: {e}")))?;
+            (runs, Compared::Models)
+        }
+        Variants::Orders(orders) => {
+            guard(loaded, orders, every, a.replicas, threads)?;
+            (models::orders(&loaded.run, orders, a.replicas as usize, every, threads), Compared::Orders)
+        }
+    };
+    let noun = what.noun();
+    let order_text = match what {
+        Compared::Models => format!(", order {}", loaded.run.kernel.order.name()),
+        Compared::Orders => String::new(),
+    };
     say!(
-        "{} ({} sites, {steps} steps, order {}), {} replicas per model with the same seeds; mean [95% CI]",
+        "{} ({} sites, {steps} steps{order_text}), {} replicas per {noun} with the same seeds; mean [95% CI]",
         loaded.scene.name.0,
         loaded.run.kernel.sites,
-        loaded.run.kernel.order.name(),
         a.replicas
     );
-    for r in &runs {
-        say!("  {:<16} {}", r.kind, r.params);
+    if what == Compared::Models {
+        for r in &runs {
+            say!("  {:<16} {}", r.name, r.params);
+        }
     }
     let columns = [(SIGMA, "sigma", "sigma (median x_s/x_l over ripples)"), (HMAX, "h_max", "h_max (grains)")];
     for (col, _, title) in columns {
         say!("\n{title}");
         say_part!("  {:>8}", "step");
         for r in &runs {
-            say_part!("  {:<34}", r.kind);
+            say_part!("  {:<34}", r.name);
         }
         say!();
         for (k, t) in runs[0].steps().iter().enumerate() {
@@ -277,14 +308,14 @@ fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
     }
     if let Some(p) = &a.plot {
         let scene = &loaded.scene.name.0;
-        ripples::report::reproduce::compare_models_figure(p, scene, &loaded.run, &runs, a.replicas as usize)?;
+        ripples::report::reproduce::compare_figure(p, scene, &loaded.run, &runs, a.replicas as usize, what)?;
     }
     let rows = || {
         let mut out = Vec::new();
         for (col, name, _) in columns {
             for r in &runs {
                 for (k, t) in r.steps().iter().enumerate() {
-                    out.push((name, r.kind, *t, r.at(k, col)));
+                    out.push((name, r.name, *t, r.at(k, col)));
                 }
             }
         }
@@ -294,28 +325,39 @@ fn models(a: &CompareArgs, loaded: &scene::Loaded) -> anyhow::Result<()> {
         a,
         || {
             use serde_json::json;
-            json!({
-                "kind": "ripples-compare-models",
+            let mut doc = json!({
+                "kind": format!("ripples-compare-{noun}s"),
                 "format_version": 1,
                 "scene": loaded.scene.name.0,
                 "sites": loaded.run.kernel.sites,
                 "steps": steps,
-                "order": loaded.run.kernel.order.name(),
+                "every": every,
                 "replicas": a.replicas,
                 "seeds": replica_seeds(loaded.run.kernel.seed, a.replicas),
-                "models": runs.iter().map(|r| json!({"model": r.kind, "params": r.params})).collect::<Vec<_>>(),
                 "observables": columns.iter().map(|c| c.1).collect::<Vec<_>>(),
                 "level": 0.95,
-                "rows": rows().into_iter().map(|(name, kind, step, s)| json!({
-                    "observable": name, "model": kind, "step": step, "mean": s,
+                "rows": rows().into_iter().map(|(name, variant, step, s)| json!({
+                    "observable": name, noun: variant, "step": step, "mean": s,
                 })).collect::<Vec<_>>(),
                 "provenance": ripples::report::provenance::Provenance::capture(threads),
-            })
+            });
+            match what {
+                Compared::Models => {
+                    doc["order"] = json!(loaded.run.kernel.order.name());
+                    doc["models"] =
+                        json!(runs.iter().map(|r| json!({"model": r.name, "params": r.params})).collect::<Vec<_>>());
+                }
+                Compared::Orders => {
+                    doc["params"] = json!(runs[0].params);
+                    doc["orders"] = json!(runs.iter().map(|r| r.name).collect::<Vec<_>>());
+                }
+            }
+            doc
         },
         || {
-            let mut csv = String::from("observable,model,step,mean_n,mean,mean_lo,mean_hi\n");
-            for (name, kind, step, s) in rows() {
-                csv += &format!("{name},{kind},{step},{},{},{},{}\n", s.n, opt(s.mean), opt(s.lo), opt(s.hi));
+            let mut csv = format!("observable,{noun},step,mean_n,mean,mean_lo,mean_hi\n");
+            for (name, variant, step, s) in rows() {
+                csv += &format!("{name},{variant},{step},{},{},{},{}\n", s.n, opt(s.mean), opt(s.lo), opt(s.hi));
             }
             csv
         },

@@ -27,6 +27,9 @@ pub enum Varied<'a> {
     /// Model kinds (the model comparison): the models' own parameters are
     /// not one set, so they go into the legend ([`model_items`]).
     Models(&'a [&'a str]),
+    /// Update orders (the order comparison over time): they replace the
+    /// line's one order.
+    Orders(&'a [&'a str]),
 }
 
 /// What a figure shows.
@@ -85,7 +88,10 @@ pub fn param_line(p: &Params) -> String {
             items.extend(model_items(k, v));
         }
     }
-    items.push(format!("order {}", k.order.name()));
+    match p.varied {
+        Varied::Orders(orders) => items.push(format!("orders {}", orders.join(", "))),
+        _ => items.push(format!("order {}", k.order.name())),
+    }
     items.push(format!("seed {}", k.seed));
     match p.replicas {
         Some(1) => items.push("1 replica".into()),

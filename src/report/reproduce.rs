@@ -65,10 +65,12 @@ fn snapshots(dir: &Path, name: &'static str, scene: &str, caption: &str, count: 
     Ok(Figure { name, caption: caption.into(), files: vec![png, data] })
 }
 
-/// Mean and 95 % CI over replicas at every observation, as a series with
-/// a band. Observations where a replica's value is undetermined (e.g. sigma
-/// before every replica has ripples) are left out.
-fn mean_band(label: String, reps: &[ensemble::Replica], col: usize) -> Series {
+/// Mean over replicas at every observation with a band: the 95 %
+/// percentile-bootstrap interval of the mean
+/// ([`stats::summarize_bootstrap`]: inside the quantity's support, none
+/// below 3 replicas). Observations where a replica's value is undetermined
+/// (e.g. sigma before every replica has ripples) are left out.
+pub fn mean_band(label: String, reps: &[ensemble::Replica], col: usize) -> Series {
     let mut points = Vec::new();
     let mut band = Vec::new();
     for (k, &t) in reps[0].steps.iter().enumerate() {
@@ -76,14 +78,15 @@ fn mean_band(label: String, reps: &[ensemble::Replica], col: usize) -> Series {
         if xs.len() < reps.len() {
             continue;
         }
-        if let Ok(m) = stats::mean(&xs) {
+        let s = stats::summarize_bootstrap(&xs, 0.95, crate::compare::models::band_seed(t, col));
+        if let Some(m) = s.mean {
             points.push((t as f64, m));
-            if let Ok(e) = stats::mean_ci(&xs, 0.95) {
-                band.push((t as f64, e.lo, e.hi));
-            }
+        }
+        if let (Some(lo), Some(hi)) = (s.lo, s.hi) {
+            band.push((t as f64, lo, hi));
         }
     }
-    Series { label, points, band: Some(band), markers: false }
+    Series { label, points, band: (!band.is_empty()).then_some(band), markers: false }
 }
 
 const SHIFTS: [i64; 4] = [2, 4, 8, 16];
@@ -161,7 +164,7 @@ fn shift_sweep(dir: &Path, threads: usize, replicas: usize) -> Result<Vec<Figure
         })
     };
     let chart8 = Chart {
-        title: "Fig. 8: ripple asymmetry sigma(t), 95% CI bands".into(),
+        title: "Fig. 8: ripple asymmetry sigma(t), 95% bootstrap bands".into(),
         subtitle: swept(&sig),
         x_label: "time t (steps)".into(),
         y_label: "aspect ratio sigma = x_s / x_l".into(),
@@ -171,7 +174,7 @@ fn shift_sweep(dir: &Path, threads: usize, replicas: usize) -> Result<Vec<Figure
         ..Chart::default()
     };
     let chart10 = Chart {
-        title: "Fig. 10: maximum ripple height h_max(t), 95% CI bands".into(),
+        title: "Fig. 10: maximum ripple height h_max(t), 95% bootstrap bands".into(),
         subtitle: swept(&hm),
         x_label: "time t (steps)".into(),
         y_label: "h_max = max h - min h (grains)".into(),
@@ -295,13 +298,13 @@ fn models(dir: &Path, threads: usize, replicas: usize) -> Result<Vec<Figure>, Er
     for r in &runs {
         for (i, rep) in r.replicas.iter().enumerate() {
             for (k, v) in rep.series.iter().enumerate() {
-                let _ = writeln!(csv, "{},{},{i},{},{}", r.kind, rep.steps[k], v[SIGMA], v[HMAX]);
+                let _ = writeln!(csv, "{},{},{i},{},{}", r.name, rep.steps[k], v[SIGMA], v[HMAX]);
             }
         }
     }
     let names = ["models_sigma.png", "models_hmax.png", "models.csv"];
     let p: Vec<PathBuf> = names.iter().map(|n| dir.join(n)).collect();
-    let (line, [sigma, hmax]) = model_charts(&base.scene.name.0, &base.run, &runs, replicas, ", bed 100±2");
+    let (line, [sigma, hmax]) = model_charts(&base.scene.name.0, &base.run, &runs, replicas, ", bed 100±2", Compared::Models);
     plot::line_chart(&p[0], &Chart { subtitle: line.clone(), ..sigma }, 1000, 650)?;
     plot::line_chart(&p[1], &Chart { subtitle: line, ..hmax }, 1000, 650)?;
     write(&p[2], &csv)?;
@@ -322,18 +325,45 @@ fn models(dir: &Path, threads: usize, replicas: usize) -> Result<Vec<Figure>, Er
 /// The model comparison's parameter line and its two charts, σ(t) and
 /// h_max(t), each model's curve labelled with its parameters; `bed` ends
 /// the charts' titles (e.g. ", bed 100±2").
-fn model_charts(scene: &str, base: &RunSpec, runs: &[ModelRun], replicas: usize, bed: &str) -> (String, [Chart; 2]) {
+/// What a comparison over time varies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Compared {
+    Models,
+    Orders,
+}
+
+impl Compared {
+    /// The variant's noun: `model`, `order`.
+    pub fn noun(self) -> &'static str {
+        match self {
+            Compared::Models => "model",
+            Compared::Orders => "order",
+        }
+    }
+}
+
+fn model_charts(
+    scene: &str,
+    base: &RunSpec,
+    runs: &[ModelRun],
+    replicas: usize,
+    bed: &str,
+    what: Compared,
+) -> (String, [Chart; 2]) {
     use crate::compare::models::{HMAX, SIGMA, variant};
-    let kinds: Vec<&str> = runs.iter().map(|r| r.kind).collect();
-    let line = caption::param_line(&Params {
-        replicas: Some(replicas),
-        varied: Varied::Models(&kinds),
-        ..Params::run(scene, &base.kernel)
-    });
-    let label = |r: &ModelRun| match variant(base, r.kind) {
-        Ok(v) => format!("{}: {}", r.kind, caption::model_items(&v.kernel, Varied::Nothing).join(", ")),
-        Err(_) => r.kind.to_string(),
+    let names: Vec<&str> = runs.iter().map(|r| r.name).collect();
+    let varied = match what {
+        Compared::Models => Varied::Models(&names),
+        Compared::Orders => Varied::Orders(&names),
     };
+    let line = caption::param_line(&Params { replicas: Some(replicas), varied, ..Params::run(scene, &base.kernel) });
+    let label = |r: &ModelRun| match (what, variant(base, r.name)) {
+        (Compared::Models, Ok(v)) => {
+            format!("{}: {}", r.name, caption::model_items(&v.kernel, Varied::Nothing).join(", "))
+        }
+        _ => r.name.to_string(),
+    };
+    let noun = what.noun();
     let chart = |col: usize, title: String, y: &str| Chart {
         title,
         x_label: "time t (steps)".into(),
@@ -341,25 +371,32 @@ fn model_charts(scene: &str, base: &RunSpec, runs: &[ModelRun], replicas: usize,
         series: runs.iter().map(|r| mean_band(label(r), &r.replicas, col)).collect(),
         ..Chart::default()
     };
+    let bands = if replicas >= stats::BOOTSTRAP_MIN_VALUES { "95% bootstrap bands" } else { "no bands below 3 replicas" };
     (
         line,
         [
-            chart(SIGMA, format!("sigma(t) by model{bed}, 95% CI bands"), "sigma = x_s / x_l (median)"),
-            chart(HMAX, format!("h_max(t) by model{bed}, 95% CI bands"), "h_max = max h - min h (grains)"),
+            chart(SIGMA, format!("sigma(t) by {noun}{bed}, {bands}"), "sigma = x_s / x_l (median)"),
+            chart(HMAX, format!("h_max(t) by {noun}{bed}, {bands}"), "h_max = max h - min h (grains)"),
         ],
     )
 }
 
-/// The figure of `ripples compare SCENE --models`: σ(t) above h_max(t).
-pub fn compare_models_figure(
+/// The figure of `ripples compare SCENE --models` or `--every` over
+/// orders: σ(t) above h_max(t).
+pub fn compare_figure(
     path: &Path,
     scene: &str,
     base: &RunSpec,
     runs: &[ModelRun],
     replicas: usize,
+    what: Compared,
 ) -> Result<(), Error> {
-    let (line, charts) = model_charts(scene, base, runs, replicas, "");
-    plot::chart_stack(path, "Model kinds side by side (common random numbers)", &line, &charts, 1000, 1100)
+    let (line, charts) = model_charts(scene, base, runs, replicas, "", what);
+    let title = match what {
+        Compared::Models => "Model kinds side by side (common random numbers)",
+        Compared::Orders => "Update orders side by side (common random numbers)",
+    };
+    plot::chart_stack(path, title, &line, &charts, 1000, 1100)
 }
 
 /// The figure groups, in the order they are computed; a group is the unit

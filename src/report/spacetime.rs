@@ -32,6 +32,8 @@ pub use crate::engine::MAX_SPACETIME_ROWS as MAX_ROWS;
 pub const MAX_IMAGE_ROWS: usize = 1024;
 /// Small rasters are magnified by whole pixels toward this size.
 const TARGET: (usize, usize) = (640, 480);
+/// The height in pixels of the strip of a single record.
+const SINGLE_ROW: usize = 64;
 /// An upper bound of the memory drawing the figure takes at once (the
 /// supersampled canvas of a [`MAX_COLUMNS`] × [`MAX_IMAGE_ROWS`] raster
 /// with its margins, the final pixels and the encoded PNG).
@@ -136,8 +138,11 @@ impl Recorder {
         let (lo, hi) = if lo <= hi { (lo, hi) } else { (0.0, 1.0) };
         let span = if hi > lo { hi - lo } else { 1.0 };
         let n_rows = b.values.len().max(1);
+        // One record (a run of no steps) is a profile, not a history: a
+        // strip at its one step, not one row stretched over the picture.
+        let single = b.values.len() == 1;
         let sx = (TARGET.0 / b.cols.max(1)).max(1);
-        let sy = (TARGET.1 / n_rows).max(1);
+        let sy = if single { SINGLE_ROW } else { (TARGET.1 / n_rows).max(1) };
         let (w, h) = (b.cols.max(1) * sx, n_rows * sy);
         let mut raster = Vec::with_capacity(w * h * 3);
         for row in &b.values {
@@ -159,14 +164,32 @@ impl Recorder {
         // tick marks the top of its record's row (the final record of a run
         // whose length is not a multiple of `every` sits in the next slot).
         let steps_per_row = b.records_per_row as u64 * self.every;
+        let (title, y_label, note, y) = if single {
+            (
+                "Bed height h(site) at step 0, the only record".into(),
+                "step".into(),
+                format!(
+                    "{}; one record: the run made no step",
+                    binning_note(self.bin, 1, self.every, (sx, sy)).split("; ").next().unwrap_or_default()
+                ),
+                (0.0, 0.0),
+            )
+        } else {
+            (
+                "Bed height h(site, step)".into(),
+                "step (time runs downward)".into(),
+                binning_note(self.bin, b.records_per_row, self.every, (sx, sy)),
+                (0.0, (n_rows as u64 * steps_per_row) as f64),
+            )
+        };
         Heatmap {
-            title: "Bed height h(site, step)".into(),
+            title,
             subtitle: self.subtitle.clone(),
             x_label: "site (wind →)".into(),
-            y_label: "step (time runs downward)".into(),
-            note: binning_note(self.bin, b.records_per_row, self.every, (sx, sy)),
+            y_label,
+            note,
             x: (0.0, (b.cols * self.bin) as f64),
-            y: (0.0, (n_rows as u64 * steps_per_row) as f64),
+            y,
             bar_label: if self.bin > 1 || b.records_per_row > 1 {
                 "max height h (grains)".into()
             } else {

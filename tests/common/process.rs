@@ -32,15 +32,35 @@ pub fn text(o: &Output) -> String {
 }
 
 /// Whether tests of the external runners must run rather than skip: with
-/// `CI=true` (as `.ci/run` runs, after starting them) or
+/// `CI=true` (as `.ci/run` runs, after starting them), the slow tier
+/// (`RIPPLES_SLOW_TESTS=1`: everything runs) or
 /// `RIPPLES_REQUIRE_RUNNERS=1`. A hosted pipeline that sets `CI=true`
 /// without providing them sets `RIPPLES_REQUIRE_RUNNERS=0`.
 pub fn runners_required() -> bool {
     match std::env::var("RIPPLES_REQUIRE_RUNNERS").as_deref() {
         Ok("1") => true,
         Ok("0") => false,
-        _ => std::env::var("CI").is_ok_and(|v| v == "true"),
+        _ => std::env::var("CI").is_ok_and(|v| v == "true") || slow_tier_on(),
     }
+}
+
+/// The switch of the slow tier: `RIPPLES_SLOW_TESTS=1`.
+pub const SLOW_TIER: &str = "RIPPLES_SLOW_TESTS";
+
+fn slow_tier_on() -> bool {
+    std::env::var(SLOW_TIER).is_ok_and(|v| v == "1")
+}
+
+/// Whether a test of the slow tier runs (`RIPPLES_SLOW_TESTS=1`, as
+/// `.ci/run` sets). Without it the test says on stderr that it was skipped
+/// and how to run it (`--nocapture` shows it), and returns: the README's
+/// test command stays within minutes, and CI still runs everything.
+pub fn slow_tier(what: &str) -> bool {
+    let on = slow_tier_on();
+    if !on {
+        eprintln!("skipped (slow tier, {what}): run with {SLOW_TIER}=1");
+    }
+    on
 }
 
 /// `ripples sweep plan SWEEP --out ROOT/NAME EXTRA…`: the sweep folder.

@@ -384,7 +384,8 @@ pub(super) fn draw_chart(c: &Canvas, chart: &Chart, area: Rect, u: f64, top: boo
             taken.push((spot, r));
         }
     }
-    if chart.series.len() > 1 {
+    // A single labelled series still says what it is.
+    if chart.series.len() > 1 || chart.series.iter().any(|se| !se.label.is_empty()) {
         draw_legend(c, chart, plot, &s, &samples, &taken, margin)?;
     }
     Ok(())

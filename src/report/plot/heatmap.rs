@@ -21,7 +21,8 @@ pub struct Heatmap {
     pub note: String,
     /// The x values of the raster's left and right edges (x grows to the right).
     pub x: (f64, f64),
-    /// The y values of the raster's top and bottom edges (y grows downward).
+    /// The y values of the raster's top and bottom edges (y grows downward);
+    /// equal ends mean the raster shows that one y value (a single tick).
     pub y: (f64, f64),
     /// What the colour bar shows, and the values of its bottom and top ends.
     pub bar_label: String,
@@ -72,11 +73,18 @@ pub(super) fn heat_plan(f: &Fonts, m: &Heatmap) -> HeatPlan {
         let (lo, hi) = if lo.is_finite() && hi.is_finite() { (lo, hi) } else { (0.0, 1.0) };
         Axis { lo, hi: if hi > lo { hi } else { lo + 1.0 }, log: false }
     };
-    let (xa, ya, ba) = (axis(m.x), axis(m.y), axis(m.bar));
+    // A raster of one y value (one record) has one y tick, at its middle.
+    let one_y = m.y.0 == m.y.1 && m.y.0.is_finite();
+    let (xa, ba) = (axis(m.x), axis(m.bar));
+    let ya = if one_y { Axis { lo: m.y.0 - 0.5, hi: m.y.0 + 0.5, log: false } } else { axis(m.y) };
     let xw = |l: &str| f.text_width(l, s.tick, false);
     let cap = CAP * s.tick;
     let xtk = ticks(&xa, w, 5.0 * s.tick, 1.2 * s.tick, &xw, true);
-    let ytk = ticks(&ya, h, 3.2 * s.tick, 1.0 * s.tick, &|_| cap, true);
+    let ytk = if one_y {
+        Ticks { major: vec![(m.y.0, format!("{}", m.y.0))], minor: Vec::new() }
+    } else {
+        ticks(&ya, h, 3.2 * s.tick, 1.0 * s.tick, &|_| cap, true)
+    };
     let btk = ticks(&ba, h, 3.2 * s.tick, 1.0 * s.tick, &|_| cap, true);
     let widest = |t: &Ticks| t.major.iter().map(|(_, l)| xw(l)).fold(0.0, f64::max);
     let label_h = (CAP + DESC) * s.label;

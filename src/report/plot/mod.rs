@@ -32,7 +32,8 @@ use profiles::*;
 /// One curve of a [`Chart`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Series {
-    /// Legend text (the legend is drawn only when a chart has more than one series).
+    /// Legend text (a legend is drawn when a chart has more than one series
+    /// or a labelled one).
     pub label: String,
     /// `(x, y)` points joined in order; non-finite points (and non-positive
     /// ones on a log axis) are skipped and break the line.

@@ -1,9 +1,11 @@
-//! Model kinds side by side on one scene: the scene's lattice, initial
+//! Variants of one scene side by side over time: model kinds, or update
+//! orders. For model kinds, the scene's lattice, initial
 //! bed, steps, seed and update order, run under each model — with the
 //! scene's own parameters for the scene's kind and, for the others, the
 //! parameters each kind's module states for comparison
-//! ([`crate::model::Facts::comparison`], those of its bundled scene). Replica `r` has the same seed under every model, so the
-//! initial beds are identical.
+//! ([`crate::model::Facts::comparison`], those of its bundled scene). For
+//! orders, the scene itself under each order. Replica `r` has the same
+//! seed under every variant, so the initial beds are identical.
 
 use crate::engine::RunSpec;
 use crate::ensemble::{self, Replica};
@@ -12,6 +14,7 @@ use crate::model::Kind;
 use crate::model::bfs::mass_excess;
 use crate::observe::ripples::{Segmentation, stats as ripple_stats};
 use crate::stats::{self, Summary};
+use crate::update::Order;
 
 /// Why a scene cannot run under a model kind.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -57,12 +60,19 @@ fn measure(s: &State) -> Vec<f64> {
     vec![st.sigma_median.unwrap_or(f64::NAN), hmax as f64]
 }
 
+/// The bootstrap seed of column `col` at step `t`: a band is a function
+/// of the values alone.
+pub fn band_seed(t: u64, col: usize) -> u64 {
+    t ^ ((col as u64) << 56)
+}
+
 pub const SIGMA: usize = 0;
 pub const HMAX: usize = 1;
 
-/// One model's ensemble, observed every `every` steps.
+/// One variant's ensemble, observed every `every` steps.
 pub struct ModelRun {
-    pub kind: &'static str,
+    /// The variant: a model kind's name, or an update order's.
+    pub name: &'static str,
     /// The parameters used, as the kernel records them.
     pub params: String,
     pub replicas: Vec<Replica>,
@@ -70,7 +80,8 @@ pub struct ModelRun {
 
 impl ModelRun {
     /// Column `col` at observation `k` over the replicas that determined
-    /// it (σ has no value without ripples), by [`stats::summarize`].
+    /// it (σ has no value without ripples), by [`stats::summarize`] (the
+    /// one rule of every table and file; figures draw bootstrap bands).
     pub fn at(&self, k: usize, col: usize) -> Summary {
         stats::summarize(&self.replicas.iter().map(|r| r.series[k][col]).collect::<Vec<_>>(), 0.95)
     }
@@ -114,12 +125,29 @@ pub fn compare(
     threads: usize,
 ) -> Result<Vec<ModelRun>, VariantError> {
     let specs = kinds.iter().map(|&k| variant(base, k).map(|s| (k, s))).collect::<Result<Vec<_>, _>>()?;
-    Ok(specs
-        .into_iter()
-        .map(|(kind, spec)| {
-            let reps = ensemble::run(&spec, base.kernel.seed, replicas, every, threads, measure);
-            let params = describe(&spec.kernel.model, spec.kernel.avalanche);
-            ModelRun { kind, params, replicas: reps }
+    Ok(specs.into_iter().map(|(kind, spec)| run_variant(kind, &spec, base.kernel.seed, replicas, every, threads)).collect())
+}
+
+/// Run `base` under each of `orders` (its own model and parameters).
+pub fn orders(base: &RunSpec, orders: &[Order], replicas: usize, every: u64, threads: usize) -> Vec<ModelRun> {
+    orders
+        .iter()
+        .map(|&o| {
+            let mut spec = base.clone();
+            spec.kernel.order = o;
+            run_variant(o.name(), &spec, base.kernel.seed, replicas, every, threads)
         })
-        .collect())
+        .collect()
+}
+
+fn run_variant(
+    name: &'static str,
+    spec: &RunSpec,
+    seed: u64,
+    replicas: usize,
+    every: u64,
+    threads: usize,
+) -> ModelRun {
+    let reps = ensemble::run(spec, seed, replicas, every, threads, measure);
+    ModelRun { name, params: describe(&spec.kernel.model, spec.kernel.avalanche), replicas: reps }
 }

@@ -202,6 +202,38 @@ pub fn summarize(xs: &[f64], level: f64) -> Summary {
     }
 }
 
+/// Resamples of [`summarize_bootstrap`].
+pub const BOOTSTRAP_RESAMPLES: usize = 2000;
+/// The fewest values [`summarize_bootstrap`] gives an interval for: a
+/// bootstrap of two values is no interval.
+pub const BOOTSTRAP_MIN_VALUES: usize = 3;
+
+/// [`Summary`] of the finite values of `xs` with the percentile-bootstrap
+/// interval of the mean at `level` ([`BOOTSTRAP_RESAMPLES`] resamples,
+/// drawn from `seed`). A resampled mean is a mean of the sample's own
+/// values, so the interval stays inside their range, hence inside the
+/// quantity's support (σ > 0, heights ≥ 0), where a t interval of a few
+/// replicas reaches below zero. No interval below
+/// [`BOOTSTRAP_MIN_VALUES`] values; a constant sample's is the value.
+pub fn summarize_bootstrap(xs: &[f64], level: f64, seed: u64) -> Summary {
+    let xs = finite(xs);
+    let n = xs.len();
+    if n == 0 {
+        return Summary { n, mean: None, lo: None, hi: None };
+    }
+    let m = mean_unchecked(&xs);
+    if n < BOOTSTRAP_MIN_VALUES {
+        return Summary { n, mean: Some(m), lo: None, hi: None };
+    }
+    if is_constant(&xs) {
+        return Summary { n, mean: Some(m), lo: Some(m), hi: Some(m) };
+    }
+    match bootstrap_ci(&xs, |v| mean_unchecked(v), BOOTSTRAP_RESAMPLES, level, seed) {
+        Ok(e) => Summary { n, mean: Some(m), lo: Some(e.lo), hi: Some(e.hi) },
+        Err(_) => Summary { n, mean: Some(m), lo: None, hi: None },
+    }
+}
+
 /// The arithmetic mean of `xs` (summed in order). Needs one finite value.
 pub fn mean(xs: &[f64]) -> Outcome<f64> {
     check_sample("xs", xs, 1)?;
@@ -375,6 +407,23 @@ mod tests {
         assert_eq!(s, Summary { n: 3, mean: Some(e.value), lo: Some(e.lo), hi: Some(e.hi) });
         assert_eq!(s.estimate(0.95), Some(e));
         assert_eq!(summarize(&[1.0, nan], 0.95).estimate(0.95), None);
+    }
+
+    /// The support-respecting summary: no interval below three values, and
+    /// an interval inside the values' range where the t interval of the
+    /// same skewed, positive sample reaches below zero.
+    #[test]
+    fn summarize_bootstrap_stays_inside_the_values_range() {
+        let nan = f64::NAN;
+        assert_eq!(summarize_bootstrap(&[1.0, 9.0, nan], 0.95, 1), Summary { n: 2, mean: Some(5.0), lo: None, hi: None });
+        let c = summarize_bootstrap(&[2.0, 2.0, 2.0], 0.95, 1);
+        assert_eq!((c.lo, c.hi), (Some(2.0), Some(2.0)));
+        let xs = [0.1, 0.2, 0.1, 30.0];
+        assert!(summarize(&xs, 0.95).lo.unwrap() < 0.0, "the t interval reaches below zero");
+        let b = summarize_bootstrap(&xs, 0.95, 7);
+        let (lo, hi) = (b.lo.unwrap(), b.hi.unwrap());
+        assert!(0.1 <= lo && lo < b.mean.unwrap() && hi <= 30.0, "{b:?}");
+        assert_eq!(b, summarize_bootstrap(&xs, 0.95, 7), "a function of the values and the seed");
     }
 
     #[test]
