@@ -171,8 +171,13 @@ fn compare_orders_over_time_has_bands_inside_the_support() {
                 for &(t, lo, hi) in band {
                     let k = r.steps().iter().position(|&x| x as f64 == t).unwrap();
                     let xs: Vec<f64> = r.replicas.iter().map(|rep| rep.series[k][col]).collect();
-                    let (min, max) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-                    assert!(min <= lo && lo <= hi && hi <= max, "{} col {col} at {t}: [{lo}, {hi}] outside {xs:?}", r.name);
+                    let (min, max) =
+                        xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                    assert!(
+                        min <= lo && lo <= hi && hi <= max,
+                        "{} col {col} at {t}: [{lo}, {hi}] outside {xs:?}",
+                        r.name
+                    );
                 }
             }
         }

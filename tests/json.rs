@@ -96,6 +96,7 @@ fn verify_table(stdout: &str) -> Vec<TableRow> {
         } else if let Some(e) = t.strip_prefix("expected: ") {
             rows.last_mut().unwrap().expected = e.to_owned();
         } else if !line.starts_with(' ')
+            && !line.starts_with("report: ")
             && !line.split(' ').nth(1).is_some_and(|w| w.starts_with("rows"))
             && !line.is_empty()
         {
@@ -223,7 +224,18 @@ fn verify_quick_json_and_junit_say_what_the_table_prints() {
     let (v, j) = (dir.path().join("v.json"), dir.path().join("j.xml"));
     let o = ripples_in(
         dir.path(),
-        &["verify", "--quick", "--threads", "2", "--json", v.to_str().unwrap(), "--junit", j.to_str().unwrap()],
+        &[
+            "verify",
+            "--quick",
+            "--threads",
+            "2",
+            "--json",
+            v.to_str().unwrap(),
+            "--junit",
+            j.to_str().unwrap(),
+            "--report",
+            dir.path().join("report").to_str().unwrap(),
+        ],
         Duration::from_secs(600),
     );
     assert!(o.code == Some(0) || o.code == Some(1), "{}\n{}", o.stdout, o.stderr);
@@ -232,6 +244,30 @@ fn verify_quick_json_and_junit_say_what_the_table_prints() {
     assert_eq!(json["laws"].as_array().unwrap().len(), 8, "every law");
     check_verify_outputs(&o.stdout, &json, &std::fs::read_to_string(&j).unwrap(), 2);
     crate::common::process::junit_consumer_agrees(&j, &v);
+    // The report folder holds the same files, and a row per JSON row, by
+    // its key (the JUnit name), with the figures it names.
+    let report = dir.path().join("report");
+    assert_eq!(json_file(&report.join("verify.json")), json);
+    assert_eq!(std::fs::read(report.join("verify.xml")).unwrap(), std::fs::read(&j).unwrap());
+    let html = std::fs::read_to_string(report.join("index.html")).unwrap();
+    let xml = std::fs::read_to_string(&j).unwrap();
+    let rows = json["rows"].as_array().unwrap();
+    let mut keys = std::collections::HashSet::new();
+    for r in rows {
+        let key = r["key"].as_str().unwrap();
+        assert!(keys.insert(key), "key {key:?} twice");
+        let attr = key.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;");
+        assert!(xml.contains(&format!("name=\"{attr}\"")), "no test case named {key:?}");
+        let verdict = r["verdict"].as_str().unwrap();
+        let html_attr = attr.replace('\'', "&#39;");
+        assert!(html.contains(&format!("data-key=\"{html_attr}\" data-verdict=\"{verdict}\"")), "row {key:?}");
+    }
+    let images: Vec<&str> = html.split("<img src=\"").skip(1).map(|x| &x[..x.find('"').unwrap()]).collect();
+    let determined = rows.iter().filter(|r| r["verdict"] != "undetermined").count();
+    assert_eq!(images.len(), determined, "a figure for every row with a statistic");
+    for f in images {
+        assert!(report.join(f).is_file(), "{f}");
+    }
 }
 
 /// A verify plan merged from its tasks writes the same JSON fields.
@@ -607,4 +643,83 @@ keep: { quantities: [sigma, h_max], every: 20 }
         );
     }
     assert!(partial, "no task left sigma undetermined: {summary:?}");
+}
+
+/// A report folder's page has a row per `report_rows` entry of its JSON,
+/// by key and verdict, and every figure it names.
+fn page_shows_report_rows(dir: &Path, json: &Value) {
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    let rows = json["report_rows"].as_array().unwrap();
+    assert!(!rows.is_empty());
+    let page_rows = html.matches("<tr class=").filter(|_| true).count();
+    for r in rows {
+        let key = r["key"]
+            .as_str()
+            .unwrap()
+            .replace('&', "&amp;")
+            .replace('<', "&lt;")
+            .replace('>', "&gt;")
+            .replace('\'', "&#39;");
+        let needle = format!("data-key=\"{key}\" data-verdict=\"{}\"", r["verdict"].as_str().unwrap());
+        assert_eq!(html.matches(&needle).count(), 1, "{needle}");
+    }
+    assert!(page_rows >= rows.len());
+    for f in html.split("<img src=\"").skip(1).map(|x| &x[..x.find('"').unwrap()]) {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+}
+
+#[test]
+fn compare_and_bench_reports_show_the_rows_of_their_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |n: &str| dir.path().join(n).to_str().unwrap().to_owned();
+    let long = Duration::from_secs(300);
+    let small = ["--set", "steps=200", "--set", "lattice.sites=256", "--replicas", "3", "--threads", "2"];
+    // Orders at the last step: the page's JSON is the --json file.
+    let mut args = vec!["compare", "ripple-evolution", "--orders", "synchronous,random"];
+    let (r1, j1) = (d("orders"), d("orders.json"));
+    args.extend(small);
+    args.extend(["--report", &r1, "--json", &j1]);
+    ok(dir.path(), &args, long);
+    let doc = json_file(Path::new(&j1));
+    assert_eq!(json_file(&Path::new(&r1).join("compare.json")), doc);
+    let verdicts: Vec<&str> =
+        doc["report_rows"].as_array().unwrap().iter().map(|r| r["verdict"].as_str().unwrap()).collect();
+    assert_eq!(verdicts.len(), 2 * doc["observables"].as_array().unwrap().len());
+    assert!(verdicts.iter().step_by(2).all(|v| *v == "reference"), "{verdicts:?}");
+    page_shows_report_rows(Path::new(&r1), &doc);
+    // Over time.
+    let r2 = d("time");
+    let mut args = vec!["compare", "ripple-evolution", "--orders", "synchronous,ascending", "--every", "100"];
+    args.extend(small);
+    args.extend(["--report", &r2]);
+    ok(dir.path(), &args, long);
+    let doc = json_file(&Path::new(&r2).join("compare.json"));
+    assert_eq!(doc["kind"], "ripples-compare-orders");
+    assert_eq!(doc["report_rows"].as_array().unwrap().len(), 4);
+    page_shows_report_rows(Path::new(&r2), &doc);
+    assert!(Path::new(&r2).join("over-time.png").is_file());
+    // bench with a history of two runs.
+    let (r3, h) = (d("bench"), d("history.jsonl"));
+    for _ in 0..2 {
+        let args =
+            ["bench", "--cases", "synchronous,machine/1-thread", "--samples", "3", "--history", &h, "--report", &r3];
+        ok(dir.path(), &args, long);
+    }
+    let lines: Vec<Value> =
+        std::fs::read_to_string(&h).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(lines.len(), 2);
+    assert!(lines.iter().all(|l| l["cases"]["synchronous"].as_f64().unwrap() > 0.0 && l["reference_ns"].is_number()));
+    let doc = json_file(&Path::new(&r3).join("bench.json"));
+    let keys: Vec<&str> = doc["report_rows"].as_array().unwrap().iter().map(|r| r["key"].as_str().unwrap()).collect();
+    assert!(keys.contains(&"case: synchronous") && keys.contains(&"target: synchronous, 1 thread: ns per site-update"));
+    page_shows_report_rows(Path::new(&r3), &doc);
+    assert!(Path::new(&r3).join("history.png").is_file());
+    // A damaged history is refused before the timing, naming its line.
+    let bad = d("bad.jsonl");
+    std::fs::write(&bad, "{\"commit\": \"x\"}\n").unwrap();
+    let o = crate::common::process::ripples(&["bench", "--cases", "synchronous", "--history", &bad]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("line 1: not a history entry") && o.stdout.is_empty(), "{err}");
 }

@@ -29,10 +29,10 @@ function expectedRows(doc) {
       ];
     case "ripples-verify":
       return doc.rows.map((r) => [r.key, r.verdict]);
-    case "ripples-compare":
-    case "ripples-bench":
-      return doc.report_rows.map((r) => [r.key, r.verdict]);
     default:
+      // compare (orders, over time, models) and bench carry the rows of
+      // their page as report_rows.
+      if (Array.isArray(doc.report_rows)) return doc.report_rows.map((r) => [r.key, r.verdict]);
       throw new Error(`no rule for JSON kind ${doc.kind}`);
   }
 }

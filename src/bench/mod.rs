@@ -14,6 +14,7 @@
 
 pub mod baseline;
 pub mod rates;
+pub mod report;
 pub mod targets;
 pub mod timing;
 

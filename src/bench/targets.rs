@@ -9,7 +9,7 @@ use super::baseline::Sums;
 use super::{Case, REGIME_CASES};
 use serde::Serialize;
 
-#[derive(Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct Timing {
     pub case: &'static str,
     /// Site-updates per step (all replicas of an ensemble case).
@@ -86,7 +86,7 @@ impl Estimate {
 }
 
 /// One performance target as this run measured it.
-#[derive(Serialize)]
+#[derive(Clone, Debug, Serialize)]
 pub struct Target {
     pub name: String,
     #[serde(flatten)]

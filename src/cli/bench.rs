@@ -44,6 +44,15 @@ pub struct BenchArgs {
     /// exit.
     #[arg(long, conflicts_with_all = ["json", "count_steps", "cases"])]
     rates: bool,
+    /// Append this run (each case's median and the machine reference's,
+    /// keyed by commit) to the history FILE, one JSON line per run.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["count_steps", "rates", "write_fixture", "write_fixtures"])]
+    history: Option<PathBuf>,
+    /// Also write a report folder: DIR/index.html with the targets, the
+    /// cases against the history's previous run, the history figure and
+    /// bench.json.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["count_steps", "rates", "write_fixture", "write_fixtures"])]
+    report: Option<PathBuf>,
     /// Timed samples per case; the table shows their median (the targets'
     /// intervals need at least 6).
     #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u64).range(3..=1000))]
@@ -74,6 +83,8 @@ struct Report {
     /// The build and the process that timed the cases (its `threads`: the
     /// most any case used).
     provenance: ripples::report::provenance::Provenance,
+    /// The rows of `--report`'s page: `{key, verdict}`.
+    report_rows: serde_json::Value,
 }
 
 pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
@@ -89,9 +100,20 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     let cases = select(&a.cases)?;
     // Output files are checked before the work (the fixtures take seconds,
     // the timings minutes).
-    for path in [&a.write_fixture, &a.json].into_iter().flatten() {
+    for path in [&a.write_fixture, &a.json, &a.history].into_iter().flatten() {
         ripples::report::check_output_file(path)?;
     }
+    if let Some(dir) = &a.report {
+        ripples::report::check_report_dir(dir)?;
+    }
+    // The history is read before the timing: a bad file costs nothing.
+    let mut history = match &a.history {
+        Some(p) if p.exists() => {
+            let text = std::fs::read_to_string(p).map_err(|e| InputError(format!("--history {}: {e}", p.display())))?;
+            bench::report::parse_history(&text).map_err(|e| InputError(format!("--history {}: {e}", p.display())))?
+        }
+        _ => Vec::new(),
+    };
     if let Some(path) = &a.write_fixture {
         ripples::report::write_final(path, &bench::fixture())?;
         say!("wrote the fixture ({} sites, {} steps) to {}", bench::SITES, bench::FIXTURE_STEPS, path.display());
@@ -190,7 +212,17 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         let e = &m.estimate;
         say!("{:<50} median {:.3} {}  best {:.3}  (not a target)", m.name, e.median, e.interval_text(), e.best);
     }
-    if let Some(path) = &a.json {
+    let provenance =
+        ripples::report::provenance::Provenance::capture(cases.iter().map(|c| c.threads).max().unwrap_or(1));
+    let entry = bench::report::Entry::new(
+        &timings,
+        ripples::report::provenance::COMMIT,
+        &provenance.started_utc,
+        &ripples::report::provenance::cpu_model(),
+    );
+    history.push(entry.clone());
+    let verdicts = bench::report::verdicts(&timings, &targets, &history);
+    if a.json.is_some() || a.report.is_some() {
         let used: Vec<Regime> = Regime::ALL.into_iter().filter(|r| cases.iter().any(|c| c.regime == *r)).collect();
         let r = Report {
             ripples_version: ripples::VERSION,
@@ -199,15 +231,35 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
             fixture: Regime::Shallow.describe(),
             fixtures: used.iter().map(|r| r.describe()).collect(),
-            cases: timings,
+            cases: timings.clone(),
             regimes,
-            targets,
+            targets: targets.clone(),
             machine_reference,
-            provenance: ripples::report::provenance::Provenance::capture(
-                cases.iter().map(|c| c.threads).max().unwrap_or(1),
+            provenance: provenance.clone(),
+            report_rows: serde_json::Value::Array(
+                verdicts.iter().map(|(k, v)| serde_json::json!({"key": k, "verdict": v})).collect(),
             ),
         };
-        ripples::report::write_atomic(path, serde_json::to_string_pretty(&r)?.as_bytes())?;
+        let doc = serde_json::to_value(&r)?;
+        if let Some(path) = &a.json {
+            ripples::report::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+        }
+        if let Some(dir) = &a.report {
+            let index = bench::report::write(dir, &doc, &timings, &targets, &history, &provenance)?;
+            say!("report: {}", index.display());
+        }
+    }
+    if let Some(p) = &a.history {
+        use std::io::Write;
+        let line = bench::report::history_line(&entry);
+        let mut f = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(p)
+            .map_err(|e| anyhow::anyhow!("--history {}: {e}", p.display()))?;
+        // One write of one line: runs appending at once do not interleave.
+        f.write_all(line.as_bytes()).map_err(|e| anyhow::anyhow!("--history {}: {e}", p.display()))?;
+        say!("history: {} ({} runs)", p.display(), history.len());
     }
     Ok(())
 }

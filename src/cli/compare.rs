@@ -44,6 +44,11 @@ pub struct CompareArgs {
     /// Also write the table as CSV (docs/json.md).
     #[arg(long, value_name = "FILE")]
     csv: Option<std::path::PathBuf>,
+    /// Also write a report folder: DIR/index.html (open it in a browser)
+    /// with every row's verdict against the reference, the figures and
+    /// compare.json.
+    #[arg(long, value_name = "DIR")]
+    report: Option<std::path::PathBuf>,
 }
 
 /// A statistic as the table prints it: `mean [lo, hi] n=K` (`n/a n=0`
@@ -61,13 +66,9 @@ fn opt(x: Option<f64>) -> String {
     x.map_or(String::new(), |v| format!("{v}"))
 }
 
-fn write_outputs(
-    a: &CompareArgs,
-    json: impl FnOnce() -> serde_json::Value,
-    csv: impl FnOnce() -> String,
-) -> anyhow::Result<()> {
+fn write_outputs(a: &CompareArgs, json: &serde_json::Value, csv: impl FnOnce() -> String) -> anyhow::Result<()> {
     if let Some(path) = &a.json {
-        ripples::report::write_atomic(path, serde_json::to_string_pretty(&json())?.as_bytes())?;
+        ripples::report::write_atomic(path, serde_json::to_string_pretty(json)?.as_bytes())?;
     }
     if let Some(path) = &a.csv {
         ripples::report::write_atomic(path, csv().as_bytes())?;
@@ -91,6 +92,9 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
     // Output files are checked before the work, not after.
     for path in [&a.json, &a.csv].into_iter().flatten() {
         ripples::report::check_output_file(path)?;
+    }
+    if let Some(dir) = &a.report {
+        ripples::report::check_report_dir(dir)?;
     }
     if !a.models.is_empty() {
         return over_time(&a, &loaded, Variants::Models);
@@ -147,71 +151,76 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
         }
         out
     };
-    write_outputs(
-        &a,
-        || {
-            use serde_json::json;
-            let rows: Vec<serde_json::Value> = rows()
-                .into_iter()
-                .map(|(name, order, cell, ns)| {
-                    json!({
-                        "observable": name,
-                        "order": order,
-                        "mean": cell.mean,
-                        "versus_reference": cell.versus_reference.as_ref().map(|v| json!({
-                            "n": v.n,
-                            "difference": v.difference,
-                            "p_value": v.p_value,
-                            "variance_removed": v.variance_removed,
-                            "note": v.note,
-                        })),
-                        "ns_per_site_update": ns,
-                    })
+    let provenance = ripples::report::provenance::Provenance::capture(threads);
+    let verdicts = ripples::report::compare_report::order_verdicts(&c);
+    let doc = {
+        use serde_json::json;
+        let rows: Vec<serde_json::Value> = rows()
+            .into_iter()
+            .map(|(name, order, cell, ns)| {
+                json!({
+                    "observable": name,
+                    "order": order,
+                    "mean": cell.mean,
+                    "versus_reference": cell.versus_reference.as_ref().map(|v| json!({
+                        "n": v.n,
+                        "difference": v.difference,
+                        "p_value": v.p_value,
+                        "variance_removed": v.variance_removed,
+                        "note": v.note,
+                    })),
+                    "ns_per_site_update": ns,
                 })
-                .collect();
-            json!({
-                "kind": "ripples-compare",
-                "format_version": 1,
-                "scene": loaded.scene.name.0,
-                "sites": loaded.run.kernel.sites,
-                "step": loaded.run.steps,
-                "replicas": c.replicas,
-                "seeds": replica_seeds(loaded.run.kernel.seed, a.replicas),
-                "reference": c.orders[0].name(),
-                "orders": c.orders.iter().map(|o| o.name()).collect::<Vec<_>>(),
-                "observables": c.observables,
-                "level": 0.95,
-                "rows": rows,
-                "provenance": ripples::report::provenance::Provenance::capture(threads),
             })
-        },
-        || {
-            let mut csv = String::from(
-                "observable,order,mean_n,mean,mean_lo,mean_hi,diff_n,diff_mean,diff_lo,diff_hi,p_value,variance_removed,ns_per_site_update\n",
-            );
-            for (name, order, cell, ns) in rows() {
-                let m = &cell.mean;
-                csv += &format!("{name},{order},{},{},{},{}", m.n, opt(m.mean), opt(m.lo), opt(m.hi));
-                match &cell.versus_reference {
-                    Some(v) => {
-                        let d = &v.difference;
-                        csv += &format!(
-                            ",{},{},{},{},{},{}",
-                            d.n,
-                            opt(d.mean),
-                            opt(d.lo),
-                            opt(d.hi),
-                            opt(v.p_value),
-                            opt(v.variance_removed)
-                        )
-                    }
-                    None => csv += ",,,,,,",
+            .collect();
+        json!({
+            "kind": "ripples-compare",
+            "format_version": 1,
+            "scene": loaded.scene.name.0,
+            "sites": loaded.run.kernel.sites,
+            "step": loaded.run.steps,
+            "replicas": c.replicas,
+            "seeds": replica_seeds(loaded.run.kernel.seed, a.replicas),
+            "reference": c.orders[0].name(),
+            "orders": c.orders.iter().map(|o| o.name()).collect::<Vec<_>>(),
+            "observables": c.observables,
+            "level": 0.95,
+            "rows": rows,
+            "report_rows": ripples::report::compare_report::report_rows(&verdicts),
+            "provenance": provenance,
+        })
+    };
+    write_outputs(&a, &doc, || {
+        let mut csv = String::from(
+            "observable,order,mean_n,mean,mean_lo,mean_hi,diff_n,diff_mean,diff_lo,diff_hi,p_value,variance_removed,ns_per_site_update\n",
+        );
+        for (name, order, cell, ns) in rows() {
+            let m = &cell.mean;
+            csv += &format!("{name},{order},{},{},{},{}", m.n, opt(m.mean), opt(m.lo), opt(m.hi));
+            match &cell.versus_reference {
+                Some(v) => {
+                    let d = &v.difference;
+                    csv += &format!(
+                        ",{},{},{},{},{},{}",
+                        d.n,
+                        opt(d.mean),
+                        opt(d.lo),
+                        opt(d.hi),
+                        opt(v.p_value),
+                        opt(v.variance_removed)
+                    )
                 }
-                csv += &format!(",{ns}\n");
+                None => csv += ",,,,,,",
             }
-            csv
-        },
-    )
+            csv += &format!(",{ns}\n");
+        }
+        csv
+    })?;
+    if let Some(dir) = &a.report {
+        let index = ripples::report::compare_report::write_orders(dir, &c, &loaded.scene.name.0, &doc, &provenance)?;
+        say!("report: {}", index.display());
+    }
+    Ok(())
 }
 
 /// The resource guard of `run --replicas`, for the scene under each order
@@ -306,8 +315,8 @@ fn over_time(a: &CompareArgs, loaded: &scene::Loaded, variants: Variants) -> any
             say!();
         }
     }
+    let scene = &loaded.scene.name.0;
     if let Some(p) = &a.plot {
-        let scene = &loaded.scene.name.0;
         ripples::report::reproduce::compare_figure(p, scene, &loaded.run, &runs, a.replicas as usize, what)?;
     }
     let rows = || {
@@ -321,45 +330,57 @@ fn over_time(a: &CompareArgs, loaded: &scene::Loaded, variants: Variants) -> any
         }
         out
     };
-    write_outputs(
-        a,
-        || {
-            use serde_json::json;
-            let mut doc = json!({
-                "kind": format!("ripples-compare-{noun}s"),
-                "format_version": 1,
-                "scene": loaded.scene.name.0,
-                "sites": loaded.run.kernel.sites,
-                "steps": steps,
-                "every": every,
-                "replicas": a.replicas,
-                "seeds": replica_seeds(loaded.run.kernel.seed, a.replicas),
-                "observables": columns.iter().map(|c| c.1).collect::<Vec<_>>(),
-                "level": 0.95,
-                "rows": rows().into_iter().map(|(name, variant, step, s)| json!({
-                    "observable": name, noun: variant, "step": step, "mean": s,
-                })).collect::<Vec<_>>(),
-                "provenance": ripples::report::provenance::Provenance::capture(threads),
-            });
-            match what {
-                Compared::Models => {
-                    doc["order"] = json!(loaded.run.kernel.order.name());
-                    doc["models"] =
-                        json!(runs.iter().map(|r| json!({"model": r.name, "params": r.params})).collect::<Vec<_>>());
-                }
-                Compared::Orders => {
-                    doc["params"] = json!(runs[0].params);
-                    doc["orders"] = json!(runs.iter().map(|r| r.name).collect::<Vec<_>>());
-                }
+    let provenance = ripples::report::provenance::Provenance::capture(threads);
+    let report_columns: Vec<(usize, &str)> = columns.iter().map(|c| (c.0, c.1)).collect();
+    let verdicts = ripples::report::compare_report::over_time_verdicts(&runs, &report_columns);
+    let doc = {
+        use serde_json::json;
+        let mut doc = json!({
+            "kind": format!("ripples-compare-{noun}s"),
+            "format_version": 1,
+            "scene": loaded.scene.name.0,
+            "sites": loaded.run.kernel.sites,
+            "steps": steps,
+            "every": every,
+            "replicas": a.replicas,
+            "seeds": replica_seeds(loaded.run.kernel.seed, a.replicas),
+            "observables": columns.iter().map(|c| c.1).collect::<Vec<_>>(),
+            "level": 0.95,
+            "rows": rows().into_iter().map(|(name, variant, step, s)| json!({
+                "observable": name, noun: variant, "step": step, "mean": s,
+            })).collect::<Vec<_>>(),
+            "report_rows": ripples::report::compare_report::report_rows(&verdicts),
+            "provenance": provenance,
+        });
+        match what {
+            Compared::Models => {
+                doc["order"] = json!(loaded.run.kernel.order.name());
+                doc["models"] =
+                    json!(runs.iter().map(|r| json!({"model": r.name, "params": r.params})).collect::<Vec<_>>());
             }
-            doc
-        },
-        || {
-            let mut csv = format!("observable,{noun},step,mean_n,mean,mean_lo,mean_hi\n");
-            for (name, variant, step, s) in rows() {
-                csv += &format!("{name},{variant},{step},{},{},{},{}\n", s.n, opt(s.mean), opt(s.lo), opt(s.hi));
+            Compared::Orders => {
+                doc["params"] = json!(runs[0].params);
+                doc["orders"] = json!(runs.iter().map(|r| r.name).collect::<Vec<_>>());
             }
-            csv
-        },
-    )
+        }
+        doc
+    };
+    write_outputs(a, &doc, || {
+        let mut csv = format!("observable,{noun},step,mean_n,mean,mean_lo,mean_hi\n");
+        for (name, variant, step, s) in rows() {
+            csv += &format!("{name},{variant},{step},{},{},{},{}\n", s.n, opt(s.mean), opt(s.lo), opt(s.hi));
+        }
+        csv
+    })?;
+    if let Some(dir) = &a.report {
+        use ripples::report::compare_report;
+        std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+        let figure = "over-time.png";
+        let replicas = a.replicas as usize;
+        ripples::report::reproduce::compare_figure(&dir.join(figure), scene, &loaded.run, &runs, replicas, what)?;
+        let index =
+            compare_report::write_over_time(dir, &runs, &report_columns, noun, scene, figure, &doc, &provenance)?;
+        say!("report: {}", index.display());
+    }
+    Ok(())
 }

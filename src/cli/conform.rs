@@ -268,6 +268,9 @@ fn check(a: CheckArgs) -> anyhow::Result<()> {
     for path in [&a.json, &a.junit].into_iter().flatten() {
         ripples::report::check_output_file(path)?;
     }
+    if let Some(dir) = &a.report {
+        ripples::report::check_report_dir(dir)?;
+    }
     let all = kit::cases::all()?;
     let (cases, not_run) = select(&all, a.cases.as_deref(), a.models.as_deref(), a.tiers.as_deref())?;
     kit::folder::verify(&a.kit, &all)?;

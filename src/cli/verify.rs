@@ -53,6 +53,11 @@ pub struct VerifyArgs {
     /// sweep task does.
     #[arg(long, value_name = "FILE")]
     rows: Option<PathBuf>,
+    /// Also write a report folder: DIR/index.html (open it in a browser)
+    /// with every row's verdict and the figure behind it, verify.json and
+    /// verify.xml.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["calibrate", "plan_only"])]
+    report: Option<PathBuf>,
     /// No progress on stderr (a bar on a terminal, else a line per law).
     #[arg(long)]
     quiet: bool,
@@ -85,6 +90,9 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     // Output files are checked before the suite runs, not after.
     for path in [&a.rows, &a.junit, &a.json, &a.failures].into_iter().flatten() {
         ripples::report::check_output_file(path)?;
+    }
+    if let Some(dir) = &a.report {
+        ripples::report::check_report_dir(dir)?;
     }
     // A sweep task's rows have one writer (a second runner is refused).
     let _lock = match &a.rows {
@@ -138,6 +146,10 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     if let Some(path) = &a.json {
         let doc = ripples::report::verdicts::json(&rows, mode_name, secs, &provenance);
         ripples::report::write_atomic(path, serde_json::to_string_pretty(&doc)?.as_bytes())?;
+    }
+    if let Some(dir) = &a.report {
+        let index = ripples::report::verify_report::write(dir, &rows, mode_name, secs, &provenance)?;
+        say!("report: {}", index.display());
     }
     let count = |v: verify::Verdict| rows.iter().filter(|r| r.verdict == v).count();
     say!(

@@ -181,6 +181,19 @@ pub fn check_output_file(path: &Path) -> Result<(), Error> {
     }
 }
 
+/// Check, before any work, that a report folder can be written: an
+/// existing folder whose `index.html` can be written, or a new one that
+/// can be made.
+pub fn check_report_dir(dir: &Path) -> Result<(), Error> {
+    if dir.exists() {
+        if !dir.is_dir() {
+            return Err(Error::OutputFile { path: dir.to_path_buf(), reason: "it is not a folder".into() });
+        }
+        return check_output_file(&dir.join("index.html"));
+    }
+    check_output_file(dir)
+}
+
 pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let mut f = std::fs::File::create(path).map_err(io(path))?;
     f.write_all(bytes).map_err(io(path))?;

@@ -41,7 +41,9 @@ pub struct Table {
 pub struct Row {
     /// Unique within the page: what the browser test matches with the JSON.
     pub key: String,
-    /// `pass`, `fail`, `finding`, `undetermined`, `skipped` (colours the row).
+    /// `pass`, `fail`, `finding`, `undetermined`, `skipped`; comparisons'
+    /// `reference`, `agrees`, `overlaps`, `differs`; a benchmark's `within`,
+    /// `slower` (colours the row).
     pub verdict: String,
     pub cells: Vec<String>,
     /// Figures behind the row's verdict, shown under it.
@@ -67,7 +69,9 @@ table{border-collapse:collapse;width:100%;margin:1em 0;font-size:.9em}\
 th,td{border:1px solid #ccc;padding:.3em .5em;text-align:left;vertical-align:top}th{background:#f4f4f4}\
 tr.pass td.verdict{background:#dff0d8}tr.fail td.verdict{background:#f2dede;font-weight:bold}\
 tr.finding td.verdict{background:#fcf8e3}tr.undetermined td.verdict{background:#f2dede}\
-tr.skipped td.verdict{background:#eee;color:#777}\
+tr.skipped td.verdict{background:#eee;color:#777}tr.reference td.verdict{background:#eee}\
+tr.agrees td.verdict,tr.overlaps td.verdict,tr.within td.verdict{background:#dff0d8}\
+tr.differs td.verdict,tr.slower td.verdict{background:#fcf8e3}\
 figure{margin:.5em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{font-size:.85em;color:#555}\
 details{margin:.2em 0}dl{display:grid;grid-template-columns:max-content auto;gap:.2em 1em;font-size:.85em}\
 dt{font-weight:bold}dd{margin:0;word-break:break-all}";

@@ -3,6 +3,7 @@
 
 pub mod caption;
 pub mod checkpoint;
+pub mod compare_report;
 mod ensemble;
 pub mod html;
 pub mod lock;
@@ -15,6 +16,7 @@ pub mod provenance;
 pub mod reproduce;
 pub mod spacetime;
 pub mod verdicts;
+pub mod verify_report;
 
 mod error;
 mod files;

@@ -304,7 +304,8 @@ fn models(dir: &Path, threads: usize, replicas: usize) -> Result<Vec<Figure>, Er
     }
     let names = ["models_sigma.png", "models_hmax.png", "models.csv"];
     let p: Vec<PathBuf> = names.iter().map(|n| dir.join(n)).collect();
-    let (line, [sigma, hmax]) = model_charts(&base.scene.name.0, &base.run, &runs, replicas, ", bed 100±2", Compared::Models);
+    let (line, [sigma, hmax]) =
+        model_charts(&base.scene.name.0, &base.run, &runs, replicas, ", bed 100±2", Compared::Models);
     plot::line_chart(&p[0], &Chart { subtitle: line.clone(), ..sigma }, 1000, 650)?;
     plot::line_chart(&p[1], &Chart { subtitle: line, ..hmax }, 1000, 650)?;
     write(&p[2], &csv)?;
@@ -371,7 +372,8 @@ fn model_charts(
         series: runs.iter().map(|r| mean_band(label(r), &r.replicas, col)).collect(),
         ..Chart::default()
     };
-    let bands = if replicas >= stats::BOOTSTRAP_MIN_VALUES { "95% bootstrap bands" } else { "no bands below 3 replicas" };
+    let bands =
+        if replicas >= stats::BOOTSTRAP_MIN_VALUES { "95% bootstrap bands" } else { "no bands below 3 replicas" };
     (
         line,
         [

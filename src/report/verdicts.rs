@@ -33,10 +33,13 @@ pub fn json(rows: &[Row], mode: &str, secs: f64, provenance: &Provenance) -> ser
     let count = |v: crate::verify::Verdict| rows.iter().filter(|r| r.verdict == v).count();
     let mut laws: Vec<&str> = rows.iter().map(|r| r.law).collect();
     laws.dedup();
+    let keys = crate::verify::keys(rows);
     let rows: Vec<serde_json::Value> = rows
         .iter()
-        .map(|r| {
+        .zip(keys)
+        .map(|(r, key)| {
             json!({
+                "key": key,
                 "law": r.law,
                 "model": r.model(),
                 "regime": r.regime,

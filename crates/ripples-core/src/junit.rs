@@ -100,6 +100,22 @@ pub fn ascii(s: &str) -> String {
 
 /// The document. Counts in the `<testsuite>` attributes are those of the
 /// cases; names are made ASCII and unique within their class.
+/// The names the cases are written with: ASCII ([`ascii`]), a repeat
+/// within its class numbered ` #2`, ` #3`, … in order. Reports key their
+/// rows by these, so a row of a page and its test case share a name.
+pub fn names(cases: &[Case]) -> Vec<String> {
+    let mut seen: HashMap<(String, String), usize> = HashMap::new();
+    cases
+        .iter()
+        .map(|c| {
+            let base = ascii(&c.name);
+            let k = seen.entry((ascii(&c.class), base.clone())).or_insert(0);
+            *k += 1;
+            if *k == 1 { base } else { format!("{base} #{k}") }
+        })
+        .collect()
+}
+
 pub fn render(suite: &Suite) -> String {
     let count = |f: fn(&Outcome) -> bool| suite.cases.iter().filter(|c| f(&c.outcome)).count();
     let failures = count(|o| matches!(o, Outcome::Failure(_)));
@@ -117,13 +133,8 @@ pub fn render(suite: &Suite) -> String {
         x.push_str(&format!("<property name=\"{}\" value=\"{}\"/>\n", esc(name), esc(value)));
     }
     x.push_str("</properties>\n");
-    let mut seen: HashMap<(String, String), usize> = HashMap::new();
-    for c in &suite.cases {
+    for (c, name) in suite.cases.iter().zip(names(&suite.cases)) {
         let class = ascii(&c.class);
-        let base = ascii(&c.name);
-        let k = seen.entry((class.clone(), base.clone())).or_insert(0);
-        *k += 1;
-        let name = if *k == 1 { base } else { format!("{base} #{k}") };
         let time = c.seconds.map_or(String::new(), |s| format!(" time=\"{s:.3}\""));
         x.push_str(&format!("<testcase classname=\"{}\" name=\"{}\"{time}>\n", esc(&class), esc(&name)));
         match &c.outcome {

@@ -287,12 +287,17 @@ pub(super) fn draw_chart(c: &Canvas, chart: &Chart, area: Rect, u: f64, top: boo
     // Horizontal layout; shrink once if the last x label sticks out.
     let xtick_ext = |l: &str| c.text_width(l, s.tick, false);
     let mut right_x = area.x1 - s.pad;
-    let mut xtk = ticks(&x, (right_x - left_x).max(1.0), 5.0 * s.tick, 1.2 * s.tick, &xtick_ext, false);
+    // A chart's own x ticks (categories) replace the computed ones.
+    let x_ticks = |len: f64| match &chart.x_ticks {
+        Some(t) => Ticks { major: t.clone(), minor: Vec::new() },
+        None => ticks(&x, len, 5.0 * s.tick, 1.2 * s.tick, &xtick_ext, false),
+    };
+    let mut xtk = x_ticks((right_x - left_x).max(1.0));
     if let Some((v, l)) = xtk.major.last() {
         let overhang = left_x + x.frac(*v) * (right_x - left_x) + xtick_ext(l) / 2.0 - (area.x1 - s.pad * 0.5);
         if overhang > 0.0 {
             right_x -= overhang;
-            xtk = ticks(&x, (right_x - left_x).max(1.0), 5.0 * s.tick, 1.2 * s.tick, &xtick_ext, false);
+            xtk = x_ticks((right_x - left_x).max(1.0));
         }
     }
     let plot = Rect { x0: left_x, y0: top_y, x1: right_x.max(left_x + 1.0), y1: top_y + plot_h };

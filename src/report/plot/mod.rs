@@ -58,6 +58,9 @@ pub struct Chart {
     pub series: Vec<Series>,
     pub log_x: bool,
     pub log_y: bool,
+    /// Labelled x ticks in place of the computed ones (categories on a
+    /// linear x axis); `None` computes them.
+    pub x_ticks: Option<Vec<(f64, String)>>,
     /// Drawn small in a corner of the plot area. Insets of insets are ignored.
     pub inset: Option<Box<Chart>>,
     /// A second inset, in another corner.

@@ -125,7 +125,10 @@ pub fn compare(
     threads: usize,
 ) -> Result<Vec<ModelRun>, VariantError> {
     let specs = kinds.iter().map(|&k| variant(base, k).map(|s| (k, s))).collect::<Result<Vec<_>, _>>()?;
-    Ok(specs.into_iter().map(|(kind, spec)| run_variant(kind, &spec, base.kernel.seed, replicas, every, threads)).collect())
+    Ok(specs
+        .into_iter()
+        .map(|(kind, spec)| run_variant(kind, &spec, base.kernel.seed, replicas, every, threads))
+        .collect())
 }
 
 /// Run `base` under each of `orders` (its own model and parameters).
@@ -140,14 +143,7 @@ pub fn orders(base: &RunSpec, orders: &[Order], replicas: usize, every: u64, thr
         .collect()
 }
 
-fn run_variant(
-    name: &'static str,
-    spec: &RunSpec,
-    seed: u64,
-    replicas: usize,
-    every: u64,
-    threads: usize,
-) -> ModelRun {
+fn run_variant(name: &'static str, spec: &RunSpec, seed: u64, replicas: usize, every: u64, threads: usize) -> ModelRun {
     let reps = ensemble::run(spec, seed, replicas, every, threads, measure);
     ModelRun { name, params: describe(&spec.kernel.model, spec.kernel.avalanche), replicas: reps }
 }

@@ -228,7 +228,7 @@ pub fn summarize_bootstrap(xs: &[f64], level: f64, seed: u64) -> Summary {
     if is_constant(&xs) {
         return Summary { n, mean: Some(m), lo: Some(m), hi: Some(m) };
     }
-    match bootstrap_ci(&xs, |v| mean_unchecked(v), BOOTSTRAP_RESAMPLES, level, seed) {
+    match bootstrap_ci(&xs, mean_unchecked, BOOTSTRAP_RESAMPLES, level, seed) {
         Ok(e) => Summary { n, mean: Some(m), lo: Some(e.lo), hi: Some(e.hi) },
         Err(_) => Summary { n, mean: Some(m), lo: None, hi: None },
     }
@@ -415,7 +415,10 @@ mod tests {
     #[test]
     fn summarize_bootstrap_stays_inside_the_values_range() {
         let nan = f64::NAN;
-        assert_eq!(summarize_bootstrap(&[1.0, 9.0, nan], 0.95, 1), Summary { n: 2, mean: Some(5.0), lo: None, hi: None });
+        assert_eq!(
+            summarize_bootstrap(&[1.0, 9.0, nan], 0.95, 1),
+            Summary { n: 2, mean: Some(5.0), lo: None, hi: None }
+        );
         let c = summarize_bootstrap(&[2.0, 2.0, 2.0], 0.95, 1);
         assert_eq!((c.lo, c.hi), (Some(2.0), Some(2.0)));
         let xs = [0.1, 0.2, 0.1, 30.0];

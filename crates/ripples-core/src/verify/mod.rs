@@ -271,23 +271,33 @@ pub(crate) fn bfs(sites: usize, height: u64, shift: i64, beta_e: f64, beta_d: f6
 /// The suite as JUnit XML (see [`crate::junit`]): a test case per row in
 /// the class `ripples.<law>`; a finding is skipped with `finding: …`, an
 /// undetermined row is an error.
+/// A row as a JUnit test case: class `ripples.<law>`, named
+/// `<law>: <regime>`; a finding is skipped with its reason.
+fn case(r: &Row) -> crate::junit::Case {
+    use crate::junit::{Case, Outcome};
+    Case {
+        class: format!("ripples.{}", r.law),
+        name: format!("{}: {}", r.law, r.regime),
+        seconds: Some(r.seconds),
+        outcome: match r.verdict {
+            Verdict::Pass => Outcome::Pass,
+            Verdict::Fail => Outcome::Failure(r.reason.clone()),
+            Verdict::Undetermined => Outcome::Error(format!("undetermined: {}", r.reason)),
+            Verdict::Finding => Outcome::Skipped(format!("finding: {}", r.reason)),
+        },
+        out: format!("{} {}: measured {}; expected {}", r.verdict.key(), r.law, r.measured, r.expected),
+    }
+}
+
+/// Each row's key: its JUnit test case's name (unique, ASCII), so a
+/// report's row, the JSON's and the test case are found by one name.
+pub fn keys(rows: &[Row]) -> Vec<String> {
+    crate::junit::names(&rows.iter().map(case).collect::<Vec<_>>())
+}
+
 pub fn junit(rows: &[Row], seconds: f64, timestamp: &str, properties: &[(String, String)]) -> String {
-    use crate::junit::{Case, Outcome, Suite};
-    let cases = rows
-        .iter()
-        .map(|r| Case {
-            class: format!("ripples.{}", r.law),
-            name: format!("{}: {}", r.law, r.regime),
-            seconds: Some(r.seconds),
-            outcome: match r.verdict {
-                Verdict::Pass => Outcome::Pass,
-                Verdict::Fail => Outcome::Failure(r.reason.clone()),
-                Verdict::Undetermined => Outcome::Error(format!("undetermined: {}", r.reason)),
-                Verdict::Finding => Outcome::Skipped(format!("finding: {}", r.reason)),
-            },
-            out: format!("{} {}: measured {}; expected {}", r.verdict.key(), r.law, r.measured, r.expected),
-        })
-        .collect();
+    use crate::junit::Suite;
+    let cases = rows.iter().map(case).collect();
     let suite = Suite {
         name: "ripples verify".into(),
         timestamp: timestamp.to_owned(),
