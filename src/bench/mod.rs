@@ -13,6 +13,7 @@
 //! run into its performance targets, [`timing`] takes them.
 
 pub mod baseline;
+pub mod history;
 pub mod rates;
 pub mod targets;
 pub mod timing;

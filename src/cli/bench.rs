@@ -48,6 +48,18 @@ pub struct BenchArgs {
     /// intervals need at least 6).
     #[arg(long, default_value_t = 7, value_parser = clap::value_parser!(u64).range(3..=1000))]
     samples: u64,
+    /// Draw a performance history (the `history.tsv` that
+    /// `ci/perf-check --history` writes) as a PNG at `--out` and exit.
+    #[arg(
+        long,
+        value_name = "TSV",
+        requires = "out",
+        conflicts_with_all = ["json", "cases", "list", "fixture", "fixtures", "write_fixture", "write_fixtures", "count_steps", "rates"]
+    )]
+    plot_history: Option<PathBuf>,
+    /// The PNG `--plot-history` writes.
+    #[arg(long, value_name = "PNG", requires = "plot_history")]
+    out: Option<PathBuf>,
 }
 
 #[derive(Serialize)]
@@ -85,6 +97,9 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             }
         }
         return Ok(());
+    }
+    if let (Some(tsv), Some(png)) = (&a.plot_history, &a.out) {
+        return plot_history(tsv, png);
     }
     let cases = select(&a.cases)?;
     // Output files are checked before the work (the fixtures take seconds,
@@ -209,6 +224,15 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         };
         ripples::report::write_atomic(path, serde_json::to_string_pretty(&r)?.as_bytes())?;
     }
+    Ok(())
+}
+
+/// `--plot-history`: a bad table is the caller's to fix (exit 2).
+fn plot_history(tsv: &std::path::Path, png: &std::path::Path) -> anyhow::Result<()> {
+    ripples::report::check_output_file(png)?;
+    let rows = bench::history::read(tsv).map_err(|e| InputError(e.to_string()))?;
+    bench::history::draw(&rows, png)?;
+    say!("wrote {}", png.display());
     Ok(())
 }
 
