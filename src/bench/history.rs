@@ -209,7 +209,9 @@ pub fn charts(rows: &[Row]) -> (String, String, Vec<Chart>) {
     if rows.iter().any(|r| r.cost.is_none()) {
         names.push("a gap: not measured (NA, see the table's note)".into());
     }
-    let title = format!("Performance history: {} commits, {} case(s)", commits.len(), cases.len());
+    // A lone series has no legend: the title names the cases when few.
+    let named = if cases.len() <= 3 { cases.join(", ") } else { format!("{} cases", cases.len()) };
+    let title = format!("Performance history of {named} over {} commits", commits.len());
     (title, names.join(" · "), vec![top, bottom])
 }
 
@@ -287,7 +289,7 @@ index\tcommit\tdate\tsubject\tcase\tinstructions_per_site_update\tnote
     fn charts_one_series_per_case() {
         let rows = parse(GOOD).unwrap();
         let (title, subtitle, panels) = charts(&rows);
-        assert!(title.contains("2 commits"), "{title}");
+        assert_eq!(title, "Performance history of synchronous, growing/synchronous over 2 commits");
         assert!(subtitle.contains("0 = 59b5bc4") && subtitle.contains("1 = d3f5297"), "{subtitle}");
         assert_eq!(panels.len(), 2);
         let labels: Vec<&str> = panels[0].series.iter().map(|s| s.label.as_str()).collect();
