@@ -63,7 +63,7 @@ pub struct BenchArgs {
         long,
         value_name = "TSV",
         requires = "out",
-        conflicts_with_all = ["json", "cases", "list", "fixture", "fixtures", "write_fixture", "write_fixtures", "count_steps", "rates"]
+        conflicts_with_all = ["json", "cases", "list", "fixture", "fixtures", "write_fixture", "write_fixtures", "count_steps", "rates", "history", "report"]
     )]
     plot_history: Option<PathBuf>,
     /// The PNG `--plot-history` writes.
