@@ -2,16 +2,17 @@
 //! and regime (verdict, measured, expected, why) and under each row the
 //! figure behind its verdict, `verify.json` and `verify.xml` beside it.
 //!
-//! A row's figure has a panel per check of its expectation: the statistic
-//! the check reads with its interval, against the threshold that decided
-//! the verdict. A row whose statistic was undetermined has no figure (its
+//! A row's figure shows the data its statistic was computed from, where the
+//! law keeps it (a series with its fitted curve, or each replica's value),
+//! then a panel per check of its expectation: the statistic the check reads
+//! with its interval, against the threshold that decided the verdict. A row whose statistic was undetermined has no figure (its
 //! reason says why).
 
 use super::Error;
 use super::html::{Figure, Page, Row as PageRow, Section, Table};
 use super::plot::{Chart, Series, chart_stack};
 use super::provenance::Provenance;
-use crate::verify::row::{Check, OnFailure, Op, Param};
+use crate::verify::row::{Check, OnFailure, Op, Panel, Param};
 use crate::verify::{self, Row, Verdict};
 use std::path::{Path, PathBuf};
 
@@ -44,10 +45,12 @@ pub fn write(dir: &Path, rows: &[Row], mode: &str, secs: f64, provenance: &Prove
             let title = format!("{}: {}", r.law, r.regime);
             let subtitle = format!("verdict {}; {}", r.verdict.key(), r.reason);
             chart_stack(&dir.join(&file), &title, &subtitle, &charts, 900, height)?;
-            figures.push(Figure {
-                file,
-                caption: format!("{key}: each check's statistic with its interval against its threshold"),
-            });
+            let caption = if r.data.is_empty() {
+                format!("{key}: each check's statistic with its interval against its threshold")
+            } else {
+                format!("{key}: the data, then each check's statistic with its interval against its threshold")
+            };
+            figures.push(Figure { file, caption });
         }
         table.push(PageRow {
             key: key.clone(),
@@ -83,7 +86,8 @@ pub fn write(dir: &Path, rows: &[Row], mode: &str, secs: f64, provenance: &Prove
             intro: "One row per law and regime of the paper. A check that fails fails the suite; a finding is a \
                     claim of the paper that does not hold here, documented in docs/findings.md, and does not fail \
                     it. Under each row: a panel per check, the statistic it reads (marker) with its interval (bar) \
-                    against the threshold (lines) that decided it."
+                    against the threshold (lines) that decided it; above them, the data the statistic was computed \
+                    from where the law keeps it (a series and its fit, or each replica's value)."
                 .into(),
             table: Some(Table {
                 headers: ["law", "regime", "verdict", "measured", "expected", "why", "seconds"]
@@ -102,8 +106,36 @@ pub fn write(dir: &Path, rows: &[Row], mode: &str, secs: f64, provenance: &Prove
 /// The panels of a row's figure, one per check whose statistic is there
 /// (`None` when none is, as for an undetermined row).
 pub fn charts(r: &Row) -> Option<Vec<Chart>> {
-    let charts: Vec<Chart> = r.checks.iter().filter_map(|c| check_chart(c, &r.params)).collect();
-    (!charts.is_empty()).then_some(charts)
+    let checks: Vec<Chart> = r.checks.iter().filter_map(|c| check_chart(c, &r.params)).collect();
+    if checks.is_empty() {
+        return None;
+    }
+    Some(r.data.iter().map(data_chart).chain(checks).collect())
+}
+
+/// The data a row's statistic was computed from: a series (with its fit)
+/// or a replica's value per point.
+fn data_chart(p: &Panel) -> Chart {
+    let series = p
+        .curves
+        .iter()
+        .map(|c| {
+            let points = if c.scatter {
+                // A NaN after each point: markers, not a line.
+                c.points.iter().flat_map(|&p| [p, (f64::NAN, f64::NAN)]).collect()
+            } else {
+                c.points.clone()
+            };
+            Series { label: c.label.clone(), points, markers: c.scatter, band: None }
+        })
+        .collect();
+    Chart {
+        title: format!("data: {}", p.title),
+        x_label: p.x_label.clone(),
+        y_label: p.y_label.clone(),
+        series,
+        ..Chart::default()
+    }
 }
 
 /// The check's parameters as markers with interval bars, at their setting
@@ -250,6 +282,17 @@ mod tests {
         assert_eq!(c[0].series[0].band.as_deref(), Some(&[(1.0, 0.3, 0.5)][..]));
         let ys: Vec<f64> = c[0].series[1].points.iter().map(|p| p.1).filter(|y| y.is_finite()).collect();
         assert_eq!(ys, [0.2, 0.2, 0.6, 0.6]);
+        // Data first: a replica per marker, a series as a line.
+        let m = Measured::new()
+            .est("z:", &est(0.4, 0.3, 0.5), Fmt::Fixed(2))
+            .panel(Panel::replicas("z", &[0.3, 0.5]))
+            .panel(Panel::series("z(t)", "z", "mean", &[0.0, 1.0], &[0.2, 0.4]).with("fit", vec![(0.0, 0.1)]));
+        let r = judge("coarsening", "R=32", "z", m, vec![Check::fail("z:", Op::CiWithin { lo: 0.2, hi: 0.6 })]);
+        let c = charts(&r).unwrap();
+        assert_eq!(c.len(), 3);
+        assert!(c[0].series[0].markers && c[0].series[0].points[1].0.is_nan(), "{:?}", c[0].series[0]);
+        assert_eq!((c[1].series.len(), c[1].series[0].points.len()), (2, 2));
+        assert!(c[2].title.starts_with("z: interval inside"));
         let u = crate::verify::row::undetermined("coarsening", "R=32", "no ripples", "z", vec![], vec![1]);
         assert!(charts(&u).is_none());
     }

@@ -91,6 +91,8 @@ impl RowRecord {
             checks: self.checks.clone(),
             seeds: self.seeds.clone(),
             seconds: self.seconds,
+            // A task's record keeps the verdict's numbers, not its figure's data.
+            data: Vec::new(),
         })
     }
 }

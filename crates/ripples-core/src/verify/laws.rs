@@ -1,7 +1,7 @@
 //! The seven laws. Every regime, seed and threshold is stated here and in
 //! docs/acceptance.md; seeds are `BASE + cfg.seed_offset`.
 
-use super::row::{Check, Fmt, Measured, Op, Rows};
+use super::row::{Check, Curve, Fmt, Measured, Op, Panel, Rows};
 use super::{Config, Row, bfs};
 use crate::engine::RunSpec;
 use crate::ensemble::{self, Replica};
@@ -44,14 +44,14 @@ fn set_window(spec: &mut RunSpec, window: u64) {
     p.window = window;
 }
 
-/// `spec` as the ensemble runs it (with the planted defect).
+/// `spec` as the ensemble runs it (under the variant, with the planted defect).
 fn planted(cfg: &Config, mut spec: RunSpec) -> RunSpec {
-    cfg.planted.apply(&mut spec);
+    cfg.prepare(&mut spec);
     spec
 }
 
 pub(super) fn ensemble(cfg: &Config, mut spec: RunSpec, base: u64, replicas: usize, every: u64) -> Vec<Replica> {
-    cfg.planted.apply(&mut spec);
+    cfg.prepare(&mut spec);
     ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(replicas), every, cfg.threads, profile)
 }
 
@@ -130,7 +130,10 @@ pub fn instability(cfg: &Config) -> Vec<Row> {
     let ratios: Vec<f64> = reps.iter().map(|r| r.series[1][ROUGH] / r.series[0][ROUGH]).collect();
     let checks = vec![Check::fail("growth", Op::LoAtLeast { bound: 10.0 })];
     rows.push(match stats::mean_ci(&ratios, LEVEL) {
-        Ok(e) => judge(LAW, regime, "CI above 10", Measured::new().est("growth", &e, F3).seeds(&reps), checks),
+        Ok(e) => {
+            let m = Measured::new().est("growth", &e, F3).seeds(&reps).panel(Panel::replicas("growth", &ratios));
+            judge(LAW, regime, "CI above 10", m, checks)
+        }
         Err(u) => undetermined(LAW, regime, u, "CI above 10", checks, seeds_of(&reps)),
     });
     // An odd window is exactly centred at S = 0; with R even the window
@@ -157,7 +160,10 @@ pub fn instability(cfg: &Config) -> Vec<Row> {
     } else {
         let checks = vec![Check::fail("sigma", Op::CiWithin { lo: 0.8, hi: 1.25 })];
         match stats::mean_ci(&sig, LEVEL) {
-            Ok(e) => judge(LAW, regime, expected, Measured::new().est("sigma", &e, F3).seeds(&reps), checks),
+            Ok(e) => {
+                let m = Measured::new().est("sigma", &e, F3).seeds(&reps).panel(Panel::replicas("sigma", &sig));
+                judge(LAW, regime, expected, m, checks)
+            }
             Err(u) => undetermined(LAW, regime, u, expected, checks, seeds_of(&reps)),
         }
     });
@@ -184,8 +190,18 @@ pub fn coarsening(cfg: &Config) -> Vec<Row> {
     let expected = "mean change CI below 0 (count falls)";
     let name = "ripple count change";
     let checks = vec![Check::fail(name, Op::HiBelow { bound: 0.0 })];
+    let counts = Panel::series(
+        "mean ripple count over the replicas",
+        "ripples",
+        "mean count",
+        &times(&reps),
+        &mean_series(&reps, COUNT),
+    );
     rows.push(match stats::mean_ci(&change, LEVEL) {
-        Ok(e) => judge(LAW, regime, expected, Measured::new().est(name, &e, F3).seeds(&reps), checks),
+        Ok(e) => {
+            let m = Measured::new().est(name, &e, F3).seeds(&reps).panel(counts).panel(Panel::replicas(name, &change));
+            judge(LAW, regime, expected, m, checks)
+        }
         Err(u) => undetermined(LAW, regime, u, expected, checks, seeds_of(&reps)),
     });
     let sites = reps[0].last.sites() as f64;
@@ -287,7 +303,11 @@ pub fn sigma_saturation(cfg: &Config) -> Vec<Row> {
         };
         plateaus.push((shift as f64 / 32.0, plateau));
         let fit = stats::saturation_fit(&t, &s, &opts);
-        let m = Measured::new().est(plateau_name, &plateau, F3).words("; ");
+        let mut data = Panel::series("mean sigma(t) over the replicas", "sigma", "mean sigma", &t, &s);
+        if let Ok(f) = &fit {
+            data = data.with("fit sigma_as(1-exp(-alpha t))", t.iter().map(|&x| (x, f.predict(x))).collect());
+        }
+        let m = Measured::new().est(plateau_name, &plateau, F3).panel(data).words("; ");
         let m = match &fit {
             Ok(f) => m
                 .words("ansatz ")
@@ -358,7 +378,17 @@ pub fn hmax_saturation(cfg: &Config) -> Vec<Row> {
         match (stats::saturation_fit_ensemble(&t, &series, &opts), mean_or_exact(&slope, EQUIVALENCE_LEVEL)) {
             (Ok(f), Ok(s)) => {
                 plateaus.push((depth, f.plateau));
+                let tt: Vec<f64> = t.iter().map(|&x| x + t0).collect();
+                let data = Panel::series(
+                    "mean h_max(t) over the replicas",
+                    "h_max (grains)",
+                    "mean h_max",
+                    &tt,
+                    &mean[start..],
+                )
+                .with("fit h_sat(1-exp(-t/tau)) + offset", t.iter().map(|&x| (x + t0, f.predict(x))).collect());
                 let m = Measured::new()
+                    .panel(data)
                     .val("fit from t", t0, INT)
                     .words(": ")
                     .est("plateau c+h_sat", &f.plateau, F3)
@@ -507,7 +537,7 @@ pub fn size_speed(cfg: &Config) -> Vec<Row> {
         ),
     ];
     for (regime, mut spec, t0, base, is_law) in cases {
-        cfg.planted.apply(&mut spec);
+        cfg.prepare(&mut spec);
         let dt = 100;
         let reps = ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(8), t0, cfg.threads, |s| {
             s.h.iter().map(|&h| h as f64).collect()
@@ -531,8 +561,18 @@ pub fn size_speed(cfg: &Config) -> Vec<Row> {
         let result = stats::spearman(&hs, &vs, LEVEL, 1000, base);
         rows.push(match result {
             Ok(e) => {
+                let data = Panel {
+                    title: "each tracked crest's height and speed".into(),
+                    x_label: "crest height h (grains)".into(),
+                    y_label: "speed (sites per step)".into(),
+                    curves: vec![Curve {
+                        label: format!("{} crests", hs.len()),
+                        points: hs.iter().copied().zip(vs.iter().copied()).collect(),
+                        scatter: true,
+                    }],
+                };
                 let m = Measured::new().est("Spearman", &e, F3).words("; ").val("tracked crests", hs.len() as f64, INT);
-                judge(LAW, regime, expected, m.seeds(&reps), checks)
+                judge(LAW, regime, expected, m.seeds(&reps).panel(data), checks)
             }
             Err(u) => undetermined(LAW, regime, u, expected, checks, seeds_of(&reps)),
         });
@@ -610,7 +650,7 @@ pub fn collisions(cfg: &Config) -> Vec<Row> {
     let mut rows = Rows::new();
     for (what, regime, bumps, want, base) in cases {
         let mut spec = bumps_on_bedrock(512, 3, 2000, &bumps);
-        cfg.planted.apply(&mut spec);
+        cfg.prepare(&mut spec);
         let reps = ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(20), 5, cfg.threads, island_record);
         let outcomes: Vec<Outcome> = reps.iter().map(classify).collect();
         let count = |o: Outcome| outcomes.iter().filter(|&&x| x == o).count();

@@ -11,9 +11,11 @@ mod laws;
 mod models;
 pub mod planted;
 pub mod row;
+pub mod variant;
 
 pub use planted::Planted;
 pub use row::{Check, Fmt, Measured, OnFailure, Op, Param};
+pub use variant::Variant;
 
 use crate::engine::RunSpec;
 use crate::init::Profile;
@@ -105,6 +107,8 @@ pub struct Row {
     pub seeds: Vec<u64>,
     /// Wall time of the work done for this row (see [`row::Rows`]).
     pub seconds: f64,
+    /// The data behind the verdict, for the report's figure.
+    pub data: Vec<row::Panel>,
 }
 
 impl Row {
@@ -128,11 +132,20 @@ pub struct Config {
     /// varies it to draw independent ensembles).
     pub seed_offset: u64,
     pub planted: Planted,
+    /// The update order and sampler every law runs under.
+    pub variant: Variant,
 }
 
 impl Config {
     pub fn new(mode: Mode, threads: usize) -> Config {
-        Config { mode, threads, seed_offset: 0, planted: Planted::None }
+        Config { mode, threads, seed_offset: 0, planted: Planted::None, variant: Variant::REFERENCE }
+    }
+
+    /// `spec` as this configuration runs it: under its variant, with its
+    /// planted defect.
+    pub fn prepare(&self, spec: &mut RunSpec) {
+        self.variant.apply(spec);
+        self.planted.apply(spec);
     }
 }
 
@@ -203,7 +216,7 @@ pub fn calibrate(
     let mut suite_failures = 0;
     let mut failed_rows = Vec::new();
     for k in 1..=seeds {
-        let cfg = Config { mode, threads, seed_offset: k * 1_000_000, planted: variant };
+        let cfg = Config { seed_offset: k * 1_000_000, planted: variant, ..Config::new(mode, threads) };
         let mut any = false;
         for (name, law) in LAWS {
             if !selects(filter, name) {
@@ -268,9 +281,6 @@ pub(crate) fn bfs(sites: usize, height: u64, shift: i64, beta_e: f64, beta_d: f6
     }
 }
 
-/// The suite as JUnit XML (see [`crate::junit`]): a test case per row in
-/// the class `ripples.<law>`; a finding is skipped with `finding: …`, an
-/// undetermined row is an error.
 /// A row as a JUnit test case: class `ripples.<law>`, named
 /// `<law>: <regime>`; a finding is skipped with its reason.
 fn case(r: &Row) -> crate::junit::Case {
@@ -295,6 +305,9 @@ pub fn keys(rows: &[Row]) -> Vec<String> {
     crate::junit::names(&rows.iter().map(case).collect::<Vec<_>>())
 }
 
+/// The suite as JUnit XML (see [`crate::junit`]): a test case per row in
+/// the class `ripples.<law>`; a finding is skipped with `finding: …`, an
+/// undetermined row is an error.
 pub fn junit(rows: &[Row], seconds: f64, timestamp: &str, properties: &[(String, String)]) -> String {
     use crate::junit::Suite;
     let cases = rows.iter().map(case).collect();

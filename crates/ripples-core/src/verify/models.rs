@@ -28,7 +28,7 @@ fn measure(s: &State) -> Vec<f64> {
 }
 
 fn run(cfg: &Config, mut spec: RunSpec, base: u64, replicas: usize, every: u64) -> Vec<Replica> {
-    cfg.planted.apply(&mut spec);
+    cfg.prepare(&mut spec);
     ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(replicas), every, cfg.threads, measure)
 }
 
@@ -100,6 +100,7 @@ pub fn models(cfg: &Config) -> Vec<Row> {
     let mut spec = bfs(2048, 20, 8, 1.0, 1.0, 4000);
     spec.kernel.avalanche = Some(crate::model::Avalanche { slope: 2, lee_only: true });
     let mut spec_planted = spec.clone();
+    cfg.variant.apply(&mut spec_planted);
     // Only the avalanche defect is meant for this row: a BFS defect does
     // not change what the avalanche bound guarantees.
     if cfg.planted == super::Planted::LooseAvalanche {

@@ -83,6 +83,61 @@ pub struct Measured {
     pub text: String,
     pub params: Vec<Param>,
     pub seeds: Vec<u64>,
+    pub data: Vec<Panel>,
+}
+
+/// Data behind a row's verdict, for its report figure (not in the table,
+/// the JSON or a sweep task's rows): the series or the per-replica values
+/// a statistic was computed from, and a fitted curve.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Panel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub curves: Vec<Curve>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Curve {
+    pub label: String,
+    pub points: Vec<(f64, f64)>,
+    /// Points on their own (values of replicas), not a line.
+    pub scatter: bool,
+}
+
+impl Panel {
+    /// A statistic's per-replica values, one point per replica.
+    pub fn replicas(name: &str, values: &[f64]) -> Panel {
+        Panel {
+            title: format!("{name}: the value of each replica"),
+            x_label: "replica".into(),
+            y_label: name.trim_end_matches(':').into(),
+            curves: vec![Curve {
+                label: format!("{} replicas", values.len()),
+                points: values.iter().enumerate().map(|(i, &v)| (i as f64 + 1.0, v)).collect(),
+                scatter: true,
+            }],
+        }
+    }
+
+    /// A series over time `t` (and, optionally, a fitted curve on it).
+    pub fn series(title: &str, y_label: &str, label: &str, t: &[f64], y: &[f64]) -> Panel {
+        Panel {
+            title: title.into(),
+            x_label: "time t (steps)".into(),
+            y_label: y_label.into(),
+            curves: vec![Curve {
+                label: label.into(),
+                points: t.iter().copied().zip(y.iter().copied()).collect(),
+                scatter: false,
+            }],
+        }
+    }
+
+    pub fn with(mut self, label: &str, points: Vec<(f64, f64)>) -> Panel {
+        self.curves.push(Curve { label: label.into(), points, scatter: false });
+        self
+    }
 }
 
 impl Measured {
@@ -142,6 +197,12 @@ impl Measured {
     }
 
     /// The seeds of the replicas the row rests on.
+    /// Attach data for the row's figure.
+    pub fn panel(mut self, p: Panel) -> Measured {
+        self.data.push(p);
+        self
+    }
+
     pub fn seeds(mut self, reps: &[Replica]) -> Measured {
         self.seeds.extend(reps.iter().map(|r| r.seed));
         self
@@ -298,6 +359,7 @@ pub fn judge(
         checks,
         seeds: m.seeds,
         seconds: 0.0,
+        data: m.data,
     }
 }
 
@@ -322,6 +384,7 @@ pub fn undetermined(
         checks,
         seeds,
         seconds: 0.0,
+        data: Vec::new(),
     }
 }
 
