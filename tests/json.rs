@@ -723,3 +723,27 @@ fn compare_and_bench_reports_show_the_rows_of_their_json() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("line 1: not a history entry") && o.stdout.is_empty(), "{err}");
 }
+
+/// `verify --variant`: every row, in the JSON and the JUnit classes, says
+/// the reading it was judged under; an unknown reading is refused before
+/// any work, naming the allowed ones.
+#[test]
+fn verify_variant_is_carried_by_every_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let (v, j) = (dir.path().join("v.json"), dir.path().join("j.xml"));
+    let args = ["verify", "--variant", "descending", "--law", "instability", "--threads", "2", "--quiet"];
+    let mut args = args.to_vec();
+    args.extend(["--json", v.to_str().unwrap(), "--junit", j.to_str().unwrap()]);
+    let o = ripples_in(dir.path(), &args, Duration::from_secs(120));
+    assert!(o.code == Some(0) || o.code == Some(1), "{}", o.stderr);
+    let json = json_file(&v);
+    let rows = json["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert!(rows.iter().all(|r| r["variant"] == "descending"), "{json}");
+    let xml = std::fs::read_to_string(&j).unwrap();
+    assert_eq!(xml.matches("classname=\"ripples.descending.instability\"").count(), 2, "{xml}");
+    let o = ripples_in(dir.path(), &["verify", "--variant", "grain16"], Duration::from_secs(20));
+    assert_eq!(o.code, Some(2));
+    assert!(o.stderr.contains("allowed: synchronous, ascending, descending, random, per_grain"), "{}", o.stderr);
+    assert!(o.stdout.is_empty());
+}

@@ -28,6 +28,12 @@ pub struct VerifyArgs {
     /// (comma-separated, e.g. `sigma,hmax`).
     #[arg(long, value_name = "NAMES")]
     law: Option<String>,
+    /// Judge every law under this reading of the paper: an update order
+    /// (synchronous, ascending, descending, random) or per_grain (the
+    /// synchronous order with the per-grain sampler). The same seeds in
+    /// every reading; the thresholds were calibrated on synchronous.
+    #[arg(long, value_name = "NAME", default_value = "synchronous", conflicts_with = "calibrate")]
+    variant: String,
     /// Calibrate instead: failure rates of every law over independent seeds,
     /// for the correct model and each planted defect (slow).
     #[arg(long)]
@@ -73,6 +79,14 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     }
     let threads = super::run::threads(a.threads)?;
     let mode = if a.full { Mode::Full } else { Mode::Quick };
+    let Some(variant) = verify::Variant::from_name(&a.variant) else {
+        return Err(InputError(format!(
+            "--variant {}: not a reading of the suite; allowed: {}",
+            a.variant,
+            verify::Variant::names().join(", ")
+        ))
+        .into());
+    };
     if let Some(f) = &a.law {
         // Every listed part must name a law: a typo must not silently
         // shrink the suite.
@@ -110,7 +124,11 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
         let tasks = law_names(a.law.as_deref())
             .into_iter()
             .map(|law| {
-                let args = ["verify", mode_flag, "--law", law, "--threads", "1", "--rows"];
+                let mut args = vec!["verify", mode_flag];
+                if variant != verify::Variant::REFERENCE {
+                    args.extend(["--variant", variant.name()]);
+                }
+                args.extend(["--law", law, "--threads", "1", "--rows"]);
                 (law.to_string(), args.iter().map(|s| s.to_string()).collect())
             })
             .collect();
@@ -120,7 +138,11 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     let progress = super::progress::Progress::new(law_names(a.law.as_deref()).len() as u64, a.quiet);
     let start = std::time::Instant::now();
     let mut last = start;
-    let rows = verify::run(&Config::new(mode, threads), a.law.as_deref(), &mut |name, rows| {
+    if variant != verify::Variant::REFERENCE {
+        say!("every law under the {} reading (the thresholds were calibrated on synchronous)", variant.name());
+    }
+    let cfg = Config { variant, ..Config::new(mode, threads) };
+    let rows = verify::run(&cfg, a.law.as_deref(), &mut |name, rows| {
         progress.item(name, &tally(rows), last.elapsed().as_secs_f64());
         last = std::time::Instant::now();
     });

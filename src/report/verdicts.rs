@@ -41,6 +41,7 @@ pub fn json(rows: &[Row], mode: &str, secs: f64, provenance: &Provenance) -> ser
             json!({
                 "key": key,
                 "law": r.law,
+                "variant": r.variant,
                 "model": r.model(),
                 "regime": r.regime,
                 "params": r.params,

@@ -109,6 +109,13 @@ pub struct RowRecord {
     pub seeds: Vec<u64>,
     #[serde(default)]
     pub seconds: f64,
+    /// The reading the row was judged under (`verify --variant`).
+    #[serde(default = "reference_variant")]
+    pub variant: String,
+}
+
+fn reference_variant() -> String {
+    crate::verify::Variant::REFERENCE.name().into()
 }
 
 impl From<&crate::verify::Row> for RowRecord {
@@ -124,6 +131,7 @@ impl From<&crate::verify::Row> for RowRecord {
             checks: r.checks.clone(),
             seeds: r.seeds.clone(),
             seconds: r.seconds,
+            variant: r.variant.into(),
         }
     }
 }

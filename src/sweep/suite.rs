@@ -80,6 +80,8 @@ impl RowRecord {
             .ok_or_else(|| UnknownRow { what: "law", value: self.law.clone() })?;
         let verdict = verify::Verdict::parse(&self.verdict)
             .ok_or_else(|| UnknownRow { what: "verdict", value: self.verdict.clone() })?;
+        let variant = verify::Variant::from_name(&self.variant)
+            .ok_or_else(|| UnknownRow { what: "variant", value: self.variant.clone() })?;
         Ok(Row {
             law,
             regime: self.regime.clone(),
@@ -93,6 +95,7 @@ impl RowRecord {
             seconds: self.seconds,
             // A task's record keeps the verdict's numbers, not its figure's data.
             data: Vec::new(),
+            variant: variant.name(),
         })
     }
 }

@@ -109,6 +109,8 @@ pub struct Row {
     pub seconds: f64,
     /// The data behind the verdict, for the report's figure.
     pub data: Vec<row::Panel>,
+    /// The reading it was judged under ([`Variant::name`]).
+    pub variant: &'static str,
 }
 
 impl Row {
@@ -178,7 +180,10 @@ pub fn run(cfg: &Config, filter: Option<&str>, progress: &mut dyn FnMut(&str, &[
         if !selects(filter, name) {
             continue;
         }
-        let these = law(cfg);
+        let mut these = law(cfg);
+        for r in &mut these {
+            r.variant = cfg.variant.name();
+        }
         progress(name, &these);
         rows.extend(these);
     }
@@ -285,8 +290,14 @@ pub(crate) fn bfs(sites: usize, height: u64, shift: i64, beta_e: f64, beta_d: f6
 /// `<law>: <regime>`; a finding is skipped with its reason.
 fn case(r: &Row) -> crate::junit::Case {
     use crate::junit::{Case, Outcome};
+    // The reference reading keeps the plain class; another is named in it.
+    let class = if r.variant == Variant::REFERENCE.name() {
+        format!("ripples.{}", r.law)
+    } else {
+        format!("ripples.{}.{}", r.variant, r.law)
+    };
     Case {
-        class: format!("ripples.{}", r.law),
+        class,
         name: format!("{}: {}", r.law, r.regime),
         seconds: Some(r.seconds),
         outcome: match r.verdict {

@@ -360,6 +360,7 @@ pub fn judge(
         seeds: m.seeds,
         seconds: 0.0,
         data: m.data,
+        variant: super::Variant::REFERENCE.name(),
     }
 }
 
@@ -385,6 +386,7 @@ pub fn undetermined(
         seeds,
         seconds: 0.0,
         data: Vec::new(),
+        variant: super::Variant::REFERENCE.name(),
     }
 }
 
