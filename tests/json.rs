@@ -724,26 +724,50 @@ fn compare_and_bench_reports_show_the_rows_of_their_json() {
     assert!(err.contains("line 1: not a history entry") && o.stdout.is_empty(), "{err}");
 }
 
-/// `verify --variant`: every row, in the JSON and the JUnit classes, says
-/// the reading it was judged under; an unknown reading is refused before
-/// any work, naming the allowed ones.
+/// `verify --variants`: every row, in the JSON and the JUnit classes, says
+/// the reading it was judged under, with the same seeds in each; with two
+/// readings a matrix follows the table and `--plot` draws the forest
+/// figure; an unknown or repeated reading is refused before any work,
+/// naming the allowed ones.
 #[test]
-fn verify_variant_is_carried_by_every_row() {
+fn verify_variants_are_carried_by_every_row_and_shown_as_a_matrix() {
     let dir = tempfile::tempdir().unwrap();
-    let (v, j) = (dir.path().join("v.json"), dir.path().join("j.xml"));
-    let args = ["verify", "--variant", "descending", "--law", "instability", "--threads", "2", "--quiet"];
-    let mut args = args.to_vec();
-    args.extend(["--json", v.to_str().unwrap(), "--junit", j.to_str().unwrap()]);
+    let (v, j, p) = (dir.path().join("v.json"), dir.path().join("j.xml"), dir.path().join("forest.png"));
+    let mut args = vec!["verify", "--variants", "synchronous,descending", "--law", "instability", "--threads", "2"];
+    args.extend([
+        "--quiet",
+        "--json",
+        v.to_str().unwrap(),
+        "--junit",
+        j.to_str().unwrap(),
+        "--plot",
+        p.to_str().unwrap(),
+    ]);
     let o = ripples_in(dir.path(), &args, Duration::from_secs(120));
     assert!(o.code == Some(0) || o.code == Some(1), "{}", o.stderr);
     let json = json_file(&v);
     let rows = json["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 2);
-    assert!(rows.iter().all(|r| r["variant"] == "descending"), "{json}");
+    assert_eq!(rows.len(), 4);
+    let variants: Vec<&str> = rows.iter().map(|r| r["variant"].as_str().unwrap()).collect();
+    assert_eq!(variants, ["synchronous", "synchronous", "descending", "descending"]);
+    assert_eq!(rows[0]["seeds"], rows[2]["seeds"], "common random numbers");
+    let keys: std::collections::HashSet<&str> = rows.iter().map(|r| r["key"].as_str().unwrap()).collect();
+    assert_eq!(keys.len(), 4);
     let xml = std::fs::read_to_string(&j).unwrap();
     assert_eq!(xml.matches("classname=\"ripples.descending.instability\"").count(), 2, "{xml}");
-    let o = ripples_in(dir.path(), &["verify", "--variant", "grain16"], Duration::from_secs(20));
-    assert_eq!(o.code, Some(2));
-    assert!(o.stderr.contains("allowed: synchronous, ascending, descending, random, per_grain"), "{}", o.stderr);
-    assert!(o.stdout.is_empty());
+    assert_eq!(xml.matches("classname=\"ripples.instability\"").count(), 2, "{xml}");
+    let matrix = o.stdout.split("verdict and key figure per reading").nth(1).expect("a matrix");
+    assert_eq!(matrix.lines().filter(|l| l.starts_with("  synchronous ") || l.starts_with("  descending ")).count(), 4);
+    assert!(std::fs::metadata(&p).unwrap().len() > 10_000, "the forest figure");
+    for bad in ["grain16", "random,random"] {
+        let o = ripples_in(dir.path(), &["verify", "--variants", bad], Duration::from_secs(20));
+        assert_eq!(o.code, Some(2), "{bad}");
+        assert!(o.stdout.is_empty(), "{bad}: the work ran");
+    }
+    let o = ripples_in(dir.path(), &["verify", "--variants", "grain16"], Duration::from_secs(20));
+    assert!(
+        o.stderr.contains("allowed: synchronous, ascending, descending, random, per_grain, or all"),
+        "{}",
+        o.stderr
+    );
 }

@@ -28,12 +28,24 @@ pub struct VerifyArgs {
     /// (comma-separated, e.g. `sigma,hmax`).
     #[arg(long, value_name = "NAMES")]
     law: Option<String>,
-    /// Judge every law under this reading of the paper: an update order
-    /// (synchronous, ascending, descending, random) or per_grain (the
-    /// synchronous order with the per-grain sampler). The same seeds in
-    /// every reading; the thresholds were calibrated on synchronous.
-    #[arg(long, value_name = "NAME", default_value = "synchronous", conflicts_with = "calibrate")]
-    variant: String,
+    /// Judge every law under these readings of the paper (comma-separated,
+    /// or `all`): update orders (synchronous, ascending, descending,
+    /// random) and per_grain (the synchronous order with the per-grain
+    /// sampler). The same seeds in every reading; with more than one, a
+    /// matrix of verdicts follows the table. The thresholds were calibrated
+    /// on synchronous.
+    #[arg(
+        long,
+        value_name = "NAMES",
+        value_delimiter = ',',
+        default_value = "synchronous",
+        conflicts_with = "calibrate"
+    )]
+    variants: Vec<String>,
+    /// Also draw, per law and regime, its key figure with its interval
+    /// under each variant, coloured by verdict, into this PNG file.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["calibrate", "plan_only"])]
+    plot: Option<PathBuf>,
     /// Calibrate instead: failure rates of every law over independent seeds,
     /// for the correct model and each planted defect (slow).
     #[arg(long)]
@@ -79,14 +91,8 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     }
     let threads = super::run::threads(a.threads)?;
     let mode = if a.full { Mode::Full } else { Mode::Quick };
-    let Some(variant) = verify::Variant::from_name(&a.variant) else {
-        return Err(InputError(format!(
-            "--variant {}: not a reading of the suite; allowed: {}",
-            a.variant,
-            verify::Variant::names().join(", ")
-        ))
-        .into());
-    };
+    let variants = parse_variants(&a.variants)?;
+    let several = variants.len() > 1 || variants[0] != verify::Variant::REFERENCE;
     if let Some(f) = &a.law {
         // Every listed part must name a law: a typo must not silently
         // shrink the suite.
@@ -102,7 +108,7 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
         }
     }
     // Output files are checked before the suite runs, not after.
-    for path in [&a.rows, &a.junit, &a.json, &a.failures].into_iter().flatten() {
+    for path in [&a.rows, &a.junit, &a.json, &a.failures, &a.plot].into_iter().flatten() {
         ripples::report::check_output_file(path)?;
     }
     if let Some(dir) = &a.report {
@@ -121,33 +127,51 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
     }
     if let Some(dir) = &a.plan_only {
         let mode_flag = if a.full { "--full" } else { "--quick" };
-        let tasks = law_names(a.law.as_deref())
-            .into_iter()
-            .map(|law| {
+        // One task per law and reading.
+        let mut tasks = Vec::new();
+        for &v in &variants {
+            for law in law_names(a.law.as_deref()) {
                 let mut args = vec!["verify", mode_flag];
-                if variant != verify::Variant::REFERENCE {
-                    args.extend(["--variant", variant.name()]);
+                if several {
+                    args.extend(["--variants", v.name()]);
                 }
                 args.extend(["--law", law, "--threads", "1", "--rows"]);
-                (law.to_string(), args.iter().map(|s| s.to_string()).collect())
-            })
-            .collect();
+                let label = if several { format!("{law}.{}", v.name()) } else { law.to_string() };
+                tasks.push((label, args.iter().map(|s| s.to_string()).collect()));
+            }
+        }
         let name = if a.full { "verify-full" } else { "verify-quick" };
         return super::plan_suite(name, ripples::sweep::Suite::Verify, tasks, dir, a.force);
     }
-    let progress = super::progress::Progress::new(law_names(a.law.as_deref()).len() as u64, a.quiet);
+    let laws = law_names(a.law.as_deref()).len() as u64;
+    let progress = super::progress::Progress::new(laws * variants.len() as u64, a.quiet);
     let start = std::time::Instant::now();
     let mut last = start;
-    if variant != verify::Variant::REFERENCE {
-        say!("every law under the {} reading (the thresholds were calibrated on synchronous)", variant.name());
+    if several {
+        let names: Vec<&str> = variants.iter().map(|v| v.name()).collect();
+        say!(
+            "every law under {} with the same seeds (the thresholds were calibrated on synchronous)",
+            names.join(", ")
+        );
     }
-    let cfg = Config { variant, ..Config::new(mode, threads) };
-    let rows = verify::run(&cfg, a.law.as_deref(), &mut |name, rows| {
-        progress.item(name, &tally(rows), last.elapsed().as_secs_f64());
-        last = std::time::Instant::now();
-    });
+    let mut rows = Vec::new();
+    for &variant in &variants {
+        let cfg = Config { variant, ..Config::new(mode, threads) };
+        rows.extend(verify::run(&cfg, a.law.as_deref(), &mut |name, rows| {
+            let name = if several { format!("{name} ({})", variant.name()) } else { name.to_owned() };
+            progress.item(&name, &tally(rows), last.elapsed().as_secs_f64());
+            last = std::time::Instant::now();
+        }));
+    }
     progress.finish();
     print_table(&rows)?;
+    if variants.len() > 1 {
+        print_matrix(&rows, &variants)?;
+    }
+    if let Some(path) = &a.plot {
+        let names: Vec<&str> = variants.iter().map(|v| v.name()).collect();
+        ripples::report::verify_report::forest(path, &rows, &names)?;
+    }
     let secs = start.elapsed().as_secs_f64();
     let provenance = ripples::report::provenance::Provenance::capture(threads);
     if let Some(path) = &a.rows {
@@ -184,6 +208,59 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
         super::threads_word(threads)
     );
     if verify::passed(&rows) { Ok(()) } else { Err(Failed.into()) }
+}
+
+/// The readings `--variants` names (`all`: every one), each once.
+fn parse_variants(names: &[String]) -> Result<Vec<verify::Variant>, InputError> {
+    let mut out: Vec<verify::Variant> = Vec::new();
+    for n in names.iter().map(|n| n.trim()) {
+        if n == "all" {
+            out.extend(verify::Variant::ALL.into_iter().filter(|v| !out.contains(v)).collect::<Vec<_>>());
+            continue;
+        }
+        let Some(v) = verify::Variant::from_name(n) else {
+            return Err(InputError(format!(
+                "--variants {}: {n:?} is not a reading of the suite; allowed: {}, or all",
+                names.join(","),
+                verify::Variant::names().join(", ")
+            )));
+        };
+        if out.contains(&v) {
+            return Err(InputError(format!("--variants: {n} is listed twice")));
+        }
+        out.push(v);
+    }
+    if out.is_empty() {
+        return Err(InputError(
+            "--variants: no reading named; allowed: synchronous, ascending, descending, random, per_grain, or all"
+                .into(),
+        ));
+    }
+    Ok(out)
+}
+
+/// Law by law and regime, each reading's verdict and key figure (the
+/// row's first parameter with its interval).
+fn print_matrix(rows: &[Row], variants: &[verify::Variant]) -> anyhow::Result<()> {
+    say!("\nverdict and key figure per reading (the same seeds in each):");
+    let mut seen: Vec<(&str, &str)> = Vec::new();
+    for r in rows {
+        if !seen.contains(&(r.law, r.regime.as_str())) {
+            seen.push((r.law, r.regime.as_str()));
+        }
+    }
+    for (law, regime) in seen {
+        say!("{law}: {regime}");
+        for v in variants {
+            let Some(r) = rows.iter().find(|r| r.law == law && r.regime == regime && r.variant == v.name()) else {
+                say!("  {:<12} (no row)", v.name());
+                continue;
+            };
+            let figure = r.params.first().map_or_else(|| r.reason.clone(), |p| p.text());
+            say!("  {:<12} {:<12} {figure}", v.name(), r.verdict.name());
+        }
+    }
+    Ok(())
 }
 
 /// `3 rows: 2 pass, 1 finding`: a law's rows by verdict, for progress lines.

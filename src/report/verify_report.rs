@@ -233,6 +233,62 @@ fn check_chart(c: &Check, params: &[Param]) -> Option<Chart> {
     })
 }
 
+/// The forest figure of a run under several readings: per law and regime,
+/// a panel with the row's key figure (its first parameter) and interval
+/// under each reading, one series per verdict so the colour says it.
+pub fn forest(path: &Path, rows: &[Row], variants: &[&str]) -> Result<(), Error> {
+    let mut groups: Vec<(&str, &str)> = Vec::new();
+    for r in rows {
+        if !groups.contains(&(r.law, r.regime.as_str())) {
+            groups.push((r.law, r.regime.as_str()));
+        }
+    }
+    let ticks: Vec<(f64, String)> = variants.iter().enumerate().map(|(i, v)| (i as f64 + 1.0, v.to_string())).collect();
+    let charts: Vec<Chart> = groups
+        .iter()
+        .map(|&(law, regime)| {
+            let mut series: Vec<Series> = Vec::new();
+            let mut name = String::new();
+            for verdict in [Verdict::Pass, Verdict::Finding, Verdict::Undetermined, Verdict::Fail] {
+                let mut s = Series { label: verdict.key().into(), markers: true, ..Series::default() };
+                let mut band = Vec::new();
+                for (i, v) in variants.iter().enumerate() {
+                    let Some(r) = rows.iter().find(|r| r.law == law && r.regime == regime && r.variant == *v) else {
+                        continue;
+                    };
+                    let Some(p) = r.params.first().filter(|_| r.verdict == verdict) else { continue };
+                    name = p.name.trim_end_matches(':').to_owned();
+                    let x = i as f64 + 1.0;
+                    s.points.extend([(x, p.value), (x + 0.5, f64::NAN)]);
+                    band.extend([
+                        (x, p.lo.unwrap_or(f64::NAN), p.hi.unwrap_or(f64::NAN)),
+                        (x + 0.5, f64::NAN, f64::NAN),
+                    ]);
+                }
+                // Every verdict keeps its place, hence its colour, in every panel.
+                s.band = Some(band);
+                series.push(s);
+            }
+            Chart {
+                title: format!("{law}: {regime}"),
+                y_label: if name.is_empty() { "key figure".into() } else { name },
+                series,
+                x_ticks: Some(ticks.clone()),
+                ..Chart::default()
+            }
+        })
+        .collect();
+    let height = 260 * charts.len().max(1) as u32 + 110;
+    chart_stack(
+        path,
+        "The laws under each reading: key figure and interval, coloured by verdict",
+        &format!("readings {} · the same seeds in each · thresholds calibrated on synchronous", variants.join(", ")),
+        &charts,
+        1000,
+        height,
+    )
+}
+
 /// A threshold in a few digits (the table and JSON keep every digit).
 fn short(x: f64) -> String {
     if x == 0.0 || (1e-3..1e5).contains(&x.abs()) {

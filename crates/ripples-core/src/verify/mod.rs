@@ -290,15 +290,16 @@ pub(crate) fn bfs(sites: usize, height: u64, shift: i64, beta_e: f64, beta_d: f6
 /// `<law>: <regime>`; a finding is skipped with its reason.
 fn case(r: &Row) -> crate::junit::Case {
     use crate::junit::{Case, Outcome};
-    // The reference reading keeps the plain class; another is named in it.
-    let class = if r.variant == Variant::REFERENCE.name() {
-        format!("ripples.{}", r.law)
+    // The reference reading keeps the plain class and name; another is
+    // named in both, so a page keyed by names holds every reading's row.
+    let (class, name) = if r.variant == Variant::REFERENCE.name() {
+        (format!("ripples.{}", r.law), format!("{}: {}", r.law, r.regime))
     } else {
-        format!("ripples.{}.{}", r.variant, r.law)
+        (format!("ripples.{}.{}", r.variant, r.law), format!("{} ({}): {}", r.law, r.variant, r.regime))
     };
     Case {
         class,
-        name: format!("{}: {}", r.law, r.regime),
+        name,
         seconds: Some(r.seconds),
         outcome: match r.verdict {
             Verdict::Pass => Outcome::Pass,
