@@ -34,13 +34,7 @@ pub struct VerifyArgs {
     /// sampler). The same seeds in every reading; with more than one, a
     /// matrix of verdicts follows the table. The thresholds were calibrated
     /// on synchronous.
-    #[arg(
-        long,
-        value_name = "NAMES",
-        value_delimiter = ',',
-        default_value = "synchronous",
-        conflicts_with = "calibrate"
-    )]
+    #[arg(long, value_name = "NAMES", value_delimiter = ',', default_value = "synchronous")]
     variants: Vec<String>,
     /// Also draw, per law and regime, its key figure with its interval
     /// under each variant, coloured by verdict, into this PNG file.
@@ -123,7 +117,7 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
         _ => None,
     };
     if a.calibrate {
-        return calibrate(mode, threads, a.seeds, a.defect_seeds, a.law.as_deref(), a.failures.as_deref());
+        return calibrate(mode, threads, &variants, a.seeds, a.defect_seeds, a.law.as_deref(), a.failures.as_deref());
     }
     if let Some(dir) = &a.plan_only {
         let mode_flag = if a.full { "--full" } else { "--quick" };
@@ -292,6 +286,7 @@ pub struct Failed;
 fn calibrate(
     mode: Mode,
     threads: usize,
+    readings: &[verify::Variant],
     seeds: u64,
     defect_seeds: u64,
     law: Option<&str>,
@@ -302,26 +297,31 @@ fn calibrate(
     let mut log = match failures {
         Some(p) => {
             let mut f = std::fs::File::create(p).map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?;
-            writeln!(f, "variant\tseed_offset\tlaw\tregime\tmeasured")?;
+            writeln!(f, "reading\tvariant\tseed_offset\tlaw\tregime\tmeasured")?;
             Some(f)
         }
         None => None,
     };
-    let variants = std::iter::once((Planted::None, seeds)).chain(Planted::DEFECTS.iter().map(|&d| (d, defect_seeds)));
-    say!("| variant | seeds | {} | suite fails |", law_names(law).join(" | "));
-    say!("|---|---|{}---|", "---|".repeat(law_names(law).len()));
-    for (variant, n) in variants {
-        let bar = ProgressBar::new(n);
-        bar.set_message(variant.name());
-        let c = verify::calibrate(mode, threads, variant, n, law, &mut |k| bar.set_position(k));
-        bar.finish_and_clear();
-        let cells: Vec<String> = c.laws.iter().map(|(_, f, r)| format!("{f}/{r}")).collect();
-        say!("| {} | {} | {} | {}/{} |", variant.name(), n, cells.join(" | "), c.suite_failures, c.runs);
-        if let Some(f) = log.as_mut() {
-            for (offset, r) in &c.failed_rows {
-                writeln!(f, "{}\t{offset}\t{}\t{}\t{}", variant.name(), r.law, r.regime, r.measured)?;
+    // Under each reading: the correct model, then each planted defect.
+    say!("| reading | variant | seeds | {} | suite fails |", law_names(law).join(" | "));
+    say!("|---|---|---|{}---|", "---|".repeat(law_names(law).len()));
+    for &reading in readings {
+        let variants =
+            std::iter::once((Planted::None, seeds)).chain(Planted::DEFECTS.iter().map(|&d| (d, defect_seeds)));
+        for (variant, n) in variants.filter(|v| v.1 > 0) {
+            let bar = ProgressBar::new(n);
+            bar.set_message(format!("{} {}", reading.name(), variant.name()));
+            let c = verify::calibrate(mode, threads, reading, variant, n, law, &mut |k| bar.set_position(k));
+            bar.finish_and_clear();
+            let cells: Vec<String> = c.laws.iter().map(|(_, f, r)| format!("{f}/{r}")).collect();
+            let (r, v) = (reading.name(), variant.name());
+            say!("| {r} | {v} | {n} | {} | {}/{} |", cells.join(" | "), c.suite_failures, c.runs);
+            if let Some(f) = log.as_mut() {
+                for (offset, row) in &c.failed_rows {
+                    writeln!(f, "{r}\t{v}\t{offset}\t{}\t{}\t{}", row.law, row.regime, row.measured)?;
+                }
+                f.flush()?;
             }
-            f.flush()?;
         }
     }
     Ok(())

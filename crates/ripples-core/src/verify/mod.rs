@@ -212,6 +212,7 @@ pub struct Calibration {
 pub fn calibrate(
     mode: Mode,
     threads: usize,
+    reading: Variant,
     variant: Planted,
     seeds: u64,
     filter: Option<&str>,
@@ -221,7 +222,8 @@ pub fn calibrate(
     let mut suite_failures = 0;
     let mut failed_rows = Vec::new();
     for k in 1..=seeds {
-        let cfg = Config { seed_offset: k * 1_000_000, planted: variant, ..Config::new(mode, threads) };
+        let cfg =
+            Config { seed_offset: k * 1_000_000, planted: variant, variant: reading, ..Config::new(mode, threads) };
         let mut any = false;
         for (name, law) in LAWS {
             if !selects(filter, name) {
