@@ -256,10 +256,11 @@ fn verify_quick_json_and_junit_say_what_the_table_prints() {
     for r in rows {
         let key = r["key"].as_str().unwrap();
         assert!(keys.insert(key), "key {key:?} twice");
+        // JUnit escapes no apostrophe; the page escapes as html::escape does.
         let attr = key.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;");
         assert!(xml.contains(&format!("name=\"{attr}\"")), "no test case named {key:?}");
         let verdict = r["verdict"].as_str().unwrap();
-        let html_attr = attr.replace('\'', "&#39;");
+        let html_attr = ripples::report::html::escape(key);
         assert!(html.contains(&format!("data-key=\"{html_attr}\" data-verdict=\"{verdict}\"")), "row {key:?}");
     }
     let images: Vec<&str> = html.split("<img src=\"").skip(1).map(|x| &x[..x.find('"').unwrap()]).collect();
@@ -651,19 +652,13 @@ fn page_shows_report_rows(dir: &Path, json: &Value) {
     let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
     let rows = json["report_rows"].as_array().unwrap();
     assert!(!rows.is_empty());
-    let page_rows = html.matches("<tr class=").filter(|_| true).count();
     for r in rows {
-        let key = r["key"]
-            .as_str()
-            .unwrap()
-            .replace('&', "&amp;")
-            .replace('<', "&lt;")
-            .replace('>', "&gt;")
-            .replace('\'', "&#39;");
+        let key = ripples::report::html::escape(r["key"].as_str().unwrap());
         let needle = format!("data-key=\"{key}\" data-verdict=\"{}\"", r["verdict"].as_str().unwrap());
         assert_eq!(html.matches(&needle).count(), 1, "{needle}");
     }
-    assert!(page_rows >= rows.len());
+    // No row on the page that the JSON lacks.
+    assert_eq!(html.matches(" data-key=\"").count(), rows.len());
     for f in html.split("<img src=\"").skip(1).map(|x| &x[..x.find('"').unwrap()]) {
         assert!(dir.join(f).is_file(), "{f}");
     }

@@ -142,41 +142,26 @@ pub fn write(
     history: &[Entry],
     provenance: &Provenance,
 ) -> Result<PathBuf, crate::report::Error> {
-    std::fs::create_dir_all(dir).map_err(|e| crate::report::Error::Io { path: dir.into(), source: e })?;
-    let text = serde_json::to_string_pretty(doc).expect("JSON values serialize") + "\n";
-    crate::report::write_atomic(&dir.join(JSON_FILE), text.as_bytes())?;
+    crate::report::html::start(dir, JSON_FILE, doc)?;
     let verdicts = verdicts(timings, targets, history);
+    let row = |(key, verdict): &(String, &'static str), measured: String, against: String| Row {
+        key: key.clone(),
+        verdict: (*verdict).into(),
+        cells: vec![key.clone(), (*verdict).into(), measured, against],
+        figures: Vec::new(),
+    };
     let mut rows = Vec::new();
-    for (t, (key, verdict)) in targets.iter().zip(&verdicts) {
+    for (t, v) in targets.iter().zip(&verdicts) {
         let e = &t.estimate;
-        rows.push(Row {
-            key: key.clone(),
-            verdict: (*verdict).into(),
-            cells: vec![
-                key.clone(),
-                (*verdict).into(),
-                format!("median {:.3} {}", e.median, e.interval_text()),
-                format!("{} {}", if t.at_most { "<=" } else { ">=" }, t.limit),
-            ],
-            figures: Vec::new(),
-        });
+        let limit = format!("{} {}", if t.at_most { "<=" } else { ">=" }, t.limit);
+        rows.push(row(v, format!("median {:.3} {}", e.median, e.interval_text()), limit));
     }
     let previous = |case: &str| history.split_last().and_then(|(_, b)| b.iter().rev().find_map(|e| e.normalised(case)));
     let now = history.last();
-    for (t, (key, verdict)) in timings.iter().zip(&verdicts[targets.len()..]) {
+    for (t, v) in timings.iter().zip(&verdicts[targets.len()..]) {
         let cost = now.and_then(|n| n.normalised(t.case)).map_or_else(String::new, |x| format!("{x:.4}"));
         let before = previous(t.case).map_or_else(|| "no earlier run".into(), |p| format!("{p:.4}"));
-        rows.push(Row {
-            key: key.clone(),
-            verdict: (*verdict).into(),
-            cells: vec![
-                key.clone(),
-                (*verdict).into(),
-                format!("{:.2} ns median", t.ns_per_site_update),
-                format!("{cost} (before: {before})"),
-            ],
-            figures: Vec::new(),
-        });
+        rows.push(row(v, format!("{:.2} ns median", t.ns_per_site_update), format!("{cost} (before: {before})")));
     }
     let mut figures = Vec::new();
     if !history.is_empty() {
@@ -210,13 +195,7 @@ pub fn write(
                  its side). Cases: median ns per site-update on this machine, and the cost over the machine \
                  reference ({REFERENCE_CASE}, run in the same process) against the history's previous run."
             ),
-            table: Some(Table {
-                headers: ["row", "verdict", "measured", "limit / cost over the reference"]
-                    .iter()
-                    .map(|h| h.to_string())
-                    .collect(),
-                rows,
-            }),
+            table: Some(Table::new(&["row", "verdict", "measured", "limit / cost over the reference"], rows)),
             figures,
         }],
         files: vec![("JSON".into(), JSON_FILE.into())],

@@ -251,9 +251,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             targets: targets.clone(),
             machine_reference,
             provenance: provenance.clone(),
-            report_rows: serde_json::Value::Array(
-                verdicts.iter().map(|(k, v)| serde_json::json!({"key": k, "verdict": v})).collect(),
-            ),
+            report_rows: ripples::report::html::report_rows(&verdicts),
         };
         let doc = serde_json::to_value(&r)?;
         if let Some(path) = &a.json {

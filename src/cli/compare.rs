@@ -186,7 +186,7 @@ pub fn compare(a: CompareArgs) -> anyhow::Result<()> {
             "observables": c.observables,
             "level": 0.95,
             "rows": rows,
-            "report_rows": ripples::report::compare_report::report_rows(&verdicts),
+            "report_rows": ripples::report::html::report_rows(&verdicts),
             "provenance": provenance,
         })
     };
@@ -349,7 +349,7 @@ fn over_time(a: &CompareArgs, loaded: &scene::Loaded, variants: Variants) -> any
             "rows": rows().into_iter().map(|(name, variant, step, s)| json!({
                 "observable": name, noun: variant, "step": step, "mean": s,
             })).collect::<Vec<_>>(),
-            "report_rows": ripples::report::compare_report::report_rows(&verdicts),
+            "report_rows": ripples::report::html::report_rows(&verdicts),
             "provenance": provenance,
         });
         match what {

@@ -293,10 +293,7 @@ pub fn figure(path: &Path, c: &KitCase, r: &CaseResult, subject: &str) -> Result
 /// `conform.xml` and a figure per statistical case.
 pub fn write_report(dir: &Path, checked: &Checked, provenance: &Provenance) -> Result<PathBuf, super::Error> {
     use crate::report::html::{Figure, Page, Row, Section, Table};
-    std::fs::create_dir_all(dir).map_err(super::io(dir))?;
-    let doc = json(checked, provenance);
-    let text = serde_json::to_string_pretty(&doc).expect("JSON values serialize") + "\n";
-    crate::report::write_atomic(&dir.join("conform.json"), text.as_bytes())?;
+    crate::report::html::start(dir, "conform.json", &json(checked, provenance))?;
     crate::report::write_atomic(&dir.join("conform.xml"), junit(checked, provenance).as_bytes())?;
     let mut rows = Vec::new();
     for (c, r) in checked.cases.iter().zip(&checked.outcome.results) {
@@ -351,7 +348,7 @@ pub fn write_report(dir: &Path, checked: &Checked, provenance: &Provenance) -> R
                  every p-value at alpha = {ALPHA}. Figures: the mean with its 95 % interval against the band a \
                  correct implementation's mean falls in 95 % of the time."
             ),
-            table: Some(Table { headers: headers.iter().map(|h| h.to_string()).collect(), rows }),
+            table: Some(Table::new(&headers, rows)),
             figures: Vec::new(),
         }],
         files: vec![("JSON".into(), "conform.json".into()), ("JUnit".into(), "conform.xml".into())],

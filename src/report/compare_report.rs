@@ -11,7 +11,7 @@
 
 use super::Error;
 use super::html::{Figure, Page, Row, Section, Table};
-use super::plot::{Chart, Series, line_chart};
+use super::plot::{Chart, Estimated, Series, line_chart};
 use super::provenance::Provenance;
 use crate::compare::Comparison;
 use crate::compare::models::ModelRun;
@@ -73,60 +73,36 @@ pub fn over_time_verdicts(runs: &[ModelRun], columns: &[(usize, &str)]) -> Vec<(
     out
 }
 
-/// `report_rows` of the JSON document: what the page's rows show.
-pub fn report_rows(verdicts: &[(String, &'static str)]) -> serde_json::Value {
-    serde_json::Value::Array(verdicts.iter().map(|(k, v)| serde_json::json!({"key": k, "verdict": v})).collect())
-}
-
 /// Each order's mean with its interval at the last step, an observable a
 /// panel, and the cost per site-update of each order.
 fn order_figures(dir: &Path, c: &Comparison, scene: &str) -> Result<Vec<Figure>, Error> {
     let ticks: Vec<(f64, String)> =
         c.orders.iter().enumerate().map(|(i, o)| (i as f64 + 1.0, o.name().into())).collect();
     let mut figures = Vec::new();
-    let marks = |values: &[(f64, Option<f64>, Option<f64>)], label: &str| {
-        let mut s = Series { label: label.into(), markers: true, ..Series::default() };
-        let mut band = Vec::new();
-        for (i, &(v, lo, hi)) in values.iter().enumerate() {
-            let x = i as f64 + 1.0;
-            if i > 0 {
-                s.points.push((x - 0.5, f64::NAN));
-                band.push((x - 0.5, f64::NAN, f64::NAN));
-            }
-            s.points.push((x, v));
-            if let (Some(lo), Some(hi)) = (lo, hi) {
-                band.push((x, lo, hi));
-            }
-        }
-        s.band = band.iter().any(|b| b.1.is_finite()).then_some(band);
-        s
-    };
     for (q, name) in c.observables.iter().enumerate() {
-        let values: Vec<(f64, Option<f64>, Option<f64>)> = c
-            .orders
-            .iter()
-            .enumerate()
-            .map(|(o, _)| {
+        let values: Vec<Estimated> = (0..c.orders.len())
+            .map(|o| {
                 let m = &c.cells[o][q].mean;
-                (m.mean.unwrap_or(f64::NAN), m.lo, m.hi)
+                (o as f64 + 1.0, m.mean.unwrap_or(f64::NAN), m.lo.zip(m.hi))
             })
             .collect();
         let file = format!("observable-{:02}.png", q + 1);
         let chart = Chart {
             title: format!("{name} at the last step by order ({scene}, {} replicas)", c.replicas),
             y_label: name.clone(),
-            series: vec![marks(&values, "mean, 95 % t interval")],
+            series: vec![Series::intervals("mean, 95 % t interval", &values)],
             x_ticks: Some(ticks.clone()),
             ..Chart::default()
         };
         line_chart(&dir.join(&file), &chart, 800, 420)?;
         figures.push(Figure { file, caption: format!("{name}: each order's mean and 95 % interval at the last step") });
     }
-    let cost: Vec<(f64, Option<f64>, Option<f64>)> = c.ns_per_site_update.iter().map(|&ns| (ns, None, None)).collect();
+    let cost: Vec<Estimated> =
+        c.ns_per_site_update.iter().enumerate().map(|(o, &ns)| (o as f64 + 1.0, ns, None)).collect();
     let chart = Chart {
         title: format!("Cost per site-update by order ({scene}, this machine)"),
         y_label: "ns per site-update".into(),
-        series: vec![marks(&cost, "wall time per site-update")],
+        series: vec![Series::intervals("wall time per site-update", &cost)],
         x_ticks: Some(ticks),
         ..Chart::default()
     };
@@ -143,8 +119,7 @@ pub fn write_orders(
     doc: &serde_json::Value,
     provenance: &Provenance,
 ) -> Result<PathBuf, Error> {
-    std::fs::create_dir_all(dir).map_err(super::io(dir))?;
-    write_json(dir, doc)?;
+    super::html::start(dir, JSON_FILE, doc)?;
     let figures = order_figures(dir, c, scene)?;
     let verdicts = order_verdicts(c);
     let mut rows = Vec::new();
@@ -192,13 +167,10 @@ pub fn write_orders(
                     paired differences (t interval and p). A difference is a property of the model's reading, not \
                     a failure."
                 .into(),
-            table: Some(Table {
-                headers: ["observable", "order", "verdict", "mean [95% CI]", "diff [95% CI]", "p", "ns/site-update"]
-                    .iter()
-                    .map(|h| h.to_string())
-                    .collect(),
+            table: Some(Table::new(
+                &["observable", "order", "verdict", "mean [95% CI]", "diff [95% CI]", "p", "ns/site-update"],
                 rows,
-            }),
+            )),
             figures,
         }],
         files: vec![("JSON".into(), JSON_FILE.into())],
@@ -219,8 +191,7 @@ pub fn write_over_time(
     doc: &serde_json::Value,
     provenance: &Provenance,
 ) -> Result<PathBuf, Error> {
-    std::fs::create_dir_all(dir).map_err(super::io(dir))?;
-    write_json(dir, doc)?;
+    super::html::start(dir, JSON_FILE, doc)?;
     let verdicts = over_time_verdicts(runs, columns);
     let mut rows = Vec::new();
     let last = runs[0].steps().len().saturating_sub(1);
@@ -254,13 +225,10 @@ pub fn write_over_time(
                  bands are 95 % percentile-bootstrap intervals of the mean (inside the quantity's support; none \
                  below 3 replicas)."
             ),
-            table: Some(Table {
-                headers: ["observable", noun, "verdict", &format!("mean [95% CI] at step {step}"), "parameters"]
-                    .iter()
-                    .map(|h| h.to_string())
-                    .collect(),
+            table: Some(Table::new(
+                &["observable", noun, "verdict", &format!("mean [95% CI] at step {step}"), "parameters"],
                 rows,
-            }),
+            )),
             figures: vec![Figure { file: figure.into(), caption: format!("sigma(t) and h_max(t) by {noun}") }],
         }],
         files: vec![("JSON".into(), JSON_FILE.into())],
@@ -271,9 +239,4 @@ pub fn write_over_time(
 fn capitalise(s: &str) -> String {
     let mut c = s.chars();
     c.next().map_or_else(String::new, |f| f.to_uppercase().collect::<String>() + c.as_str())
-}
-
-fn write_json(dir: &Path, doc: &serde_json::Value) -> Result<(), Error> {
-    let text = serde_json::to_string_pretty(doc).expect("JSON values serialize") + "\n";
-    super::write_atomic(&dir.join(JSON_FILE), text.as_bytes())
 }

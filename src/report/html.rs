@@ -50,6 +50,26 @@ pub struct Row {
     pub figures: Vec<Figure>,
 }
 
+impl Table {
+    pub fn new(headers: &[&str], rows: Vec<Row>) -> Table {
+        Table { headers: headers.iter().map(|h| h.to_string()).collect(), rows }
+    }
+}
+
+/// `report_rows` of a JSON document whose page is keyed by it (compare,
+/// bench): `[{key, verdict}]`, in the page's order.
+pub fn report_rows(verdicts: &[(String, &'static str)]) -> serde_json::Value {
+    serde_json::Value::Array(verdicts.iter().map(|(k, v)| serde_json::json!({"key": k, "verdict": v})).collect())
+}
+
+/// Make the report folder `dir` and write `doc` into it as `file`
+/// (pretty JSON, atomically), before the page that links it.
+pub fn start(dir: &Path, file: &str, doc: &serde_json::Value) -> Result<(), Error> {
+    std::fs::create_dir_all(dir).map_err(super::io(dir))?;
+    let text = serde_json::to_string_pretty(doc).expect("JSON values serialize") + "\n";
+    super::write_atomic(&dir.join(file), text.as_bytes())
+}
+
 /// A PNG file in the report folder and what it shows.
 #[derive(Clone, Debug, Default)]
 pub struct Figure {

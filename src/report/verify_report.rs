@@ -10,7 +10,7 @@
 
 use super::Error;
 use super::html::{Figure, Page, Row as PageRow, Section, Table};
-use super::plot::{Chart, Series, chart_stack};
+use super::plot::{Chart, Estimated, Series, chart_stack};
 use super::provenance::Provenance;
 use crate::verify::row::{Check, OnFailure, Op, Panel, Param};
 use crate::verify::{self, Row, Verdict};
@@ -23,7 +23,7 @@ pub const JUNIT_FILE: &str = "verify.xml";
 /// Write the folder `dir` (created when missing): the figures, the JSON
 /// and JUnit files of [`super::verdicts`], then `index.html`.
 pub fn write(dir: &Path, rows: &[Row], mode: &str, secs: f64, provenance: &Provenance) -> Result<PathBuf, Error> {
-    std::fs::create_dir_all(dir).map_err(super::io(dir))?;
+    super::html::start(dir, JSON_FILE, &super::verdicts::json(rows, mode, secs, provenance))?;
     // A folder written again keeps no figure of an earlier, longer run.
     for e in std::fs::read_dir(dir).map_err(super::io(dir))?.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
@@ -31,9 +31,6 @@ pub fn write(dir: &Path, rows: &[Row], mode: &str, secs: f64, provenance: &Prove
             std::fs::remove_file(e.path()).map_err(super::io(&e.path()))?;
         }
     }
-    let doc = super::verdicts::json(rows, mode, secs, provenance);
-    let json = serde_json::to_string_pretty(&doc).expect("JSON values serialize") + "\n";
-    super::write_atomic(&dir.join(JSON_FILE), json.as_bytes())?;
     super::write_atomic(&dir.join(JUNIT_FILE), super::verdicts::junit(rows, secs, provenance).as_bytes())?;
     let keys = verify::keys(rows);
     let mut table = Vec::new();
@@ -89,13 +86,7 @@ pub fn write(dir: &Path, rows: &[Row], mode: &str, secs: f64, provenance: &Prove
                     against the threshold (lines) that decided it; above them, the data the statistic was computed \
                     from where the law keeps it (a series and its fit, or each replica's value)."
                 .into(),
-            table: Some(Table {
-                headers: ["law", "regime", "verdict", "measured", "expected", "why", "seconds"]
-                    .iter()
-                    .map(|h| h.to_string())
-                    .collect(),
-                rows: table,
-            }),
+            table: Some(Table::new(&["law", "regime", "verdict", "measured", "expected", "why", "seconds"], table)),
             figures: Vec::new(),
         }],
         files: vec![("JSON".into(), JSON_FILE.into()), ("JUnit".into(), JUNIT_FILE.into())],
@@ -120,13 +111,12 @@ fn data_chart(p: &Panel) -> Chart {
         .curves
         .iter()
         .map(|c| {
-            let points = if c.scatter {
-                // A NaN after each point: markers, not a line.
-                c.points.iter().flat_map(|&p| [p, (f64::NAN, f64::NAN)]).collect()
+            if c.scatter {
+                let items: Vec<_> = c.points.iter().map(|&(x, y)| (x, y, None)).collect();
+                Series::intervals(&c.label, &items)
             } else {
-                c.points.clone()
-            };
-            Series { label: c.label.clone(), points, markers: c.scatter, band: None }
+                Series { label: c.label.clone(), points: c.points.clone(), ..Series::default() }
+            }
         })
         .collect();
     Chart {
@@ -156,29 +146,13 @@ fn check_chart(c: &Check, params: &[Param]) -> Option<Chart> {
             (xs, String::new(), Some(ticks))
         }
     };
-    // A NaN between two estimates breaks the line and the band, so each
-    // is a marker with its own bar.
-    let mut estimate = Series { markers: true, ..Series::default() };
-    estimate.label = match ps.iter().find_map(|p| p.level).filter(|l| *l > 0.0 && *l < 1.0) {
+    let items: Vec<Estimated> = ps.iter().zip(&xs).map(|(p, &x)| (x, p.value, p.lo.zip(p.hi))).collect();
+    let label = match ps.iter().find_map(|p| p.level).filter(|l| *l > 0.0 && *l < 1.0) {
+        _ if items.iter().all(|i| i.2.is_none()) => "estimate (no interval)".to_owned(),
         Some(l) => format!("estimate, {} % interval", l * 100.0),
         None => "estimate and interval".into(),
     };
-    let mut band = Vec::new();
-    for (k, (p, &x)) in ps.iter().zip(&xs).enumerate() {
-        if k > 0 {
-            let gap = (x + xs[k - 1]) / 2.0;
-            estimate.points.push((gap, f64::NAN));
-            band.push((gap, f64::NAN, f64::NAN));
-        }
-        estimate.points.push((x, p.value));
-        if let (Some(lo), Some(hi)) = (p.lo, p.hi) {
-            band.push((x, lo, hi));
-        }
-    }
-    if band.iter().all(|b| b.1.is_nan()) {
-        estimate.label = "estimate (no interval)".into();
-    }
-    estimate.band = Some(band);
+    let estimate = Series::intervals(&label, &items);
     let (lo_x, hi_x) = xs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
     let pad = if hi_x > lo_x { 0.08 * (hi_x - lo_x) } else { 0.5 };
     let line = |y: f64| vec![(lo_x - pad, y), (hi_x + pad, y)];
@@ -250,24 +224,17 @@ pub fn forest(path: &Path, rows: &[Row], variants: &[&str]) -> Result<(), Error>
             let mut series: Vec<Series> = Vec::new();
             let mut name = String::new();
             for verdict in [Verdict::Pass, Verdict::Finding, Verdict::Undetermined, Verdict::Fail] {
-                let mut s = Series { label: verdict.key().into(), markers: true, ..Series::default() };
-                let mut band = Vec::new();
+                let mut items = Vec::new();
                 for (i, v) in variants.iter().enumerate() {
                     let Some(r) = rows.iter().find(|r| r.law == law && r.regime == regime && r.variant == *v) else {
                         continue;
                     };
                     let Some(p) = r.params.first().filter(|_| r.verdict == verdict) else { continue };
                     name = p.name.trim_end_matches(':').to_owned();
-                    let x = i as f64 + 1.0;
-                    s.points.extend([(x, p.value), (x + 0.5, f64::NAN)]);
-                    band.extend([
-                        (x, p.lo.unwrap_or(f64::NAN), p.hi.unwrap_or(f64::NAN)),
-                        (x + 0.5, f64::NAN, f64::NAN),
-                    ]);
+                    items.push((i as f64 + 1.0, p.value, p.lo.zip(p.hi)));
                 }
                 // Every verdict keeps its place, hence its colour, in every panel.
-                s.band = Some(band);
-                series.push(s);
+                series.push(Series::intervals(verdict.key(), &items));
             }
             Chart {
                 title: format!("{law}: {regime}"),
@@ -346,7 +313,9 @@ mod tests {
         let r = judge("coarsening", "R=32", "z", m, vec![Check::fail("z:", Op::CiWithin { lo: 0.2, hi: 0.6 })]);
         let c = charts(&r).unwrap();
         assert_eq!(c.len(), 3);
-        assert!(c[0].series[0].markers && c[0].series[0].points[1].0.is_nan(), "{:?}", c[0].series[0]);
+        // Replicas' points are markers with a break between them, not a line.
+        let dots = &c[0].series[0];
+        assert!(dots.markers && dots.points.len() == 3 && dots.points[1].1.is_nan(), "{dots:?}");
         assert_eq!((c[1].series.len(), c[1].series[0].points.len()), (2, 2));
         assert!(c[2].title.starts_with("z: interval inside"));
         let u = crate::verify::row::undetermined("coarsening", "R=32", "no ripples", "z", vec![], vec![1]);

@@ -44,6 +44,32 @@ pub struct Series {
     pub markers: bool,
 }
 
+/// An estimate at `x`: `(x, value, Some((lo, hi)))` with its interval.
+pub type Estimated = (f64, f64, Option<(f64, f64)>);
+
+impl Series {
+    /// Separate estimates as markers, each with its interval as a bar when
+    /// it has one: `(x, value, Some((lo, hi)))`. A NaN between two points
+    /// breaks the line and the band, so nothing joins them.
+    pub fn intervals(label: &str, items: &[Estimated]) -> Series {
+        let mut s = Series { label: label.into(), markers: true, ..Series::default() };
+        let mut band = Vec::new();
+        for (k, &(x, v, ci)) in items.iter().enumerate() {
+            if k > 0 {
+                let gap = (x + items[k - 1].0) / 2.0;
+                s.points.push((gap, f64::NAN));
+                band.push((gap, f64::NAN, f64::NAN));
+            }
+            s.points.push((x, v));
+            if let Some((lo, hi)) = ci {
+                band.push((x, lo, hi));
+            }
+        }
+        s.band = band.iter().any(|b| b.1.is_finite()).then_some(band);
+        s
+    }
+}
+
 /// A line chart, possibly with up to two small insets drawn inside its plot
 /// area (each in the corner where it hides the least data).
 #[derive(Clone, Debug, Default, PartialEq)]
