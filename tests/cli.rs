@@ -1277,6 +1277,34 @@ fn reproduce_writes_every_figure_with_its_data() {
     }
 }
 
+/// `reproduce --only readings`: the quick suite under every reading as the
+/// forest figure, and a CSV row per law, regime and reading (the same rows
+/// under each, in the same order).
+#[test]
+fn reproduce_readings_draws_every_law_under_every_reading() {
+    if !crate::common::process::slow_tier("the quick suite under every reading") {
+        return;
+    }
+    let root = tempfile::tempdir().unwrap();
+    let out = root.path().join("readings");
+    let o = ripples_in(root.path(), &["reproduce", "--only", "readings", "--out", s(&out)], Duration::from_secs(600));
+    assert_eq!(o.code, Some(0), "{}", o.describe());
+    assert!(std::fs::metadata(out.join("readings.png")).unwrap().len() > 100_000, "the forest figure");
+    let mut csv = csv::Reader::from_path(out.join("readings.csv")).unwrap();
+    let rows: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();
+    let readings = ["synchronous", "ascending", "descending", "random", "per_grain"];
+    assert_eq!(rows.len() % readings.len(), 0);
+    let per = rows.len() / readings.len();
+    assert!(per >= 30, "{per} rows per reading");
+    for (k, chunk) in rows.chunks(per).enumerate() {
+        assert!(chunk.iter().all(|r| &r[2] == readings[k]), "reading {k}");
+        for (a, b) in chunk.iter().zip(&rows[..per]) {
+            assert_eq!((&a[0], &a[1]), (&b[0], &b[1]), "the same law and regime in the same place");
+        }
+    }
+    assert!(rows.iter().all(|r| ["pass", "fail", "finding", "undetermined"].contains(&&r[3])), "verdict keys");
+}
+
 // ---------------------------------------------------------------------------
 // bench
 // ---------------------------------------------------------------------------

@@ -19,7 +19,10 @@ pub struct ReproduceArgs {
     #[arg(long)]
     threads: Option<usize>,
     /// Only these figures (fig4, fig5, fig6, fig8, fig9, fig10, models;
-    /// fig8 and fig10 share their runs, as the group fig8-10).
+    /// fig8 and fig10 share their runs, as the group fig8-10), or
+    /// `readings`: the quick suite under every update order and the
+    /// per-grain sampler as a forest figure (about two minutes on 2 cores;
+    /// made only when asked for).
     #[arg(long, value_delimiter = ',', value_name = "GROUPS")]
     only: Vec<String>,
     /// Write the work as a sweep into DIR (one task per figure group) to
@@ -36,12 +39,12 @@ pub fn reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
     if a.skip_if_done && super::suite_task_done(&a.out, "--out") {
         return Ok(());
     }
-    use ripples::report::reproduce::{GROUPS, group_of};
+    use ripples::report::reproduce::{DEFAULT_GROUPS, group_of};
     let mut only: Vec<&str> = Vec::new();
     for g in &a.only {
         let Some(group) = group_of(g) else {
             return Err(super::InputError(format!(
-                "--only: unknown figure {g:?}; allowed: fig4, fig5, fig6, fig8, fig9, fig10, models (fig8-10 is fig8 and fig10)"
+                "--only: unknown figure {g:?}; allowed: fig4, fig5, fig6, fig8, fig9, fig10, models, readings (fig8-10 is fig8 and fig10)"
             ))
             .into());
         };
@@ -50,7 +53,7 @@ pub fn reproduce(a: ReproduceArgs) -> anyhow::Result<()> {
         }
     }
     if let Some(dir) = &a.plan_only {
-        let groups: Vec<&str> = if only.is_empty() { GROUPS.to_vec() } else { only.clone() };
+        let groups: Vec<&str> = if only.is_empty() { DEFAULT_GROUPS.to_vec() } else { only.clone() };
         let tasks = groups
             .iter()
             .map(|g| {

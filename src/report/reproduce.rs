@@ -401,9 +401,53 @@ pub fn compare_figure(
     plot::chart_stack(path, title, &line, &charts, 1000, 1100)
 }
 
+/// The quick suite under every reading (`verify --quick --variants all`):
+/// the forest figure and the key figure of every row under each reading.
+fn readings(dir: &Path, threads: usize, progress: &mut dyn FnMut(&str)) -> Result<Figure, Error> {
+    use crate::verify::{self, Config, Mode, Variant};
+    let mut rows = Vec::new();
+    for v in Variant::ALL {
+        let cfg = Config { variant: v, ..Config::new(Mode::Quick, threads) };
+        rows.extend(verify::run(&cfg, None, &mut |law, _| progress(&format!("readings: {law} ({})", v.name()))));
+    }
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    let field = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
+    let mut record = |r: [String; 8]| csv.write_record(&r).expect("CSV into memory");
+    record(["law", "regime", "variant", "verdict", "figure", "value", "lo", "hi"].map(String::from));
+    for r in &rows {
+        let p = r.params.first();
+        record([
+            r.law.to_owned(),
+            r.regime.clone(),
+            r.variant.to_owned(),
+            r.verdict.key().to_owned(),
+            p.map_or(String::new(), |p| p.name.trim_end_matches(':').to_owned()),
+            field(p.map(|p| p.value)),
+            field(p.and_then(|p| p.lo)),
+            field(p.and_then(|p| p.hi)),
+        ]);
+    }
+    let csv = String::from_utf8(csv.into_inner().expect("CSV into memory")).expect("UTF-8 fields");
+    let (png, data) = (dir.join("readings.png"), dir.join("readings.csv"));
+    super::verify_report::forest(&png, &rows, &Variant::names())?;
+    write(&data, &csv)?;
+    Ok(Figure {
+        name: "readings",
+        caption:
+            "The laws under every reading: the quick suite's key figures with their intervals, coloured by verdict"
+                .into(),
+        files: vec![png, data],
+    })
+}
+
 /// The figure groups, in the order they are computed; a group is the unit
 /// `--only` selects and a sweep task runs (figs. 8 and 10 share their runs).
-pub const GROUPS: [&str; 6] = ["fig4", "fig5", "fig6", "fig8-10", "fig9", "models"];
+pub const GROUPS: [&str; 7] = ["fig4", "fig5", "fig6", "fig8-10", "fig9", "models", "readings"];
+
+/// The groups made when `--only` does not choose: the paper's figures.
+/// `readings` (the quick suite under every reading, about two minutes on 2
+/// cores) is made only when asked for.
+pub const DEFAULT_GROUPS: [&str; 6] = ["fig4", "fig5", "fig6", "fig8-10", "fig9", "models"];
 
 /// The group that makes `name`: a group's own name, or one figure by its
 /// number (`fig8` and `fig10` are made by `fig8-10`).
@@ -430,7 +474,7 @@ pub fn reproduce(
     let d = dir.path().to_path_buf();
     let mut figs = Vec::new();
     for group in GROUPS {
-        if only.is_some_and(|o| !o.contains(&group)) {
+        if !only.map_or(DEFAULT_GROUPS.contains(&group), |o| o.contains(&group)) {
             continue;
         }
         progress(group);
@@ -452,7 +496,8 @@ pub fn reproduce(
             )?),
             "fig8-10" => figs.extend(shift_sweep(&d, threads, replicas)?),
             "fig9" => figs.push(deposition(&d, threads)?),
-            _ => figs.extend(models(&d, threads, replicas)?),
+            "models" => figs.extend(models(&d, threads, replicas)?),
+            _ => figs.push(readings(&d, threads, progress)?),
         }
     }
     for (name, bytes) in extra {

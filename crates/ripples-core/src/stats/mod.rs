@@ -23,7 +23,8 @@
 //! - intervals: [`mean_ci`], [`median_ci`], [`bootstrap_ci`], [`quantile`].
 //! - comparisons: [`paired_difference`], [`variance_reduction`], [`welch`].
 //! - fits: [`linear_fit`], [`power_law_fit`], [`log_fit`],
-//!   [`compare_coarsening`], [`saturation_fit`], [`saturation_fit_ensemble`].
+//!   [`compare_coarsening`], [`saturation_fit`], [`saturation_fit_ensemble`],
+//!   and whether a saturating series [`overshoot`]s its late level.
 //! - ranks: [`spearman`], [`spearman_rho`], [`ranks`].
 //! - counts: [`geometric_length`], [`histogram`],
 //!   [`geometric_goodness_of_fit`], [`wilson`].
@@ -34,6 +35,7 @@ mod compare;
 mod counts;
 pub mod dist;
 mod interval;
+mod overshoot;
 mod rank;
 mod regression;
 mod resample;
@@ -45,6 +47,7 @@ pub use counts::{
     histogram, wilson,
 };
 pub use interval::{MAX_FAILED_FRACTION, bootstrap_ci, mean_ci, median_ci, min_resamples};
+pub use overshoot::{Overshoot, overshoot};
 pub use rank::{ranks, spearman, spearman_rho};
 pub use regression::{
     CoarseningComparison, CoarseningLaw, LinearFit, LogFit, PowerLawFit, compare_coarsening, linear_fit, log_fit,

@@ -45,6 +45,20 @@ impl Variant {
         Variant::ALL.iter().map(|v| v.name()).collect()
     }
 
+    /// What the laws need under this reading that the reference's
+    /// settings do not give them (docs/acceptance.md, "Under other
+    /// readings"). The checks and their thresholds are the same under
+    /// every reading; only how much data a row gathers may differ.
+    pub fn settings(self) -> Settings {
+        match self.sampler {
+            // Per grain, about a third of similar-size collisions end
+            // otherwise than in an exchange: a majority needs more
+            // replicas to be told from a coin.
+            Sampler::PerGrain => Settings { collision_replicas: PER_GRAIN_COLLISION_REPLICAS },
+            _ => Settings::REFERENCE,
+        }
+    }
+
     /// `spec` under this reading: its order, and its sampler where the
     /// model deposits flowing grains (BFS).
     pub fn apply(self, spec: &mut RunSpec) {
@@ -53,6 +67,21 @@ impl Variant {
             spec.kernel.sampler = self.sampler;
         }
     }
+}
+
+/// See [`Variant::settings`].
+const PER_GRAIN_COLLISION_REPLICAS: usize = 60;
+
+/// How much data some rows gather under a reading: replicas of the quick
+/// suite (the full suite gathers four times as many).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Settings {
+    /// Replicas of each collision case.
+    pub collision_replicas: usize,
+}
+
+impl Settings {
+    pub const REFERENCE: Settings = Settings { collision_replicas: 20 };
 }
 
 #[cfg(test)]
@@ -67,6 +96,14 @@ mod tests {
         }
         assert_eq!(Variant::ALL[0], Variant::REFERENCE);
         assert_eq!(Variant::from_name("grain16"), None);
+    }
+
+    #[test]
+    fn only_the_per_grain_reading_gathers_more_collisions() {
+        for v in Variant::ALL {
+            let want = if v.sampler == Sampler::PerGrain { 60 } else { 20 };
+            assert_eq!(v.settings().collision_replicas, want, "{}", v.name());
+        }
     }
 
     #[test]
