@@ -1287,7 +1287,7 @@ fn reproduce_readings_draws_every_law_under_every_reading() {
     }
     let root = tempfile::tempdir().unwrap();
     let out = root.path().join("readings");
-    let o = ripples_in(root.path(), &["reproduce", "--only", "readings", "--out", s(&out)], Duration::from_secs(600));
+    let o = ripples_in(root.path(), &["reproduce", "--only", "readings", "--out", s(&out)], Duration::from_secs(1500));
     assert_eq!(o.code, Some(0), "{}", o.describe());
     assert!(std::fs::metadata(out.join("readings.png")).unwrap().len() > 100_000, "the forest figure");
     let mut csv = csv::Reader::from_path(out.join("readings.csv")).unwrap();

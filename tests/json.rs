@@ -742,17 +742,18 @@ fn verify_variants_are_carried_by_every_row_and_shown_as_a_matrix() {
     assert!(o.code == Some(0) || o.code == Some(1), "{}", o.stderr);
     let json = json_file(&v);
     let rows = json["rows"].as_array().unwrap();
-    assert_eq!(rows.len(), 4);
+    // The instability law has three rows: the growth and the two S = 0 controls.
+    assert_eq!(rows.len(), 6);
     let variants: Vec<&str> = rows.iter().map(|r| r["variant"].as_str().unwrap()).collect();
-    assert_eq!(variants, ["synchronous", "synchronous", "descending", "descending"]);
-    assert_eq!(rows[0]["seeds"], rows[2]["seeds"], "common random numbers");
+    assert_eq!(variants, ["synchronous", "synchronous", "synchronous", "descending", "descending", "descending"]);
+    assert_eq!(rows[0]["seeds"], rows[3]["seeds"], "common random numbers");
     let keys: std::collections::HashSet<&str> = rows.iter().map(|r| r["key"].as_str().unwrap()).collect();
-    assert_eq!(keys.len(), 4);
+    assert_eq!(keys.len(), 6);
     let xml = std::fs::read_to_string(&j).unwrap();
-    assert_eq!(xml.matches("classname=\"ripples.descending.instability\"").count(), 2, "{xml}");
-    assert_eq!(xml.matches("classname=\"ripples.instability\"").count(), 2, "{xml}");
+    assert_eq!(xml.matches("classname=\"ripples.descending.instability\"").count(), 3, "{xml}");
+    assert_eq!(xml.matches("classname=\"ripples.instability\"").count(), 3, "{xml}");
     let matrix = o.stdout.split("verdict and key figure per reading").nth(1).expect("a matrix");
-    assert_eq!(matrix.lines().filter(|l| l.starts_with("  synchronous ") || l.starts_with("  descending ")).count(), 4);
+    assert_eq!(matrix.lines().filter(|l| l.starts_with("  synchronous ") || l.starts_with("  descending ")).count(), 6);
     assert!(std::fs::metadata(&p).unwrap().len() > 10_000, "the forest figure");
     for bad in ["grain16", "random,random"] {
         let o = ripples_in(dir.path(), &["verify", "--variants", bad], Duration::from_secs(20));

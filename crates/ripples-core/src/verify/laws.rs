@@ -606,7 +606,8 @@ pub fn size_speed(cfg: &Config) -> Vec<Row> {
     for (regime, mut spec, t0, base, is_law) in cases {
         cfg.prepare(&mut spec);
         let dt = 100;
-        let reps = ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(8), t0, cfg.threads, |s| {
+        let replicas = if is_law { cfg.variant.settings().size_speed_replicas } else { 8 };
+        let reps = ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(replicas), t0, cfg.threads, |s| {
             s.h.iter().map(|&h| h as f64).collect()
         });
         let (mut hs, mut vs) = (Vec::new(), Vec::new());

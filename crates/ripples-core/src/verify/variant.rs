@@ -52,9 +52,15 @@ impl Variant {
     pub fn settings(self) -> Settings {
         match self.sampler {
             // Per grain, about a third of similar-size collisions end
-            // otherwise than in an exchange: a majority needs more
-            // replicas to be told from a coin.
-            Sampler::PerGrain => Settings { collision_replicas: PER_GRAIN_COLLISION_REPLICAS },
+            // otherwise than in an exchange, so a majority needs more
+            // replicas to be told from a coin; and the triangles on bedrock
+            // keep fewer crests (32 against 50 in 8 replicas) with a much
+            // weaker ordering (Spearman about -0.2 against -0.78), so the
+            // size-speed law needs six times the replicas to see it.
+            Sampler::PerGrain => Settings {
+                collision_replicas: PER_GRAIN_COLLISION_REPLICAS,
+                size_speed_replicas: PER_GRAIN_SIZE_SPEED_REPLICAS,
+            },
             _ => Settings::REFERENCE,
         }
     }
@@ -71,6 +77,7 @@ impl Variant {
 
 /// See [`Variant::settings`].
 const PER_GRAIN_COLLISION_REPLICAS: usize = 60;
+const PER_GRAIN_SIZE_SPEED_REPLICAS: usize = 48;
 
 /// How much data some rows gather under a reading: replicas of the quick
 /// suite (the full suite gathers four times as many).
@@ -78,10 +85,12 @@ const PER_GRAIN_COLLISION_REPLICAS: usize = 60;
 pub struct Settings {
     /// Replicas of each collision case.
     pub collision_replicas: usize,
+    /// Replicas of the size-speed law on bedrock.
+    pub size_speed_replicas: usize,
 }
 
 impl Settings {
-    pub const REFERENCE: Settings = Settings { collision_replicas: 20 };
+    pub const REFERENCE: Settings = Settings { collision_replicas: 20, size_speed_replicas: 8 };
 }
 
 #[cfg(test)]
@@ -99,10 +108,11 @@ mod tests {
     }
 
     #[test]
-    fn only_the_per_grain_reading_gathers_more_collisions() {
+    fn only_the_per_grain_reading_gathers_more_replicas() {
         for v in Variant::ALL {
-            let want = if v.sampler == Sampler::PerGrain { 60 } else { 20 };
-            assert_eq!(v.settings().collision_replicas, want, "{}", v.name());
+            let want = if v.sampler == Sampler::PerGrain { (60, 48) } else { (20, 8) };
+            let s = v.settings();
+            assert_eq!((s.collision_replicas, s.size_speed_replicas), want, "{}", v.name());
         }
     }
 
