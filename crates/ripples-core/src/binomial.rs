@@ -556,6 +556,53 @@ mod tests {
         assert!(ones > 10_000 && twos > 10_000, "both thresholds must be exercised: {ones} {twos}");
     }
 
+    /// Where the integer no-rarer test decides, the sampler gives no rarer
+    /// outcome: over the rarer sides of several tables and trial counts up
+    /// to `n·s` past 1, for random draws and for draws at the last top the
+    /// test decides and either side of it (the one past it left open).
+    #[test]
+    fn the_no_rarer_test_is_the_samplers_outcome() {
+        use crate::metropolis::{AcceptTable, NoRarer};
+        let mut g = crate::rng::stream(29, 0, 0, crate::rng::Lane::Deposition);
+        let (mut decided, mut past_half) = (0u64, 0u64);
+        for (b, window, parity) in [(1.0 / 32.0, 32, 0), (1.0 / 33.0, 33, 1), (0.3 / 1024.0, 1024, 0), (2.0, 2, 0)] {
+            let table = AcceptTable::for_window(b, window, parity);
+            for m in 0..3000 {
+                let k = 2 * m + parity;
+                let a = Accept::of(k, b);
+                let (r, z) = (Rarer::of(a), NoRarer::of(Rarer::of(a)));
+                if k > 0 {
+                    let held = table.no_rarer_entries().get(AcceptTable::index_of_parity(k)).copied();
+                    assert_eq!(held.unwrap_or(z), z, "k {k} b {b}");
+                }
+                for n in [1u64, 2, 3, 7, 40, 127, 128, 1000, 1 << 20] {
+                    if n as f64 * r.s > 1.2 {
+                        continue;
+                    }
+                    let mut tops = vec![g.next_u64() >> 32, g.next_u64() >> 32];
+                    // The last top decided: top + n·(⌈s·2^32⌉ + 1) < 2^32.
+                    let scaled = libm::ceil(r.s * 4_294_967_296.0) as u64 + 1;
+                    if let Some(last) = (1u64 << 32).checked_sub(n * scaled + 1) {
+                        assert!(z.deposits(n, last << 32 | 0xffff_ffff).is_some(), "k {k} n {n}: the last top");
+                        assert!(z.deposits(n, (last + 1) << 32).is_none(), "k {k} n {n}: past the last top");
+                        tops.extend([last.saturating_sub(1), last, last + 1]);
+                    }
+                    for top in tops {
+                        for low in [0, 0xffff_ffff, g.next_u64() & 0xffff_ffff] {
+                            let d = top << 32 | low;
+                            if let Some(dep) = z.deposits(n, d) {
+                                assert_eq!(dep, sample(n, a, || d), "k {k} b {b} n {n} draw {d:#x}");
+                                decided += 1;
+                                past_half += (n as f64 * r.s > 0.5) as u64;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(decided > 100_000 && past_half > 1000, "the test must decide: {decided}, {past_half} with n·s > ½");
+    }
+
     #[test]
     fn certain_and_impossible_outcomes_are_exact() {
         assert_eq!(sample(1 << 40, Accept::CERTAIN, || unreachable!()), 1 << 40);

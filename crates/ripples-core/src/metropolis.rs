@@ -89,15 +89,15 @@ const MIN_LEN: usize = 4096;
 const MAX_LEN: usize = 1 << 17;
 
 /// [`Accept::of`] for a fixed `β/R`, tabulated (16 bytes per entry), and
-/// beside it what the binomial sampler takes of it ([`Rarer`], 16 bytes
-/// more). Every entry is computed by the formula itself, so the table
-/// changes the speed of the kernel, never its values; other `k` fall back
-/// to the formula.
+/// beside it the binomial kernel's test of its common outcome (its rarer
+/// side in integers, [`NoRarer`], 8 bytes more). Every entry is computed by
+/// the formula itself, so the table changes the speed of the kernel, never
+/// its values; other `k` fall back to the formula.
 #[derive(Clone, Debug)]
 pub struct AcceptTable {
     beta_over_r: f64,
     table: Parity<Accept>,
-    rarer: Parity<Rarer>,
+    no_rarer: Parity<NoRarer>,
 }
 
 /// The rarer outcome of an acceptance as the binomial sampler takes it
@@ -125,6 +125,42 @@ impl Rarer {
     }
 }
 
+/// Outcome 0 of the rarer side (probability `s ≤ ½`) tested in integers, for
+/// a kernel that takes the same `s` often: `scaled = ⌈s·2^32⌉ + 1` (exact:
+/// the scaling is by a power of two) and the side's `flip` (see [`Rarer`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NoRarer {
+    scaled: u32,
+    /// `flip`'s low half (the whole, sign-extended): 8 bytes an entry, which
+    /// a kernel indexes without a shift.
+    flip: i32,
+}
+
+impl NoRarer {
+    pub fn of(r: Rarer) -> NoRarer {
+        // `s ≤ ½`, so at most 2^31 + 1.
+        NoRarer { scaled: libm::ceil(r.s * 4_294_967_296.0) as u32 + 1, flip: r.flip as i32 }
+    }
+
+    /// The deposits of `1 ≤ n < 2^63` trials when the draw gives no rarer
+    /// outcome by this test, `None` when it leaves the outcome open (or
+    /// `n·scaled` overflows): with `top = draw >> 32`, `top + n·scaled <
+    /// 2^32` gives `top + 1 + n·⌈s·2^32⌉ ≤ 2^32 − n`, so `unit(draw) <
+    /// (top + 1)·2^-32 ≤ 1 − 2^-32 − n·s`. So `n·s < 1`, below the
+    /// rejection's mean, and the binomial's inversion search stops at 0
+    /// when `unit(draw)` is below its computed `P(X = 0)`, which is within
+    /// `30·2^-52` of `(1 − s)^n ≥ 1 − n·s` (Bernoulli; see the margin of
+    /// `binomial`'s shortcut): far inside the test's `2^-32`. It decides the
+    /// draws the float shortcut decides but for a sliver of about
+    /// `(2n + 1)·2^-32` below its bound, and those with `½ < n·s < 1` too.
+    #[inline]
+    pub fn deposits(&self, n: u64, draw: u64) -> Option<u64> {
+        debug_assert!((1..1 << 63).contains(&n), "trials {n}");
+        let t = (n as i64).checked_mul(self.scaled as i64)? as u64;
+        ((draw >> 32) + t < 1 << 32).then_some(self.flip as i64 as u64 & n)
+    }
+}
+
 impl AcceptTable {
     /// The table for window `R`, for numerators `k ≡ parity (mod 2)`.
     pub fn for_window(beta_over_r: f64, window: u64, parity: i64) -> AcceptTable {
@@ -132,14 +168,14 @@ impl AcceptTable {
         AcceptTable {
             beta_over_r,
             table: Parity::build(len, parity, |k| Accept::of(k, beta_over_r)),
-            rarer: Parity::build(len, parity, |k| Rarer::of(Accept::of(k, beta_over_r))),
+            no_rarer: Parity::build(len, parity, |k| NoRarer::of(Rarer::of(Accept::of(k, beta_over_r)))),
         }
     }
 
     /// Bytes of [`AcceptTable::for_window`]'s tables (for memory estimates,
     /// without building them).
     pub fn bytes_for_window(window: u64) -> u64 {
-        Parity::<Accept>::bytes(len_for_window(window)) + Parity::<Rarer>::bytes(len_for_window(window))
+        Parity::<Accept>::bytes(len_for_window(window)) + Parity::<NoRarer>::bytes(len_for_window(window))
     }
 
     #[inline]
@@ -147,19 +183,19 @@ impl AcceptTable {
         self.table.get(k).unwrap_or_else(|| Accept::of(k, self.beta_over_r))
     }
 
-    /// The [`Rarer`] entries, numerator `k` (of the table's parity, or
+    /// The [`NoRarer`] entries, numerator `k` (of the table's parity, or
     /// `k ≤ 0`) at [`AcceptTable::index_of_parity`]`(k)`, for a kernel's
     /// loop.
     #[inline]
-    pub fn rarer_entries(&self) -> &[Rarer] {
-        &self.rarer.entries
+    pub fn no_rarer_entries(&self) -> &[NoRarer] {
+        &self.no_rarer.entries
     }
 
     /// Where numerator `k` (of the table's parity, or `k ≤ 0`) is in
-    /// [`AcceptTable::rarer_entries`] (past its end when beyond it).
+    /// [`AcceptTable::no_rarer_entries`] (past its end when beyond it).
     #[inline]
     pub fn index_of_parity(k: i64) -> usize {
-        Parity::<Rarer>::index(k)
+        Parity::<NoRarer>::index(k)
     }
 }
 
@@ -250,9 +286,10 @@ mod tests {
                     let of_parity = k <= 0 || (k - parity) % 2 == 0;
                     if of_parity {
                         // Held up to the table's end, and then the formula's.
-                        let held = t.rarer_entries().get(AcceptTable::index_of_parity(k)).copied();
+                        let held = t.no_rarer_entries().get(AcceptTable::index_of_parity(k)).copied();
                         assert_eq!(held.is_some(), k < 2 * len, "k {k} R {window}");
-                        assert_eq!(held.unwrap_or(Rarer::of(a)), Rarer::of(a), "rarer k {k} b {b} R {window}");
+                        let want = NoRarer::of(Rarer::of(a));
+                        assert_eq!(held.unwrap_or(want), want, "rarer k {k} b {b} R {window}");
                     }
                     for draw in
                         [0, 1 << 11, u64::MAX, 0x8000_0000_0000_0000, (k as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)]
@@ -266,7 +303,7 @@ mod tests {
             }
         }
         // One entry for every k ≤ 0, then one per numerator of the parity.
-        assert_eq!(AcceptTable::bytes_for_window(1024), 2 * 16 * ((1 << 17) + 1));
+        assert_eq!(AcceptTable::bytes_for_window(1024), (16 + 8) * ((1 << 17) + 1));
         assert_eq!(ThresholdTable::bytes_for_window(2), 8 * 4097);
     }
 

@@ -103,13 +103,21 @@ fn output(state: u128) -> u64 {
 /// that a generator started from state 1 reaches it in one draw).
 const MULTIPLIER: u128 = 0x2360_ed05_1fc6_5da4_4385_df64_9fcc_f645;
 
-/// `M^(j+1)` for `j < CHUNK`: built at compile time, so no kernel
-/// allocates or initialises it.
-static POWERS: [u128; CHUNK] = {
-    let mut p = [0u128; CHUNK];
+/// `M^(j+1)` for `j < CHUNK`, its low and high halves apart: a loop over
+/// the sites reaches both by the site's own index (scaled by 8, where a
+/// `u128` would need a pointer of its own). Built at compile time, so no
+/// kernel allocates or initialises it.
+struct Powers {
+    lo: [u64; CHUNK],
+    hi: [u64; CHUNK],
+}
+
+static POWERS: Powers = {
+    let mut p = Powers { lo: [0; CHUNK], hi: [0; CHUNK] };
     let (mut m, mut j) = (MULTIPLIER, 0);
     while j < CHUNK {
-        p[j] = m;
+        p.lo[j] = m as u64;
+        p.hi[j] = (m >> 64) as u64;
         m = m.wrapping_mul(MULTIPLIER);
         j += 1;
     }
@@ -139,7 +147,8 @@ impl Positions {
     pub fn at(&self, j: usize) -> u64 {
         debug_assert!(j < CHUNK, "draw {j} of a chunk");
         // The mask is the bounds check's cheaper equal (`CHUNK` is a power of two).
-        output(self.start.wrapping_mul(POWERS[j % CHUNK]))
+        let j = j % CHUNK;
+        output(self.start.wrapping_mul((POWERS.hi[j] as u128) << 64 | POWERS.lo[j] as u128))
     }
 }
 

@@ -269,9 +269,9 @@ pub struct Grain16Deposit;
 
 impl Deposit for BinomialDeposit {
     /// The common outcomes from the tables: a certain move (no draw), then
-    /// no rarer outcome or one, from the draw's top bits and the row of the
-    /// numerator and the trials (`binomial::Firsts`); the rest by the whole
-    /// sampler.
+    /// no rarer outcome (`metropolis::NoRarer`), then no rarer outcome or
+    /// one, from the draw's top bits and the row of the numerator and the
+    /// trials (`binomial::Firsts`); the rest by the whole sampler.
     #[inline(always)]
     fn deposits_inline(rule: &Rule, n: u64, h: u64, sum: u64, draw: impl FnOnce() -> u64) -> u64 {
         // No flowing grains, no lookup and no draw.
@@ -285,13 +285,12 @@ impl Deposit for BinomialDeposit {
         }
         // Index (k >> 1) + 1 = x + (c >> 1) + 1 (k > 0, so at least 1).
         let i = (x + (rule.dep_c >> 1) + 1) as usize;
-        let Some(r) = rule.dep.rarer_entries().get(i) else { return deposits_rest(rule, n, k, draw) };
+        let Some(z) = rule.dep.no_rarer_entries().get(i) else { return deposits_rest(rule, n, k, draw) };
         let d = draw();
-        // Small means: the inversion's shortcut, from the rarer side's
-        // probability alone. The loader's mass bound keeps `n` below 2^63,
-        // where the signed conversion is `n as f64`.
-        if binomial::shortcut(n as i64 as f64 * r.s, (d >> 11) as f64) {
-            return r.flip & n;
+        // Small means: no rarer outcome, from the rarer side's probability
+        // alone, in integers. The loader's mass bound keeps `n` below 2^63.
+        if let Some(deposits) = z.deposits(n, d) {
+            return deposits;
         }
         // Larger ones, from the thresholds of the first two outcomes; the
         // clamps land numerators past the rows, and counts past the
