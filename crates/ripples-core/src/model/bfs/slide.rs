@@ -32,28 +32,46 @@ pub fn scalar(mut sum: u64, leave: &[u64], enter: &[u64], out: &mut [u64]) -> u6
 mod avx2 {
     use std::arch::x86_64::*;
 
-    /// Four sites per step: their differences, an inclusive prefix sum
-    /// within the vector (shifted by one lane, then by two), plus the sum
-    /// so far in every lane; the last lane carries on.
+    /// Eight sites per step, as two vectors of four: each one's differences,
+    /// their inclusive prefix sum within the vector ([`prefix`]), plus the
+    /// sum so far in every lane; the last lane carries on. Two vectors a
+    /// step halve the loop's own instructions.
     #[target_feature(enable = "avx2")]
     pub unsafe fn slide(sum: u64, leave: &[u64], enter: &[u64], out: &mut [u64]) -> u64 {
         let len = out.len();
         let mut carry = _mm256_set1_epi64x(sum as i64);
         let zero = _mm256_setzero_si256();
         let mut i = 0;
-        while i + 4 <= len {
-            // SAFETY: `i + 4 ≤ len`, the length of the three slices.
+        while i + 8 <= len {
+            // SAFETY: `i + 8 ≤ len`, the length of the three slices.
+            let (a0, b0, a1, b1) = unsafe {
+                (
+                    _mm256_loadu_si256(leave.as_ptr().add(i) as *const __m256i),
+                    _mm256_loadu_si256(enter.as_ptr().add(i) as *const __m256i),
+                    _mm256_loadu_si256(leave.as_ptr().add(i + 4) as *const __m256i),
+                    _mm256_loadu_si256(enter.as_ptr().add(i + 4) as *const __m256i),
+                )
+            };
+            let (x0, x1) = (prefix(_mm256_sub_epi64(b0, a0), zero), prefix(_mm256_sub_epi64(b1, a1), zero));
+            let v0 = _mm256_add_epi64(x0, carry);
+            let v1 = _mm256_add_epi64(x1, _mm256_permute4x64_epi64(v0, 0b11_11_11_11));
+            // SAFETY: as the loads.
+            unsafe {
+                _mm256_storeu_si256(out.as_mut_ptr().add(i) as *mut __m256i, v0);
+                _mm256_storeu_si256(out.as_mut_ptr().add(i + 4) as *mut __m256i, v1);
+            }
+            carry = _mm256_permute4x64_epi64(v1, 0b11_11_11_11);
+            i += 8;
+        }
+        if i + 4 <= len {
+            // SAFETY: `i + 4 ≤ len`.
             let (a, b) = unsafe {
                 (
                     _mm256_loadu_si256(leave.as_ptr().add(i) as *const __m256i),
                     _mm256_loadu_si256(enter.as_ptr().add(i) as *const __m256i),
                 )
             };
-            let x = _mm256_sub_epi64(b, a);
-            // [0, x0, x1, x2], then [0, 0, x0 + …, x1 + …].
-            let x = _mm256_add_epi64(x, _mm256_blend_epi32(_mm256_permute4x64_epi64(x, 0b10_01_00_00), zero, 0b11));
-            let x = _mm256_add_epi64(x, _mm256_permute2x128_si256(x, x, 0x08));
-            let v = _mm256_add_epi64(x, carry);
+            let v = _mm256_add_epi64(prefix(_mm256_sub_epi64(b, a), zero), carry);
             // SAFETY: as the loads.
             unsafe { _mm256_storeu_si256(out.as_mut_ptr().add(i) as *mut __m256i, v) };
             carry = _mm256_permute4x64_epi64(v, 0b11_11_11_11);
@@ -61,6 +79,15 @@ mod avx2 {
         }
         let sum = _mm256_extract_epi64(carry, 0) as u64;
         super::scalar(sum, &leave[i..], &enter[i..], &mut out[i..])
+    }
+
+    /// The inclusive prefix sum of four lanes: `x` plus `[0, x0, x1, x2]`,
+    /// then plus `[0, 0, x0 + …, x1 + …]`.
+    #[inline]
+    #[target_feature(enable = "avx2")]
+    fn prefix(x: __m256i, zero: __m256i) -> __m256i {
+        let x = _mm256_add_epi64(x, _mm256_blend_epi32(_mm256_permute4x64_epi64(x, 0b10_01_00_00), zero, 0b11));
+        _mm256_add_epi64(x, _mm256_permute2x128_si256(x, x, 0x08))
     }
 }
 
