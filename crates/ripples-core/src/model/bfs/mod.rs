@@ -252,12 +252,15 @@ pub trait Deposit: Send + Sync + 'static {
         let (sums, n, post) = (&sums[..len], &mut n[..len], &mut post[..len]);
         for j in 0..len {
             let (hj, nj) = (h[j], n[j]);
-            post[j] = hj;
-            // A site without flowing grains writes nothing else.
+            // A site without flowing grains writes nothing else. One store
+            // of the height in each branch: a store before the branch and
+            // another in it cost one more at every site with grains.
             if nj != 0 {
                 let d = Self::deposits_inline(rule, nj, hj, sums[j], move || g.at(j));
                 n[j] = nj - d;
                 post[j] = hj + d;
+            } else {
+                post[j] = hj;
             }
         }
     }

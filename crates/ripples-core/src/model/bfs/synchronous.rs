@@ -394,13 +394,15 @@ fn erode_chunk(
     let (sums, post, n) = (&sums[..len], &post[..len], &mut n[..len]);
     for j in 0..len {
         let f = post[j];
-        h[j] = f;
         // A bare site neither reads its window nor writes its flowing
         // count; the others apply their outcome without a branch on it.
+        // The height is stored once in each branch (as in deposition).
         if f != 0 {
             let e = k.rule.erodes(f, sums[j], move || g.at(j)) as u64;
             h[j] = f - e;
             n[j] += e;
+        } else {
+            h[j] = 0;
         }
         // An `exp` per site (about 50 instructions, ≈ 30 %), result
         // discarded: values are unchanged.
