@@ -148,15 +148,12 @@ pub fn verify(a: VerifyArgs) -> anyhow::Result<()> {
             names.join(", ")
         );
     }
-    let mut rows = Vec::new();
-    for &variant in &variants {
-        let cfg = Config { variant, ..Config::new(mode, threads) };
-        rows.extend(verify::run(&cfg, a.law.as_deref(), &mut |name, rows| {
+    let rows =
+        verify::run_readings(&Config::new(mode, threads), &variants, a.law.as_deref(), &mut |variant, name, rows| {
             let name = if several { format!("{name} ({})", variant.name()) } else { name.to_owned() };
             progress.item(&name, &tally(rows), last.elapsed().as_secs_f64());
             last = std::time::Instant::now();
-        }));
-    }
+        });
     progress.finish();
     print_table(&rows)?;
     if variants.len() > 1 {

@@ -405,11 +405,9 @@ pub fn compare_figure(
 /// the forest figure and the key figure of every row under each reading.
 fn readings(dir: &Path, threads: usize, progress: &mut dyn FnMut(&str)) -> Result<Figure, Error> {
     use crate::verify::{self, Config, Mode, Variant};
-    let mut rows = Vec::new();
-    for v in Variant::ALL {
-        let cfg = Config { variant: v, ..Config::new(Mode::Quick, threads) };
-        rows.extend(verify::run(&cfg, None, &mut |law, _| progress(&format!("readings: {law} ({})", v.name()))));
-    }
+    let rows = verify::run_readings(&Config::new(Mode::Quick, threads), &Variant::ALL, None, &mut |v, law, _| {
+        progress(&format!("readings: {law} ({})", v.name()))
+    });
     let mut csv = csv::Writer::from_writer(Vec::new());
     let field = |x: Option<f64>| x.map_or(String::new(), |v| v.to_string());
     let mut record = |r: [String; 8]| csv.write_record(&r).expect("CSV into memory");

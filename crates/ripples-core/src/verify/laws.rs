@@ -130,11 +130,23 @@ const OVERSHOOT_ALPHA: f64 = 0.01;
 /// Blocks of the overshoot test: a tenth of the approach each.
 const OVERSHOOT_BLOCKS: usize = 10;
 
-/// Whether column `col` peaks significantly above its late level (from
-/// observation `late` on) between observations `start` and `late`.
-fn overshoot_of(reps: &[Replica], col: usize, start: usize, late: usize) -> Option<stats::Overshoot> {
-    let series: Vec<Vec<f64>> = reps.iter().map(|r| r.series[start..].iter().map(|v| v[col]).collect()).collect();
-    stats::overshoot(&series, late.saturating_sub(start), OVERSHOOT_BLOCKS, OVERSHOOT_ALPHA).ok().flatten()
+/// Each replica's mean of column `col` over observations `from..` (NaN
+/// values skipped; replicas without any value dropped).
+pub(super) fn late_means(reps: &[Replica], col: usize, from: usize) -> Vec<f64> {
+    reps.iter()
+        .filter_map(|r| stats::mean(&stats::finite(&r.series[from..].iter().map(|v| v[col]).collect::<Vec<_>>())).ok())
+        .collect()
+}
+
+/// Each replica's column `col` from observation `from` on.
+fn series_from(reps: &[Replica], col: usize, from: usize) -> Vec<Vec<f64>> {
+    reps.iter().map(|r| r.series[from..].iter().map(|v| v[col]).collect()).collect()
+}
+
+/// Whether `series` (each replica's, as [`series_from`]) peaks
+/// significantly above its late level, from observation `late` on.
+fn overshoot_in(series: &[Vec<f64>], late: usize) -> Option<stats::Overshoot> {
+    stats::overshoot(series, late, OVERSHOOT_BLOCKS, OVERSHOOT_ALPHA).ok().flatten()
 }
 
 /// `m` with the overshoot's size and time, where there is one.
@@ -315,7 +327,7 @@ pub fn sigma_saturation(cfg: &Config) -> Vec<Row> {
         // The ansatz is monotone: it holds for small S/R; larger shifts
         // overshoot and relax (a finding, see docs/findings.md), and so
         // does any series that peaks above its late level.
-        let peak = overshoot_of(&reps, SIGMA, start, late);
+        let peak = overshoot_in(&series_from(&reps, SIGMA, start), late.saturating_sub(start));
         let small = shift <= 4 && peak.is_none();
         let expected = if small {
             "plateau CI above 1; fits sigma_as(1-exp(-alpha t)) with R2 >= 0.9 (a finding where sigma overshoots its late level)"
@@ -331,12 +343,7 @@ pub fn sigma_saturation(cfg: &Config) -> Vec<Row> {
             if small { Check::fail("R2", fit_check) } else { Check::finding("R2", fit_check) },
         ];
         // The plateau, model-free: each replica's mean sigma over t >= 2000.
-        let per_replica: Vec<f64> = reps
-            .iter()
-            .filter_map(|r| {
-                stats::mean(&stats::finite(&r.series[late..].iter().map(|v| v[SIGMA]).collect::<Vec<_>>())).ok()
-            })
-            .collect();
+        let per_replica = late_means(&reps, SIGMA, late);
         let plateau = match stats::mean_ci(&per_replica, LEVEL) {
             Ok(e) => e,
             Err(u) => {
@@ -411,11 +418,11 @@ pub fn hmax_saturation(cfg: &Config) -> Vec<Row> {
         let start = mean.iter().position(|&m| m >= 0.5 * late_mean).unwrap_or(0);
         let t0 = reps[0].steps[start] as f64;
         let t: Vec<f64> = times(&reps)[start..].iter().map(|&t| t - t0).collect();
-        let series: Vec<Vec<f64>> = reps.iter().map(|r| r.series[start..].iter().map(|v| v[HMAX]).collect()).collect();
+        let series = series_from(&reps, HMAX, start);
         let opts = SaturationOptions { offset: Offset::Free, seed: 40 + k as u64, ..Default::default() };
         // The monotone ansatz cannot follow a peak above the plateau: where
         // h_max overshoots, its fit is a finding (as at depth 30 above).
-        let peak = overshoot_of(&reps, HMAX, start, late);
+        let peak = overshoot_in(&series, late.saturating_sub(start));
         let expected = if peak.is_none() {
             "late slope (t >= 2500) 99.9% CI contains 0; fits h_sat(1-exp(-t/tau)) + offset, R2 >= 0.9 (a finding where h_max overshoots its late level)"
         } else {
@@ -427,12 +434,7 @@ pub fn hmax_saturation(cfg: &Config) -> Vec<Row> {
             if peak.is_none() { Check::fail("R2", fit_check) } else { Check::finding("R2", fit_check) },
         ];
         // The plateau, model-free: each replica's mean h_max over t >= 2500.
-        let per_replica: Vec<f64> = reps
-            .iter()
-            .filter_map(|r| {
-                stats::mean(&stats::finite(&r.series[late..].iter().map(|v| v[HMAX]).collect::<Vec<_>>())).ok()
-            })
-            .collect();
+        let per_replica = late_means(&reps, HMAX, late);
         let slope = slopes(&reps, HMAX, late);
         let (plateau, s) = match (stats::mean_ci(&per_replica, LEVEL), mean_or_exact(&slope, EQUIVALENCE_LEVEL)) {
             (Ok(p), Ok(s)) => (p, s),
@@ -458,7 +460,7 @@ pub fn hmax_saturation(cfg: &Config) -> Vec<Row> {
             .est("plateau (t>=2500)", &plateau, F3)
             .words("; ")
             .est("late slope", &s, E2)
-            .words("; ansatz from t ")
+            .words("; ansatz ")
             .val("fit from t", t0, INT)
             .words(": ");
         let m = match &fit {

@@ -190,6 +190,23 @@ pub fn run(cfg: &Config, filter: Option<&str>, progress: &mut dyn FnMut(&str, &[
     rows
 }
 
+/// [`run`] under each of `variants` in turn, with `base`'s seeds and mode:
+/// the rows of the first reading, then the next. `progress` is called after
+/// each law with the reading it ran under.
+pub fn run_readings(
+    base: &Config,
+    variants: &[Variant],
+    filter: Option<&str>,
+    progress: &mut dyn FnMut(Variant, &str, &[Row]),
+) -> Vec<Row> {
+    let mut rows = Vec::new();
+    for &variant in variants {
+        let cfg = Config { variant, ..*base };
+        rows.extend(run(&cfg, filter, &mut |name, these| progress(variant, name, these)));
+    }
+    rows
+}
+
 /// All rows pass (findings do not fail the suite).
 pub fn passed(rows: &[Row]) -> bool {
     rows.iter().all(|r| !r.verdict.fails())

@@ -5,7 +5,9 @@
 //! invariant. A literature claim that our rules do not reproduce is a
 //! finding; a slope above the threshold is a failure of the implementation.
 
-use super::laws::{E2, EQUIVALENCE_LEVEL, F3, INT, LEVEL, judge, mean_or_exact, seeds_of, slopes, undetermined};
+use super::laws::{
+    E2, EQUIVALENCE_LEVEL, F3, INT, LEVEL, judge, late_means, mean_or_exact, seeds_of, slopes, undetermined,
+};
 use super::row::{Check, Measured, Op, Rows};
 use super::{Config, Row, bfs, nishimori_ouchi};
 use crate::engine::RunSpec;
@@ -30,14 +32,6 @@ fn measure(s: &State) -> Vec<f64> {
 fn run(cfg: &Config, mut spec: RunSpec, base: u64, replicas: usize, every: u64) -> Vec<Replica> {
     cfg.prepare(&mut spec);
     ensemble::run(&spec, base + cfg.seed_offset, cfg.mode.replicas(replicas), every, cfg.threads, measure)
-}
-
-/// Each replica's mean of column `col` over observations `from..` (NaN
-/// values skipped; replicas without any value dropped).
-fn late_means(reps: &[Replica], col: usize, from: usize) -> Vec<f64> {
-    reps.iter()
-        .filter_map(|r| stats::mean(&stats::finite(&r.series[from..].iter().map(|v| v[col]).collect::<Vec<_>>())).ok())
-        .collect()
 }
 
 const STEPS: u64 = 20_000;
