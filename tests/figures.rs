@@ -78,7 +78,7 @@ fn spacetime_png_has_the_promised_layout_and_binned_pixels() {
     let lo = binned.values.iter().flatten().copied().fold(f64::INFINITY, f64::min);
     let hi = binned.values.iter().flatten().copied().fold(0.0, f64::max);
     assert_eq!(m.bar, (lo, hi));
-    assert_eq!(hi, sim.state.h.iter().max().map(|&v| v as f64).unwrap().max(hi), "a crest was lost");
+    assert_eq!(hi, sim.state().h.iter().max().map(|&v| v as f64).unwrap().max(hi), "a crest was lost");
 }
 
 #[test]

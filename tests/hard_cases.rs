@@ -100,7 +100,7 @@ fn run_case(c: &Case, order: Order, threads: usize) -> u64 {
     let mut sim = Simulation::from_state(init, &k, pool(threads).unwrap());
     for t in 0..STEPS {
         sim.step();
-        let s = &sim.state;
+        let s = &*sim.state();
         assert_eq!(s.mass(), mass, "{} {order:?}: mass changed at step {t}", c.name);
         assert!(s.h.iter().chain(&s.n).all(|&x| x <= mass), "{} {order:?}: a count wrapped at step {t}", c.name);
         if t % 1000 == 0 || t + 1 == STEPS {
@@ -110,7 +110,7 @@ fn run_case(c: &Case, order: Order, threads: usize) -> u64 {
             }
         }
     }
-    sim.state.digest()
+    sim.digest()
 }
 
 #[test]
@@ -140,7 +140,7 @@ fn hard_cases_with_the_per_grain_sampler() {
         for _ in 0..2000 {
             sim.step();
         }
-        assert_eq!(sim.state.mass(), mass, "{}", c.name);
+        assert_eq!(sim.mass(), mass, "{}", c.name);
     }
 }
 
@@ -188,8 +188,8 @@ fn hundred_million_steps_do_not_overflow_a_counter() {
     for _ in 0..STEPS {
         sim.step();
     }
-    assert_eq!(sim.state.step, STEPS);
-    assert_eq!(sim.state.mass(), 8);
+    assert_eq!(sim.step_index(), STEPS);
+    assert_eq!(sim.mass(), 8);
     let t = sim.tracers.unwrap();
     // The tracer starts one hop out; each step it either deposits (its trip
     // is recorded and it restarts one hop out) or travels one more site, so

@@ -112,19 +112,26 @@ fn reference_step(k: &KernelSpec, s: &mut State) {
 }
 
 /// The fast kernel on `threads` threads and [`reference_step`] side by side
-/// from `init`, state by state.
+/// from `init`, state by state: in the `u32` cells the engine holds these
+/// light beds in, and in `u64` cells.
 fn agrees_with_the_literal_rules(
     k: &KernelSpec,
     init: State,
     steps: usize,
     threads: usize,
 ) -> Result<(), TestCaseError> {
-    let mut fast = Simulation::from_state(init.clone(), k, pool(threads).unwrap());
+    let narrow = Simulation::from_state(init.clone(), k, pool(threads).unwrap());
+    prop_assert_eq!(narrow.cell_bytes(), 4);
+    let wide = Simulation::from_state(init.clone(), k, pool(threads).unwrap()).widened();
+    prop_assert_eq!(wide.cell_bytes(), 8);
+    let mut fast = [narrow, wide];
     let mut slow = init;
     for _ in 0..steps {
-        fast.step();
         reference_step(k, &mut slow);
-        prop_assert_eq!(&fast.state, &slow);
+        for f in &mut fast {
+            f.step();
+            prop_assert_eq!(&*f.state(), &slow, "{}-byte cells", f.cell_bytes());
+        }
     }
     Ok(())
 }

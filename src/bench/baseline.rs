@@ -224,22 +224,22 @@ mod tests {
             let mut reversed = Baseline::new(sums, init.clone(), 32, -8, 0.0, 1e9, 9);
             let (mut deposited, mut kept, mut departed) = (0, 0, false);
             for _ in 0..60 {
-                let acceptances = crate::model::bfs::acceptances(&certain, &sim.state.h);
-                for ((dep, _), &n) in acceptances.iter().zip(&sim.state.n).filter(|&(_, &n)| n > 0) {
+                let acceptances = crate::model::bfs::acceptances(&certain, &sim.state().h);
+                for ((dep, _), &n) in acceptances.iter().zip(&sim.state().n).filter(|&(_, &n)| n > 0) {
                     if dep.p == 1.0 { deposited += n } else { kept += n }
                 }
                 sim.step();
                 base.step();
                 reversed.step();
-                assert_eq!(base.state, sim.state, "{} baseline, step {}", sums.name(), sim.state.step);
-                departed |= reversed.state != sim.state;
+                assert_eq!(base.state, *sim.state(), "{} baseline, step {}", sums.name(), sim.step_index());
+                departed |= reversed.state != *sim.state();
             }
             assert!(
                 deposited > 1000 && kept > 1000,
                 "both outcomes of deposition: {deposited} grains deposited, {kept} kept"
             );
             assert!(departed, "{}: a reversed shift must change the states", sums.name());
-            assert_ne!(sim.state.h, init.h, "the bed moved");
+            assert_ne!(sim.state().h, init.h, "the bed moved");
         }
     }
 
@@ -273,12 +273,12 @@ mod tests {
                 sim.step();
                 bases.iter_mut().for_each(Baseline::step);
             }
-            let a = stats(&sim.state);
+            let a = stats(&sim.state());
             assert!(a.0 > 1.0 && a.2 > 0.5, "a non-trivial bed: {a:?}");
             for base in &bases {
                 let name = base.sums.name();
                 assert_eq!(base.state.mass(), init.mass(), "{name}: mass");
-                assert_eq!(base.state.step, sim.state.step);
+                assert_eq!(base.state.step, sim.step_index());
                 let b = stats(&base.state);
                 let close = |x: f64, y: f64, tol: f64| (x - y).abs() <= tol * x.abs().max(y.abs());
                 assert!(close(a.0, b.0, 0.03), "{name}, height {height}: mean flowing {} vs {}", a.0, b.0);

@@ -206,10 +206,18 @@ pub struct Case {
     pub tiles: usize,
     /// The bed it starts from.
     pub regime: Regime,
+    /// Held in `u64` cells although the engine would hold it in `u32`
+    /// ones (`Simulation::widened`), to time what the narrow state buys.
+    pub wide: bool,
 }
 
 const fn bfs(name: &'static str, order: Order, sampler: Sampler, window: u64, threads: usize, tiles: usize) -> Case {
-    Case { name, kind: Kind::Bfs { order, sampler, window }, threads, tiles, regime: Regime::Shallow }
+    Case { name, kind: Kind::Bfs { order, sampler, window }, threads, tiles, regime: Regime::Shallow, wide: false }
+}
+
+/// `c` in `u64` cells, named `name`.
+const fn in_u64_cells(name: &'static str, c: Case) -> Case {
+    Case { name, wide: true, ..c }
 }
 
 const fn on(regime: Regime, c: Case) -> Case {
@@ -217,7 +225,7 @@ const fn on(regime: Regime, c: Case) -> Case {
 }
 
 const fn simple(name: &'static str, kind: Kind, threads: usize) -> Case {
-    Case { name, kind, threads, tiles: 1, regime: Regime::Shallow }
+    Case { name, kind, threads, tiles: 1, regime: Regime::Shallow, wide: false }
 }
 
 use Order::*;
@@ -254,6 +262,19 @@ pub const CASES: &[Case] = &[
     on(Regime::Deep, simple("deep/baseline/sliding", Kind::Baseline(Sums::Sliding), 1)),
     on(Regime::Deep, bfs("deep/N=2^20/1-thread", Synchronous, Binomial, 32, 1, 16)),
     on(Regime::Deep, bfs("deep/N=2^20/2-threads", Synchronous, Binomial, 32, 2, 16)),
+    in_u64_cells("synchronous/u64-cells", bfs("", Synchronous, Binomial, 32, 1, 1)),
+    in_u64_cells("random/u64-cells", bfs("", Random, Binomial, 32, 1, 1)),
+    in_u64_cells("growing/N=2^20/1-thread/u64-cells", on(Regime::Growing, bfs("", Synchronous, Binomial, 32, 1, 16))),
+    in_u64_cells("growing/N=2^20/2-threads/u64-cells", on(Regime::Growing, bfs("", Synchronous, Binomial, 32, 2, 16))),
+];
+
+/// Cases timed in the engine's `u32` cells and again in `u64` cells: the
+/// narrow case, then the wide one.
+pub const CELL_PAIRS: [(&str, &str); 4] = [
+    ("synchronous", "synchronous/u64-cells"),
+    ("random", "random/u64-cells"),
+    ("growing/N=2^20/1-thread", "growing/N=2^20/1-thread/u64-cells"),
+    ("growing/N=2^20/2-threads", "growing/N=2^20/2-threads/u64-cells"),
 ];
 
 /// Per regime, the cases its figures compare: the kernel on one thread,
@@ -388,7 +409,10 @@ impl Case {
                 halves: [[1, 2, 3, 4, 5, 6, 7, 8], [9, 10, 11, 12, 13, 14, 15, 16]],
                 pool: (self.threads > 1).then(|| pool(self.threads)).transpose()?,
             },
-            _ => Work::Sim(Simulation::from_state(s, &self.kernel(), pool(self.threads)?)),
+            _ => {
+                let sim = Simulation::from_state(s, &self.kernel(), pool(self.threads)?);
+                Work::Sim(if self.wide { sim.widened() } else { sim })
+            }
         })
     }
 }
@@ -444,7 +468,7 @@ impl Work {
             Work::Sim(sim) => (0..steps).for_each(|_| sim.step()),
             Work::Baseline(b) => (0..steps).for_each(|_| b.step()),
             Work::Scene { sim, obs } => {
-                let until = sim.state.step + steps;
+                let until = sim.step_index() + steps;
                 sim.run_to(until, &mut [obs as &mut dyn Probe], &mut |_| true);
             }
             Work::Ensemble { sims, pool } => {
@@ -466,8 +490,8 @@ impl Work {
     /// did the same work).
     pub fn digest(&self) -> u64 {
         match self {
-            Work::Sim(sim) | Work::Scene { sim, .. } => sim.state.digest(),
-            Work::Ensemble { sims, .. } => combined_digest(&sims.iter().map(|s| s.state.digest()).collect::<Vec<_>>()),
+            Work::Sim(sim) | Work::Scene { sim, .. } => sim.digest(),
+            Work::Ensemble { sims, .. } => combined_digest(&sims.iter().map(|s| s.digest()).collect::<Vec<_>>()),
             Work::Machine { halves, .. } => combined_digest(&halves.concat()),
             Work::Baseline(b) => b.state.digest(),
         }
@@ -514,4 +538,32 @@ pub fn tile(s: &State, copies: usize) -> State {
 #[inline(never)]
 pub fn measured_steps(work: &mut Work, steps: u64) {
     work.advance(steps);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Each pair of cases of [`CELL_PAIRS`] is the same work in `u32` and
+    /// `u64` cells: the same kernel and bed, the same states after a few
+    /// steps. (On the shallow fixture; the growing pairs differ from these
+    /// only in their bed and tiles.)
+    #[test]
+    fn cell_pairs_time_the_same_work_in_both_cells() {
+        let fixture = fixture();
+        for (narrow, wide) in CELL_PAIRS {
+            let (a, b) = (find(narrow).expect("a case"), find(wide).expect("a case"));
+            assert_eq!((a.kind, a.threads, a.tiles, a.regime), (b.kind, b.threads, b.tiles, b.regime), "{wide}");
+            assert!(!a.wide && b.wide, "{wide}");
+            if a.regime != Regime::Shallow || a.tiles != 1 {
+                continue;
+            }
+            let (mut x, mut y) = (a.work(&fixture).unwrap(), b.work(&fixture).unwrap());
+            let cells = |w: &Work| if let Work::Sim(s) = w { s.cell_bytes() } else { 0 };
+            assert_eq!((cells(&x), cells(&y)), (4, 8), "{wide}");
+            measured_steps(&mut x, 3);
+            measured_steps(&mut y, 3);
+            assert_eq!(x.digest(), y.digest(), "{wide}");
+        }
+    }
 }

@@ -271,6 +271,18 @@ pub fn machine_reference(t: &[Timing]) -> Vec<Reference> {
     out
 }
 
+/// Per pair of [`super::CELL_PAIRS`] that ran: the `u64` cells' time over
+/// the `u32` cells', round by round (above 1: the narrow state is faster).
+pub fn cells(t: &[Timing]) -> Vec<Reference> {
+    super::CELL_PAIRS
+        .iter()
+        .filter_map(|&(narrow, wide)| {
+            let (best, per) = paired(t, wide, narrow)?;
+            Some(Reference { name: format!("{narrow}: u64 cells / u32 cells"), estimate: Estimate::of(best, &per) })
+        })
+        .collect()
+}
+
 pub fn target(name: &str, best: f64, per_round: &[f64], limit: f64, at_most: bool) -> Target {
     let estimate = Estimate::of(best, per_round);
     let verdict = match estimate.interval {
@@ -283,7 +295,7 @@ pub fn target(name: &str, best: f64, per_round: &[f64], limit: f64, at_most: boo
 
 #[cfg(test)]
 mod tests {
-    use super::{Timing, machine_reference, regimes, row, target, targets};
+    use super::{Timing, cells, machine_reference, regimes, row, target, targets};
 
     /// The verdict is the side of the limit the whole interval lies on, for
     /// both kinds of target; an interval holding the limit, or none at all,
@@ -326,6 +338,7 @@ mod tests {
         // two-thread gain over the machine's.
         assert_eq!(names.len(), 8 + 3 * 3, "{names:?}");
         assert_eq!(machine_reference(&all).len(), 2);
+        assert_eq!(cells(&all).len(), crate::bench::CELL_PAIRS.len());
         let r: Vec<(&str, Vec<&str>)> =
             regimes(&all).iter().map(|r| (r.regime, r.baselines.iter().map(|b| b.form).collect())).collect();
         let both = vec!["literal", "sliding"];

@@ -92,6 +92,10 @@ struct Report {
     /// by round (what share of the machine's gain it got). Not targets (the
     /// `N = 2^20` quotients are, per regime).
     machine_reference: Vec<Reference>,
+    /// When a case ran in both cells ([`bench::CELL_PAIRS`]): its time in
+    /// `u64` cells over its time in the engine's `u32` cells, round by
+    /// round. Not targets.
+    cells: Vec<Reference>,
     /// The build and the process that timed the cases (its `threads`: the
     /// most any case used).
     provenance: ripples::report::provenance::Provenance,
@@ -104,7 +108,14 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         for c in CASES {
             match c.kind {
                 Kind::Machine => say!("{:<30} reference loop (not the model), {} thread(s)", c.name, c.threads),
-                _ => say!("{:<30} N = {:>7}, {} thread(s), {} bed", c.name, c.sites(), c.threads, c.regime.name()),
+                _ => say!(
+                    "{:<36} N = {:>7}, {} thread(s), {} bed{}",
+                    c.name,
+                    c.sites(),
+                    c.threads,
+                    c.regime.name(),
+                    if c.wide { ", u64 cells" } else { "" }
+                ),
             }
         }
         return Ok(());
@@ -227,6 +238,11 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         let e = &m.estimate;
         say!("{:<50} median {:.3} {}  best {:.3}  (not a target)", m.name, e.median, e.interval_text(), e.best);
     }
+    let cells = targets::cells(&timings);
+    for m in &cells {
+        let e = &m.estimate;
+        say!("{:<50} median {:.3} {}  best {:.3}  (not a target)", m.name, e.median, e.interval_text(), e.best);
+    }
     let provenance =
         ripples::report::provenance::Provenance::capture(cases.iter().map(|c| c.threads).max().unwrap_or(1));
     let entry = bench::report::Entry::new(
@@ -250,6 +266,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             regimes,
             targets: targets.clone(),
             machine_reference,
+            cells,
             provenance: provenance.clone(),
             report_rows: ripples::report::html::report_rows(&verdicts),
         };

@@ -60,7 +60,7 @@ pub fn execute_ensemble(
     let every = scene.output.observe_every;
     let runs = ensemble::run_with(&spec, scene.run.kernel.seed, replicas, every, threads, stop, measure, |sim| {
         done();
-        sim.state.digest()
+        sim.digest()
     });
     if stop.load(std::sync::atomic::Ordering::Relaxed) {
         // The partial folder goes with `dir`.

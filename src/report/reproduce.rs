@@ -53,10 +53,11 @@ fn snapshots(dir: &Path, name: &'static str, scene: &str, caption: &str, count: 
     for k in 0..count {
         let t = l.run.steps * k / (count - 1);
         sim.run_to(t, &mut [], &mut |_| true);
-        for (i, h) in sim.state.h.iter().enumerate() {
-            let _ = writeln!(csv, "{t},{i},{h}");
+        let h = sim.state().into_owned().h;
+        for (i, v) in h.iter().enumerate() {
+            let _ = writeln!(csv, "{t},{i},{v}");
         }
-        panels.push((format!("t = {t}"), sim.state.h.clone()));
+        panels.push((format!("t = {t}"), h));
     }
     let (png, data) = (dir.join(format!("{name}.png")), dir.join(format!("{name}.csv")));
     let line = caption::param_line(&Params::run(&l.scene.name.0, &l.run.kernel));

@@ -296,7 +296,7 @@ impl Recording {
 
     fn drive(mut self, progress: &mut dyn FnMut(u64), stop: &AtomicBool) -> Result<Outcome, Error> {
         loop {
-            let t = self.sim.state.step;
+            let t = self.sim.step_index();
             let next = self.checkpoint_every.map_or(u64::MAX, |k| (t / k + 1).saturating_mul(k)).min(self.steps);
             let reached = {
                 let mut list: Vec<&mut dyn Probe> = vec![&mut self.obs];
@@ -311,12 +311,12 @@ impl Recording {
                     !stop.load(Ordering::Relaxed)
                 })
             };
-            if self.sim.state.step == self.steps {
+            if self.sim.step_index() == self.steps {
                 return self.finish();
             }
             self.checkpoint()?;
             if !reached || stop.load(Ordering::Relaxed) {
-                return Ok(Outcome::Interrupted { step: self.sim.state.step, out: self.target.clone() });
+                return Ok(Outcome::Interrupted { step: self.sim.step_index(), out: self.target.clone() });
             }
         }
     }
@@ -334,7 +334,7 @@ impl Recording {
             scene_yaml: self.scene_yaml.clone(),
             scene_dir: self.scene_dir.clone(),
             checkpoint_every: self.checkpoint_every,
-            state: self.sim.state.clone(),
+            state: self.sim.state().into_owned(),
             observables: self.obs.csv().to_owned(),
             spacetime: self.spacetime.as_ref().map(|s| s.rows().to_vec()).unwrap_or_default(),
             profiles,
@@ -355,11 +355,11 @@ impl Recording {
         if let Some(s) = &self.spacetime {
             s.write_png(&dir.join("spacetime.png"))?;
         }
-        write_file(&dir.join("final.csv"), final_csv(&self.sim.state).as_bytes())?;
+        write_file(&dir.join("final.csv"), final_csv(&self.sim.state()).as_bytes())?;
         // The digest beside the state it hashes, so a copied or merged
         // result can be checked against its own data.
         let digests = Digests {
-            state: crate::lattice::digest_hex(self.sim.state.digest()),
+            state: crate::lattice::digest_hex(self.sim.digest()),
             observables: observables_hash(observables.as_bytes()),
         };
         write_file(&dir.join(DIGEST_FILE), digests.render().as_bytes())?;
@@ -379,7 +379,7 @@ impl Recording {
         if ck.exists() {
             std::fs::remove_file(&ck).map_err(io(&ck))?;
         }
-        let digest = self.sim.state.digest();
-        Ok(Outcome::Finished(Summary { state: self.sim.state, digest, out }))
+        let digest = self.sim.digest();
+        Ok(Outcome::Finished(Summary { state: self.sim.into_state(), digest, out }))
     }
 }

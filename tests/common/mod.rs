@@ -30,10 +30,10 @@ pub fn simulate(
 ) -> Vec<ripples::lattice::State> {
     let pool = ripples::engine::pool(threads).unwrap();
     let mut sim = ripples::engine::Simulation::from_state(s.clone(), k, pool);
-    let mut out = vec![sim.state.clone()];
+    let mut out = vec![sim.state().into_owned()];
     for _ in 0..steps {
         sim.step();
-        out.push(sim.state.clone());
+        out.push(sim.state().into_owned());
     }
     out
 }

@@ -7,6 +7,7 @@ use crate::lattice::State;
 use crate::model::{self, KernelSpec, Stepper};
 use crate::observe::Quantity;
 use crate::tracers::{TracerSpec, Tracers};
+use std::borrow::Cow;
 use std::sync::Arc;
 
 /// A complete, validated run description in core form.
@@ -44,17 +45,50 @@ pub trait Probe {
 }
 
 pub struct Simulation {
-    pub state: State,
+    /// The state and its stepper ([`Simulation::state`] reads the state).
+    held: Held,
     /// Passive tracers (they do not enter the state or its digest).
     pub tracers: Option<Tracers>,
-    stepper: Box<dyn Stepper>,
-    seed: u64,
+    kernel: KernelSpec,
+    pool: Arc<rayon::ThreadPool>,
     /// Tracer moves per step: `hop mod N` when transport is on, else 0.
     tracer_hop: usize,
     /// The scene's last step: probes also record there.
     final_step: u64,
     /// Whether the probes still have to see the initial state.
     initial_pending: bool,
+}
+
+/// The state and its stepper in the cells the run is held in: `u32` (8
+/// bytes per site, half the memory traffic of a step) when the model has a
+/// stepper for them and the mass fits, else `u64`. The values, the digest
+/// and every output are the same either way.
+enum Held {
+    Wide(State, Box<dyn Stepper>),
+    Narrow(State<u32>, Box<dyn Stepper<u32>>),
+}
+
+impl Held {
+    /// `state` in the narrowest cells `kernel` can step it in.
+    fn new(state: State, kernel: &KernelSpec, pool: &Arc<rayon::ThreadPool>) -> Held {
+        if let Some(narrow) = state.narrow()
+            && let Some(stepper) = model::narrow_stepper(kernel, pool.clone())
+        {
+            return Held::Narrow(narrow, stepper);
+        }
+        Held::wide(state, kernel, pool)
+    }
+
+    fn wide(state: State, kernel: &KernelSpec, pool: &Arc<rayon::ThreadPool>) -> Held {
+        Held::Wide(state, model::stepper(kernel, pool.clone()))
+    }
+
+    fn step_index(&self) -> u64 {
+        match self {
+            Held::Wide(s, _) => s.step,
+            Held::Narrow(s, _) => s.step,
+        }
+    }
 }
 
 /// How far tracers move per step: `hop mod N` with transport, else 0.
@@ -68,15 +102,12 @@ impl Simulation {
     pub fn new(spec: &RunSpec, pool: Arc<rayon::ThreadPool>) -> Simulation {
         let k = &spec.kernel;
         let hop = tracer_hop(k);
-        Simulation {
-            state: init::build(&spec.profile, spec.flowing, k.sites, k.seed),
-            tracers: spec.tracers.map(|t| Tracers::new(t, k.sites, hop, k.seed)),
-            stepper: model::stepper(k, pool),
-            seed: k.seed,
-            tracer_hop: hop,
-            final_step: spec.steps,
-            initial_pending: true,
-        }
+        let state = init::build(&spec.profile, spec.flowing, k.sites, k.seed);
+        let tracers = spec.tracers.map(|t| Tracers::new(t, k.sites, hop, k.seed));
+        // Tracers read the heights and the stepper's acceptance every step,
+        // in `u64` cells.
+        let held = if tracers.is_some() { Held::wide(state, k, &pool) } else { Held::new(state, k, &pool) };
+        Simulation { held, tracers, kernel: *k, pool, tracer_hop: hop, final_step: spec.steps, initial_pending: true }
     }
 
     /// Continue from an arbitrary state (a checkpoint, a hand-made state).
@@ -84,10 +115,10 @@ impl Simulation {
     pub fn from_state(state: State, kernel: &KernelSpec, pool: Arc<rayon::ThreadPool>) -> Simulation {
         assert_eq!(state.sites(), kernel.sites, "state and kernel disagree on the number of sites");
         Simulation {
-            state,
+            held: Held::new(state, kernel, &pool),
             tracers: None,
-            stepper: model::stepper(kernel, pool),
-            seed: kernel.seed,
+            kernel: *kernel,
+            pool,
             tracer_hop: tracer_hop(kernel),
             final_step: u64::MAX,
             initial_pending: false,
@@ -96,8 +127,28 @@ impl Simulation {
 
     /// Continue with tracers restored from a checkpoint.
     pub fn with_tracers(mut self, tracers: Option<Tracers>) -> Simulation {
+        if tracers.is_some() {
+            self = self.widened();
+        }
         self.tracers = tracers;
         self
+    }
+
+    /// The same run held in `u64` cells whatever its mass (the values are
+    /// the same; for comparing the two and for timing them).
+    pub fn widened(mut self) -> Simulation {
+        if let Held::Narrow(s, _) = &self.held {
+            self.held = Held::wide(s.widen(), &self.kernel, &self.pool);
+        }
+        self
+    }
+
+    /// Bytes per count of the cells the run is held in (4 or 8).
+    pub fn cell_bytes(&self) -> u64 {
+        match self.held {
+            Held::Wide(..) => 8,
+            Held::Narrow(..) => 4,
+        }
     }
 
     /// Set the step at which probes take their last record.
@@ -106,11 +157,57 @@ impl Simulation {
         self
     }
 
-    pub fn step(&mut self) {
-        if let Some(t) = self.tracers.as_mut() {
-            t.step(&self.state.h, &*self.stepper, self.seed, self.state.step, self.tracer_hop);
+    /// The state, in `u64` cells: borrowed when the run is held in them,
+    /// else a copy.
+    pub fn state(&self) -> Cow<'_, State> {
+        match &self.held {
+            Held::Wide(s, _) => Cow::Borrowed(s),
+            Held::Narrow(s, _) => Cow::Owned(s.widen()),
         }
-        self.stepper.step(&mut self.state);
+    }
+
+    /// The state, in `u64` cells.
+    pub fn into_state(self) -> State {
+        match self.held {
+            Held::Wide(s, _) => s,
+            Held::Narrow(s, _) => s.widen(),
+        }
+    }
+
+    /// The number of steps taken (the state's `step`).
+    pub fn step_index(&self) -> u64 {
+        self.held.step_index()
+    }
+
+    /// The state's digest ([`State::digest`]), without a copy.
+    pub fn digest(&self) -> u64 {
+        match &self.held {
+            Held::Wide(s, _) => s.digest(),
+            Held::Narrow(s, _) => s.digest(),
+        }
+    }
+
+    /// The state's mass ([`State::mass`]), without a copy.
+    pub fn mass(&self) -> u64 {
+        match &self.held {
+            Held::Wide(s, _) => s.mass(),
+            Held::Narrow(s, _) => s.mass(),
+        }
+    }
+
+    pub fn step(&mut self) {
+        match &mut self.held {
+            Held::Wide(s, stepper) => {
+                if let Some(t) = self.tracers.as_mut() {
+                    t.step(&s.h, &**stepper, self.kernel.seed, s.step, self.tracer_hop);
+                }
+                stepper.step(s);
+            }
+            Held::Narrow(s, stepper) => {
+                debug_assert!(self.tracers.is_none(), "tracers run in u64 cells");
+                stepper.step(s);
+            }
+        }
     }
 
     /// Advance to step `until`, calling the probes on their schedule and
@@ -125,17 +222,22 @@ impl Simulation {
         let last = self.final_step;
         let due = |p: &dyn Probe, t: u64| t.is_multiple_of(p.every()) || t == last;
         if self.initial_pending {
+            let state = self.state();
             for p in probes.iter_mut() {
-                p.record(&self.state);
+                p.record(&state);
             }
             self.initial_pending = false;
         }
-        while self.state.step < until {
+        while self.step_index() < until {
             self.step();
-            let t = self.state.step;
-            for p in probes.iter_mut() {
-                if due(&**p, t) {
-                    p.record(&self.state);
+            let t = self.step_index();
+            // One copy of a narrow state per step that any probe records.
+            if probes.iter().any(|p| due(&**p, t)) {
+                let state = self.state();
+                for p in probes.iter_mut() {
+                    if due(&**p, t) {
+                        p.record(&state);
+                    }
                 }
             }
             if !after_step(t) && t < until {
@@ -150,7 +252,7 @@ impl Simulation {
 pub fn run(spec: &RunSpec, threads: usize) -> Result<State, rayon::ThreadPoolBuildError> {
     let mut sim = Simulation::new(spec, pool(threads)?);
     sim.run_to(spec.steps, &mut [], &mut |_| true);
-    Ok(sim.state)
+    Ok(sim.into_state())
 }
 
 #[cfg(test)]

@@ -66,10 +66,12 @@ where
     F: Fn(&State) -> Vec<f64> + Sync,
 {
     let never = std::sync::atomic::AtomicBool::new(false);
-    run_with(spec, base_seed, replicas, every, threads, &never, measure, |sim| (sim.state, sim.tracers))
-        .into_iter()
-        .map(|r| Replica { seed: r.seed, steps: r.steps, series: r.series, last: r.end.0, tracers: r.end.1 })
-        .collect()
+    run_with(spec, base_seed, replicas, every, threads, &never, measure, |mut sim| {
+        (sim.tracers.take(), sim.into_state())
+    })
+    .into_iter()
+    .map(|r| Replica { seed: r.seed, steps: r.steps, series: r.series, last: r.end.1, tracers: r.end.0 })
+    .collect()
 }
 
 /// [`run`], keeping only what `finish` returns of each finished simulation
@@ -96,7 +98,7 @@ where
         let mut s = spec.clone();
         s.kernel.seed = replica_seed(base_seed, r);
         let mut sim = Simulation::new(&s, one_thread());
-        let (mut steps, mut series) = (vec![0], vec![measure(&sim.state)]);
+        let (mut steps, mut series) = (vec![0], vec![measure(&sim.state())]);
         let mut t = 0;
         while t < s.steps {
             t = (t + every).min(s.steps);
@@ -104,7 +106,7 @@ where
                 break;
             }
             steps.push(t);
-            series.push(measure(&sim.state));
+            series.push(measure(&sim.state()));
         }
         Recorded { seed: s.kernel.seed, steps, series, end: finish(sim) }
     })

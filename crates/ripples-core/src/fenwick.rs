@@ -12,10 +12,12 @@ impl Fenwick {
     }
 
     /// Rebuild from `values` in O(N) (no allocation: the length is fixed).
-    pub fn rebuild(&mut self, values: &[u64]) {
+    pub fn rebuild<C: crate::lattice::Cell>(&mut self, values: &[C]) {
         debug_assert_eq!(values.len() + 1, self.t.len());
         self.t[0] = 0;
-        self.t[1..].copy_from_slice(values);
+        for (t, &v) in self.t[1..].iter_mut().zip(values) {
+            *t = v.into();
+        }
         let n = values.len();
         for i in 1..=n {
             let j = i + (i & i.wrapping_neg());

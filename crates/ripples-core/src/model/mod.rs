@@ -13,14 +13,16 @@ pub mod nishimori_ouchi;
 pub use avalanche::Avalanche;
 pub use nishimori_ouchi::NoParams;
 
-use crate::lattice::State;
+use crate::lattice::{Cell, State};
 use crate::update::{Effects, Order, Sampler};
 use std::sync::Arc;
 
 /// Advances a state by one step. Implementations own their scratch buffers
-/// (allocated at construction) and never allocate inside `step`.
-pub trait Stepper: Send {
-    fn step(&mut self, state: &mut State);
+/// (allocated at construction) and never allocate inside `step`. Every
+/// model steps [`State`]; BFS also steps `State<u32>` ([`narrow_stepper`]),
+/// with the same values.
+pub trait Stepper<C: Cell = u64>: Send {
+    fn step(&mut self, state: &mut State<C>);
 
     /// The probability that one flowing grain at `site` deposits, for the
     /// heights `h` (passive tracers use it; not on the kernel's hot path).
@@ -210,7 +212,7 @@ pub fn stepper(spec: &KernelSpec, pool: Arc<rayon::ThreadPool>) -> Box<dyn Stepp
     let inner = match spec.model {
         ModelParams::Bfs(p) => {
             let k = bfs::Kernel::new(spec.seed, spec.sites, &p, spec.effects, spec.hop);
-            bfs::stepper(k, spec.order, spec.sampler, pool)
+            bfs::stepper::<u64>(k, spec.order, spec.sampler, pool)
         }
         ModelParams::NishimoriOuchi(p) | ModelParams::Sca(p) => {
             Box::new(nishimori_ouchi::NishimoriOuchi::new(p, spec.seed, spec.sites, spec.order))
@@ -219,5 +221,18 @@ pub fn stepper(spec: &KernelSpec, pool: Arc<rayon::ThreadPool>) -> Box<dyn Stepp
     match spec.avalanche {
         Some(a) => Box::new(avalanche::WithAvalanche { inner, relaxer: avalanche::Relaxer::new(a, spec.sites) }),
         None => inner,
+    }
+}
+
+/// The stepper for `spec` over `u32` cells, for a model that has one: BFS
+/// without avalanches (`None` otherwise). The caller keeps the state's mass
+/// within `u32::MAX` ([`State::narrow`]); every process of BFS conserves it.
+pub fn narrow_stepper(spec: &KernelSpec, pool: Arc<rayon::ThreadPool>) -> Option<Box<dyn Stepper<u32>>> {
+    match (spec.model, spec.avalanche) {
+        (ModelParams::Bfs(p), None) => {
+            let k = bfs::Kernel::new(spec.seed, spec.sites, &p, spec.effects, spec.hop);
+            Some(bfs::stepper::<u32>(k, spec.order, spec.sampler, pool))
+        }
+        _ => None,
     }
 }

@@ -10,12 +10,14 @@ mod slide;
 mod synchronous;
 
 use crate::binomial;
+use crate::lattice::Cell;
 use crate::metropolis::{Accept, AcceptTable, ThresholdTable};
 use crate::rng::{Positions, substream, unit_open0};
 use crate::update::{Effects, Order, Sampler};
 use rand::Rng;
 
 pub use sequential::{Sequential, random_order_uses_tree};
+pub use slide::Lanes;
 pub use synchronous::{Synchronous, buffer_bytes as synchronous_buffer_bytes};
 
 /// BFS parameters in core form (validated by the scene layer).
@@ -78,12 +80,12 @@ impl Geometry {
 
     /// The window sum of the window starting at `w`, computed directly.
     /// `total` is `Σh` (only read when `R ≥ N`).
-    pub fn sum_at(&self, h: &[u64], w: usize, total: u64) -> u64 {
+    pub fn sum_at<C: Cell>(&self, h: &[C], w: usize, total: u64) -> u64 {
         // At most two runs of consecutive sites: to the end of the lattice,
         // then from its start.
         let first = self.rem.min(self.sites - w);
         let wrapped = self.rem - first;
-        self.cycles * total + h[w..w + first].iter().sum::<u64>() + h[..wrapped].iter().sum::<u64>()
+        self.cycles * total + C::run_sum(&h[w..w + first]) + C::run_sum(&h[..wrapped])
     }
 }
 
@@ -99,7 +101,7 @@ pub struct Slider {
 }
 
 impl Slider {
-    pub fn at(geo: &Geometry, h: &[u64], i: usize, total: u64) -> Slider {
+    pub fn at<C: Cell>(geo: &Geometry, h: &[C], i: usize, total: u64) -> Slider {
         let lo = geo.start(i);
         let hi = (lo + geo.rem) % geo.sites;
         Slider { sum: geo.sum_at(h, lo, total), lo, hi, n: geo.sites }
@@ -107,9 +109,9 @@ impl Slider {
 
     /// Move to the next site (with the wind).
     #[inline]
-    pub fn forward(&mut self, h: &[u64]) {
+    pub fn forward<C: Cell>(&mut self, h: &[C]) {
         // Window(i+1) = window(i) − {lo} + {lo + R}; lo + R ≡ hi (mod N).
-        self.sum = self.sum - h[self.lo] + h[self.hi];
+        self.sum = self.sum - h[self.lo].into() + h[self.hi].into();
         self.lo = if self.lo + 1 == self.n { 0 } else { self.lo + 1 };
         self.hi = if self.hi + 1 == self.n { 0 } else { self.hi + 1 };
     }
@@ -118,7 +120,7 @@ impl Slider {
     /// one, moving past them. The window's ends advance through at most
     /// three runs that wrap neither end, each a plain zip.
     #[inline]
-    pub fn fill(&mut self, h: &[u64], out: &mut [u64]) {
+    pub fn fill<C: Lanes>(&mut self, h: &[C], out: &mut [u64]) {
         let mut done = 0;
         while done < out.len() {
             let m = (out.len() - done).min(self.n - self.lo).min(self.n - self.hi);
@@ -126,7 +128,7 @@ impl Slider {
             out[done] = self.sum;
             let (leave, enter) = (&h[self.lo..self.lo + m], &h[self.hi..self.hi + m]);
             self.sum = slide::slide(self.sum, &leave[..m - 1], &enter[..m - 1], &mut out[done + 1..done + m]);
-            self.sum = self.sum + h[self.hi + m - 1] - h[self.lo + m - 1];
+            self.sum = self.sum + h[self.hi + m - 1].into() - h[self.lo + m - 1].into();
             self.lo = if self.lo + m == self.n { 0 } else { self.lo + m };
             self.hi = if self.hi + m == self.n { 0 } else { self.hi + m };
             done += m;
@@ -135,10 +137,10 @@ impl Slider {
 
     /// Move to the previous site (against the wind).
     #[inline]
-    pub fn backward(&mut self, h: &[u64]) {
+    pub fn backward<C: Cell>(&mut self, h: &[C]) {
         self.lo = if self.lo == 0 { self.n - 1 } else { self.lo - 1 };
         self.hi = if self.hi == 0 { self.n - 1 } else { self.hi - 1 };
-        self.sum = self.sum + h[self.lo] - h[self.hi];
+        self.sum = self.sum + h[self.lo].into() - h[self.hi].into();
     }
 }
 
@@ -247,20 +249,20 @@ pub trait Deposit: Send + Sync + 'static {
     /// [`Deposit::deposits_inline`] decides them; a sampler may settle its
     /// common outcomes faster, with the same values.
     #[inline]
-    fn deposit_chunk(rule: &Rule, g: &Positions, sums: &[u64], h: &[u64], n: &mut [u64], post: &mut [u64]) {
+    fn deposit_chunk<C: Cell>(rule: &Rule, g: &Positions, sums: &[u64], h: &[C], n: &mut [C], post: &mut [C]) {
         let len = h.len();
         let (sums, n, post) = (&sums[..len], &mut n[..len], &mut post[..len]);
         for j in 0..len {
-            let (hj, nj) = (h[j], n[j]);
+            let (hj, nj): (u64, u64) = (h[j].into(), n[j].into());
             // A site without flowing grains writes nothing else. One store
             // of the height in each branch: a store before the branch and
             // another in it cost one more at every site with grains.
             if nj != 0 {
                 let d = Self::deposits_inline(rule, nj, hj, sums[j], move || g.at(j));
-                n[j] = nj - d;
-                post[j] = hj + d;
+                n[j] = C::of(nj - d);
+                post[j] = C::of(hj + d);
             } else {
-                post[j] = hj;
+                post[j] = h[j];
             }
         }
     }
@@ -439,7 +441,7 @@ impl Kernel {
 
     /// Transport: every flowing grain moves `hop` sites downwind.
     #[inline]
-    pub fn transport(&self, n: &mut [u64]) {
+    pub fn transport<C: Cell>(&self, n: &mut [C]) {
         if self.effects.transport && self.hop != 0 {
             n.rotate_right(self.hop);
         }
@@ -448,19 +450,19 @@ impl Kernel {
 
 /// Build the stepper for an order and sampler: each combination is its own
 /// monomorphised kernel, so neither is a per-site branch.
-pub fn stepper(
+pub fn stepper<C: Lanes>(
     k: Kernel,
     order: Order,
     sampler: Sampler,
     pool: std::sync::Arc<rayon::ThreadPool>,
-) -> Box<dyn super::Stepper> {
+) -> Box<dyn super::Stepper<C>> {
     match (order, sampler) {
-        (Order::Synchronous, Sampler::Binomial) => Box::new(Synchronous::<BinomialDeposit>::new(k, pool)),
-        (Order::Synchronous, Sampler::PerGrain) => Box::new(Synchronous::<PerGrainDeposit>::new(k, pool)),
-        (Order::Synchronous, Sampler::Grain16) => Box::new(Synchronous::<Grain16Deposit>::new(k, pool)),
-        (o, Sampler::Binomial) => sequential::boxed::<BinomialDeposit>(k, o),
-        (o, Sampler::PerGrain) => sequential::boxed::<PerGrainDeposit>(k, o),
-        (o, Sampler::Grain16) => sequential::boxed::<Grain16Deposit>(k, o),
+        (Order::Synchronous, Sampler::Binomial) => Box::new(Synchronous::<BinomialDeposit, C>::new(k, pool)),
+        (Order::Synchronous, Sampler::PerGrain) => Box::new(Synchronous::<PerGrainDeposit, C>::new(k, pool)),
+        (Order::Synchronous, Sampler::Grain16) => Box::new(Synchronous::<Grain16Deposit, C>::new(k, pool)),
+        (o, Sampler::Binomial) => sequential::boxed::<BinomialDeposit, C>(k, o),
+        (o, Sampler::PerGrain) => sequential::boxed::<PerGrainDeposit, C>(k, o),
+        (o, Sampler::Grain16) => sequential::boxed::<Grain16Deposit, C>(k, o),
     }
 }
 

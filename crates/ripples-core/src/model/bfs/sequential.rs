@@ -8,7 +8,7 @@
 
 use super::{Deposit, Kernel, Slider};
 use crate::fenwick::Fenwick;
-use crate::lattice::State;
+use crate::lattice::{Cell, State};
 use crate::model::Stepper;
 use crate::rng::{Draws, Lane, stream};
 use crate::update::Order;
@@ -26,7 +26,7 @@ pub fn random_order_uses_tree(geo: &super::Geometry) -> bool {
     geo.rem > DIRECT_SUM_MAX
 }
 
-pub struct Sequential<D, const DEP: bool, const ERO: bool> {
+pub struct Sequential<D, C, const DEP: bool, const ERO: bool> {
     k: Kernel,
     order: Order,
     /// Every site's draws, taken only where a process can act.
@@ -34,19 +34,19 @@ pub struct Sequential<D, const DEP: bool, const ERO: bool> {
     /// The random order's visit order (its active sites, shuffled).
     perm: Vec<u32>,
     tree: Option<Fenwick>,
-    _d: PhantomData<D>,
+    _d: PhantomData<(D, C)>,
 }
 
-pub fn boxed<D: Deposit>(k: Kernel, order: Order) -> Box<dyn Stepper> {
+pub fn boxed<D: Deposit, C: Cell>(k: Kernel, order: Order) -> Box<dyn Stepper<C>> {
     match (k.effects.deposition, k.effects.erosion) {
-        (true, true) => Box::new(Sequential::<D, true, true>::new(k, order)),
-        (true, false) => Box::new(Sequential::<D, true, false>::new(k, order)),
-        (false, true) => Box::new(Sequential::<D, false, true>::new(k, order)),
-        (false, false) => Box::new(Sequential::<D, false, false>::new(k, order)),
+        (true, true) => Box::new(Sequential::<D, C, true, true>::new(k, order)),
+        (true, false) => Box::new(Sequential::<D, C, true, false>::new(k, order)),
+        (false, true) => Box::new(Sequential::<D, C, false, true>::new(k, order)),
+        (false, false) => Box::new(Sequential::<D, C, false, false>::new(k, order)),
     }
 }
 
-impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
+impl<D: Deposit, C: Cell, const DEP: bool, const ERO: bool> Sequential<D, C, DEP, ERO> {
     fn new(k: Kernel, order: Order) -> Self {
         let n = k.geo.sites;
         let random = order == Order::Random;
@@ -64,33 +64,34 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
     /// Deposit then erode at site `i`; returns the change of `h_i`. `sum` is
     /// the site's current window sum and is kept current through the visit.
     /// Draws are taken only where a process can act (see [`Deposit`]).
-    #[inline]
+    #[inline(always)]
     fn visit(
         k: &Kernel,
-        s: &mut State,
+        s: &mut State<C>,
         i: usize,
         sum: &mut u64,
         dep: impl FnOnce() -> u64,
         ero: impl FnOnce() -> u64,
     ) -> i64 {
         let mut delta = 0i64;
+        let get = |c: C| -> u64 { c.into() };
         if DEP {
-            let d = D::deposits(&k.rule, s.n[i], s.h[i], *sum, dep);
-            s.h[i] += d;
-            s.n[i] -= d;
+            let d = D::deposits(&k.rule, get(s.n[i]), get(s.h[i]), *sum, dep);
+            s.h[i] = C::of(get(s.h[i]) + d);
+            s.n[i] = C::of(get(s.n[i]) - d);
             *sum += k.rule.self_count * d;
             delta += d as i64;
         }
-        if ERO && k.rule.erodes(s.h[i], *sum, ero) {
-            s.h[i] -= 1;
-            s.n[i] += 1;
+        if ERO && k.rule.erodes(get(s.h[i]), *sum, ero) {
+            s.h[i] = C::of(get(s.h[i]) - 1);
+            s.n[i] = C::of(get(s.n[i]) + 1);
             *sum -= k.rule.self_count;
             delta -= 1;
         }
         delta
     }
 
-    fn ascending(&mut self, s: &mut State) {
+    fn ascending(&mut self, s: &mut State<C>) {
         let total = if self.k.geo.cycles > 0 { s.resting() } else { 0 };
         let (k, d) = (&self.k, &self.draws);
         let mut w = Slider::at(&k.geo, &s.h, 0, total);
@@ -100,7 +101,7 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
         }
     }
 
-    fn descending(&mut self, s: &mut State) {
+    fn descending(&mut self, s: &mut State<C>) {
         let total = if self.k.geo.cycles > 0 { s.resting() } else { 0 };
         let (k, d) = (&self.k, &self.draws);
         let mut w = Slider::at(&k.geo, &s.h, k.geo.sites - 1, total);
@@ -110,7 +111,7 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
         }
     }
 
-    fn random(&mut self, s: &mut State) {
+    fn random(&mut self, s: &mut State<C>) {
         let draws = &self.draws;
         let order = active_sites(&mut self.perm, s);
         order.shuffle(&mut stream(self.k.seed, s.step, 0, Lane::Permutation));
@@ -158,17 +159,17 @@ impl<D: Deposit, const DEP: bool, const ERO: bool> Sequential<D, DEP, ERO> {
 /// the lattice. The selection is one sequential pass without a branch per
 /// site (dropping idle sites after a full shuffle would read `h` and `n` at
 /// random).
-fn active_sites<'a>(perm: &'a mut [u32], s: &State) -> &'a mut [u32] {
+fn active_sites<'a, C: Cell>(perm: &'a mut [u32], s: &State<C>) -> &'a mut [u32] {
     let mut m = 0;
-    for (i, (h, n)) in s.h.iter().zip(&s.n).enumerate() {
+    for (i, (&h, &n)) in s.h.iter().zip(&s.n).enumerate() {
         perm[m] = i as u32;
-        m += ((h | n) != 0) as usize;
+        m += ((h.into() | n.into()) != 0) as usize;
     }
     &mut perm[..m]
 }
 
-impl<D: Deposit, const DEP: bool, const ERO: bool> Stepper for Sequential<D, DEP, ERO> {
-    fn step(&mut self, s: &mut State) {
+impl<D: Deposit, C: Cell, const DEP: bool, const ERO: bool> Stepper<C> for Sequential<D, C, DEP, ERO> {
+    fn step(&mut self, s: &mut State<C>) {
         if DEP || ERO {
             self.draws.at_step(self.k.seed, s.step);
             match self.order {

@@ -24,7 +24,7 @@
 //! windows reaching over a quarter of it would need buffers larger than a
 //! scratch lattice: both take one sweep per process.
 
-use super::slide::slide;
+use super::slide::{Lanes, slide};
 use super::{Deposit, Geometry, Kernel, Slider};
 use crate::lattice::State;
 use crate::model::Stepper;
@@ -126,27 +126,27 @@ impl Layout {
 }
 
 /// A block's delay lines and buffers (allocated once).
-struct Lag {
+struct Lag<C> {
     /// Start-of-step heights of the `back` sites before deposition's chunk;
     /// block-relative position `r` (from `−back`) at `(r + back) mod back`.
-    ring: Vec<u64>,
+    ring: Vec<C>,
     /// Start-of-step heights of the `fwd` sites past the block's end.
-    ahead: Vec<u64>,
+    ahead: Vec<C>,
     /// Post-deposition heights, position `r` at `(r + post_base) mod len`
     /// (pipelined); one chunk's start-of-pass heights (two sweeps).
-    post: Vec<u64>,
+    post: Vec<C>,
     /// Post-deposition heights of the `fwd` sites past the block's end
     /// (pipelined).
-    post_ahead: Vec<u64>,
+    post_ahead: Vec<C>,
     /// The window sums of the chunk at hand.
     sums: Vec<u64>,
     /// When erosion moves the grains itself ([`carry_hop`] > 0): each of
     /// the block's chunks' last `hop` flowing counts, which belong to the
     /// next chunk. Empty otherwise.
-    carry: Vec<u64>,
+    carry: Vec<C>,
 }
 
-impl Lag {
+impl<C: Lanes> Lag<C> {
     /// The lengths of `ring`, `ahead`, `post`, `post_ahead`, `sums` and
     /// `carry`, in that order (what [`Lag::new`] allocates and
     /// [`buffer_bytes`] counts).
@@ -157,20 +157,29 @@ impl Lag {
         [r.back, r.fwd, post, post_ahead, chunk, carry_hop * layout.chunks]
     }
 
-    fn new(layout: &Layout, sites: usize, carry_hop: usize) -> Lag {
-        let [ring, ahead, post, post_ahead, sums, carry] = Lag::lens(layout, sites, carry_hop).map(|l| vec![0; l]);
-        Lag { ring, ahead, post, post_ahead, sums, carry }
+    fn new(layout: &Layout, sites: usize, carry_hop: usize) -> Lag<C> {
+        let [ring, ahead, post, post_ahead, sums, carry] = Lag::<C>::lens(layout, sites, carry_hop);
+        let cells = |l| vec![C::default(); l];
+        Lag {
+            ring: cells(ring),
+            ahead: cells(ahead),
+            post: cells(post),
+            post_ahead: cells(post_ahead),
+            sums: vec![0; sums],
+            carry: cells(carry),
+        }
     }
 }
 
 /// Bytes of the synchronous stepper's buffers for `threads` threads (the
-/// most over every thread count when `None`). They grow with the reach
+/// most over every thread count when `None`), in `u64` cells (an upper
+/// estimate for `u32` ones). They grow with the reach
 /// `R + 2|S|` and the number of blocks, not with `N`, apart from the
 /// transport carry (`hop` counts per chunk, when erosion moves the grains).
 pub fn buffer_bytes(geo: &Geometry, effects: Effects, hop: usize, threads: Option<usize>) -> u64 {
     let bytes = |threads| {
         let l = Layout::new(geo, effects, threads);
-        8 * (l.blocks * Lag::lens(&l, geo.sites, carry_hop(geo, effects, hop)).iter().sum::<usize>()) as u64
+        8 * (l.blocks * Lag::<u64>::lens(&l, geo.sites, carry_hop(geo, effects, hop)).iter().sum::<usize>()) as u64
     };
     // Rounding the chunks to whole blocks makes the carry depend on the
     // layout, so take every layout there is (one per thread count up to
@@ -178,7 +187,7 @@ pub fn buffer_bytes(geo: &Geometry, effects: Effects, hop: usize, threads: Optio
     threads.map_or_else(|| (1..=MAX_BLOCKS / 4 + 1).map(bytes).max().unwrap_or(0), bytes)
 }
 
-pub struct Synchronous<D> {
+pub struct Synchronous<D, C = u64> {
     k: Kernel,
     /// `None` for one block (one thread, or a small lattice): the sweeps
     /// then run inline, because handing them to a pool thread and waiting
@@ -186,7 +195,7 @@ pub struct Synchronous<D> {
     /// small runs. The chunks and their draws are the same.
     pool: Option<Arc<rayon::ThreadPool>>,
     layout: Layout,
-    lags: Vec<Lag>,
+    lags: Vec<Lag<C>>,
     /// The hop when erosion moves the grains as it writes them ([`carry_hop`]),
     /// 0 otherwise.
     carry_hop: usize,
@@ -202,7 +211,7 @@ fn carry_hop(geo: &Geometry, effects: Effects, hop: usize) -> usize {
     if fused { hop } else { 0 }
 }
 
-impl<D: Deposit> Synchronous<D> {
+impl<D: Deposit, C: Lanes> Synchronous<D, C> {
     pub fn new(k: Kernel, pool: Arc<rayon::ThreadPool>) -> Self {
         let layout = Layout::new(&k.geo, k.effects, pool.current_num_threads());
         Synchronous::with_layout(k, pool, layout)
@@ -217,7 +226,7 @@ impl<D: Deposit> Synchronous<D> {
 }
 
 /// `out[j] = h[(start + j) mod N]`.
-fn copy_wrapped(h: &[u64], start: usize, out: &mut [u64]) {
+fn copy_wrapped<C: Copy>(h: &[C], start: usize, out: &mut [C]) {
     let (mut pos, mut done) = (start % h.len(), 0);
     while done < out.len() {
         let m = (out.len() - done).min(h.len() - pos);
@@ -235,13 +244,13 @@ fn site_before(start: usize, back: usize, sites: usize) -> usize {
 /// `out[j]`: the post-deposition height of site `first + j (mod N)`, from
 /// start-of-step `h` and `n` and the site's own draw, as its chunk's
 /// deposition computes it. `R < N`.
-fn post_deposition<D: Deposit>(
+fn post_deposition<D: Deposit, C: Lanes>(
     k: &Kernel,
     t: u64,
-    h: &[u64],
-    n: &[u64],
+    h: &[C],
+    n: &[C],
     first: usize,
-    out: &mut [u64],
+    out: &mut [C],
     sums: &mut [u64],
 ) {
     let sites = h.len();
@@ -253,7 +262,8 @@ fn post_deposition<D: Deposit>(
         let g = Positions::new(k.seed, t, (p / CHUNK) as u64, Lane::Deposition);
         for (j, (o, &sum)) in out[done..done + m].iter_mut().zip(&sums[..m]).enumerate() {
             let i = p + j;
-            *o = h[i] + D::deposits(&k.rule, n[i], h[i], sum, || g.at(off + j));
+            let hi = h[i].into();
+            *o = C::of(hi + D::deposits(&k.rule, n[i].into(), hi, sum, || g.at(off + j)));
         }
         done += m;
         p = (p + m) % sites;
@@ -264,9 +274,17 @@ fn post_deposition<D: Deposit>(
 /// block's delay lines get the sites before and past it.
 /// In parallel over the blocks when `par`: the lattice is only read, and
 /// the sweep starts after every block is prepared.
-fn prepare<D: Deposit>(par: bool, k: &Kernel, t: u64, layout: &Layout, h: &[u64], n: &[u64], lags: &mut [Lag]) {
+fn prepare<D: Deposit, C: Lanes>(
+    par: bool,
+    k: &Kernel,
+    t: u64,
+    layout: &Layout,
+    h: &[C],
+    n: &[C],
+    lags: &mut [Lag<C>],
+) {
     let (sites, bs, r) = (h.len(), layout.block_sites(), layout.reach);
-    let one = |b: usize, lag: &mut Lag| {
+    let one = |b: usize, lag: &mut Lag<C>| {
         let (start, end) = (b * bs, ((b + 1) * bs).min(sites));
         // Position −back + j at ring index j.
         copy_wrapped(h, site_before(start, r.back, sites), &mut lag.ring);
@@ -274,8 +292,8 @@ fn prepare<D: Deposit>(par: bool, k: &Kernel, t: u64, layout: &Layout, h: &[u64]
         if layout.pipelined {
             let base = r.post_base();
             let before = &mut lag.post[base - r.back..base];
-            post_deposition::<D>(k, t, h, n, site_before(start, r.back, sites), before, &mut lag.sums);
-            post_deposition::<D>(k, t, h, n, end, &mut lag.post_ahead, &mut lag.sums);
+            post_deposition::<D, C>(k, t, h, n, site_before(start, r.back, sites), before, &mut lag.sums);
+            post_deposition::<D, C>(k, t, h, n, end, &mut lag.post_ahead, &mut lag.sums);
         }
     };
     if par {
@@ -289,21 +307,21 @@ fn prepare<D: Deposit>(par: bool, k: &Kernel, t: u64, layout: &Layout, h: &[u64]
 /// block-relative positions, held in three places: positions below `done`
 /// in `ring` (position `r` at `(r + base) mod ring.len()`), the next
 /// `mid.len()` in `mid`, and positions from `end` on in `ahead`.
-struct View<'a> {
-    ring: &'a [u64],
+struct View<'a, C> {
+    ring: &'a [C],
     base: usize,
     done: usize,
-    mid: &'a [u64],
+    mid: &'a [C],
     end: usize,
-    ahead: &'a [u64],
+    ahead: &'a [C],
 }
 
-impl View<'_> {
+impl<C> View<'_, C> {
     /// The longest run of consecutive positions from `r` (at most `max`)
     /// held in one place. Only positions the chunk at hand reads are asked
     /// for.
     #[inline]
-    fn run(&self, r: i64, max: usize) -> &[u64] {
+    fn run(&self, r: i64, max: usize) -> &[C] {
         let s = if r < self.done as i64 {
             let cap = self.ring.len();
             let i = (r + self.base as i64) as usize % cap;
@@ -323,13 +341,13 @@ impl View<'_> {
 /// The window sums of the chunk at block-relative `start` (as long as
 /// `out`), from the heights `view` holds.
 #[inline]
-fn window_sums(k: &Kernel, reach: Reach, view: &View, start: usize, total: u64, out: &mut [u64]) {
+fn window_sums<C: Lanes>(k: &Kernel, reach: Reach, view: &View<C>, start: usize, total: u64, out: &mut [u64]) {
     let lo0 = start as i64 + reach.a;
     let mut sum = k.geo.cycles * total;
     let (mut r, mut left) = (lo0, k.geo.rem);
     while left > 0 {
         let s = view.run(r, left);
-        sum += s.iter().sum::<u64>();
+        sum += C::run_sum(s);
         r += s.len() as i64;
         left -= s.len();
     }
@@ -350,7 +368,7 @@ fn window_sums(k: &Kernel, reach: Reach, view: &View, start: usize, total: u64, 
 
 /// Into the ring, just before the chunk at block-relative `start` can be
 /// overwritten: the last `back` of its start-of-step heights.
-fn remember(ring: &mut [u64], start: usize, chunk: &[u64]) {
+fn remember<C: Copy>(ring: &mut [C], start: usize, chunk: &[C]) {
     let back = ring.len();
     let keep = chunk.len().min(back);
     if keep == 0 {
@@ -366,7 +384,15 @@ fn remember(ring: &mut [u64], start: usize, chunk: &[u64]) {
 /// Deposition of one chunk against start-of-step heights `h` (window sums
 /// `sums`): takes each site's deposits from `n` and writes `h + d` to `post`.
 #[inline]
-fn deposit_chunk<D: Deposit>(k: &Kernel, t: u64, c: usize, sums: &[u64], h: &[u64], n: &mut [u64], post: &mut [u64]) {
+fn deposit_chunk<D: Deposit, C: Lanes>(
+    k: &Kernel,
+    t: u64,
+    c: usize,
+    sums: &[u64],
+    h: &[C],
+    n: &mut [C],
+    post: &mut [C],
+) {
     // Draws by position, taken only by sites that use them.
     let g = Positions::new(k.seed, t, c as u64, Lane::Deposition);
     D::deposit_chunk(&k.rule, &g, sums, h, n, post);
@@ -379,30 +405,30 @@ fn deposit_chunk<D: Deposit>(k: &Kernel, t: u64, c: usize, sums: &[u64], h: &[u6
 /// `hop` sites are left for [`land_carry`].
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn erode_chunk(
+fn erode_chunk<C: Lanes>(
     k: &Kernel,
     t: u64,
     c: usize,
     sums: &[u64],
-    post: &[u64],
-    h: &mut [u64],
-    n: &mut [u64],
-    slot: &mut [u64],
+    post: &[C],
+    h: &mut [C],
+    n: &mut [C],
+    slot: &mut [C],
 ) {
     let g = Positions::new(k.seed, t, c as u64, Lane::Erosion);
     let len = h.len();
     let (sums, post, n) = (&sums[..len], &post[..len], &mut n[..len]);
     for j in 0..len {
-        let f = post[j];
+        let f: u64 = post[j].into();
         // A bare site neither reads its window nor writes its flowing
         // count; the others apply their outcome without a branch on it.
         // The height is stored once in each branch (as in deposition).
         if f != 0 {
             let e = k.rule.erodes(f, sums[j], move || g.at(j)) as u64;
-            h[j] = f - e;
-            n[j] += e;
+            h[j] = C::of(f - e);
+            n[j] = C::of(n[j].into() + e);
         } else {
-            h[j] = 0;
+            h[j] = C::default();
         }
         // An `exp` per site (about 50 instructions, ≈ 30 %), result
         // discarded: values are unchanged.
@@ -417,9 +443,9 @@ fn erode_chunk(
 }
 
 /// `block(block index, (h, n), lag)` over the blocks, in parallel or inline.
-fn blocks<F>(par: bool, layout: &Layout, lags: &mut [Lag], h: &mut [u64], n: &mut [u64], block: F)
+fn blocks<C: Lanes, F>(par: bool, layout: &Layout, lags: &mut [Lag<C>], h: &mut [C], n: &mut [C], block: F)
 where
-    F: Fn(usize, &mut [u64], &mut [u64], &mut Lag) + Sync,
+    F: Fn(usize, &mut [C], &mut [C], &mut Lag<C>) + Sync,
 {
     let bs = layout.block_sites();
     if par {
@@ -438,20 +464,20 @@ where
 }
 
 /// The view of start-of-step heights for deposition's chunk at `start`.
-fn start_view<'a>(ring: &'a [u64], ahead: &'a [u64], h: &'a [u64], start: usize) -> View<'a> {
+fn start_view<'a, C>(ring: &'a [C], ahead: &'a [C], h: &'a [C], start: usize) -> View<'a, C> {
     View { ring, base: ring.len(), done: start, mid: &h[start..], end: h.len(), ahead }
 }
 
-impl<D: Deposit> Synchronous<D> {
+impl<D: Deposit, C: Lanes> Synchronous<D, C> {
     /// Deposition and erosion in one sweep per block: deposition of chunk
     /// `j` (filling the post-deposition ring), then erosion of chunk
     /// `j − lead`, whose windows reach `fwd` sites (at most `lead` chunks)
     /// past it.
-    fn pipelined(&mut self, s: &mut State) {
+    fn pipelined(&mut self, s: &mut State<C>) {
         let (k, layout, t, hop) = (&self.k, &self.layout, s.step, self.carry_hop);
         let (r, lead, base) = (layout.reach, layout.reach.lead(), layout.reach.post_base());
-        prepare::<D>(self.pool.is_some(), k, t, layout, &s.h, &s.n, &mut self.lags);
-        let block = |b: usize, h: &mut [u64], n: &mut [u64], lag: &mut Lag| {
+        prepare::<D, C>(self.pool.is_some(), k, t, layout, &s.h, &s.n, &mut self.lags);
+        let block = |b: usize, h: &mut [C], n: &mut [C], lag: &mut Lag<C>| {
             let (chunks, cap) = (h.len().div_ceil(CHUNK), lag.post.len());
             let c0 = b * layout.chunks;
             for j in 0..chunks + lead {
@@ -463,7 +489,7 @@ impl<D: Deposit> Synchronous<D> {
                     remember(&mut lag.ring, start, &h[start..start + len]);
                     let at = (start + base) % cap;
                     let (sums, post) = (&lag.sums[..len], &mut lag.post[at..at + len]);
-                    deposit_chunk::<D>(k, t, c0 + j, sums, &h[start..start + len], &mut n[start..start + len], post);
+                    deposit_chunk::<D, C>(k, t, c0 + j, sums, &h[start..start + len], &mut n[start..start + len], post);
                 }
                 if j >= lead {
                     let e = j - lead;
@@ -484,13 +510,13 @@ impl<D: Deposit> Synchronous<D> {
     /// One process as its own sweep (one effect on, `R ≥ N`, or a reach
     /// over a quarter of the lattice): each chunk's start-of-sweep heights
     /// are copied aside and the process writes the lattice.
-    fn sweep(&mut self, s: &mut State, erosion: bool) {
+    fn sweep(&mut self, s: &mut State<C>, erosion: bool) {
         let (k, layout, t, hop) = (&self.k, &self.layout, s.step, self.carry_hop);
         let r = layout.reach;
         // The heights' sum, only when a window wraps the whole lattice.
-        let total = if k.geo.cycles > 0 { s.h.iter().sum() } else { 0 };
-        prepare::<D>(self.pool.is_some(), k, t, layout, &s.h, &s.n, &mut self.lags);
-        let block = |b: usize, h: &mut [u64], n: &mut [u64], lag: &mut Lag| {
+        let total = if k.geo.cycles > 0 { s.resting() } else { 0 };
+        prepare::<D, C>(self.pool.is_some(), k, t, layout, &s.h, &s.n, &mut self.lags);
+        let block = |b: usize, h: &mut [C], n: &mut [C], lag: &mut Lag<C>| {
             for (j, start) in (0..h.len()).step_by(CHUNK).enumerate() {
                 let len = CHUNK.min(h.len() - start);
                 window_sums(k, r, &start_view(&lag.ring, &lag.ahead, h, start), start, total, &mut lag.sums[..len]);
@@ -502,7 +528,7 @@ impl<D: Deposit> Synchronous<D> {
                 if erosion {
                     erode_chunk(k, t, c, sums, from, h, n, &mut lag.carry[j * hop..(j + 1) * hop]);
                 } else {
-                    deposit_chunk::<D>(k, t, c, sums, from, n, h);
+                    deposit_chunk::<D, C>(k, t, c, sums, from, n, h);
                 }
             }
         };
@@ -512,7 +538,7 @@ impl<D: Deposit> Synchronous<D> {
 
 /// The grains each chunk passed on: chunk `c`'s slot fills the first `hop`
 /// sites of chunk `c + 1` (the last chunk's, of chunk 0).
-fn land_carry(lags: &[Lag], per_block: usize, hop: usize, n: &mut [u64]) {
+fn land_carry<C: Lanes>(lags: &[Lag<C>], per_block: usize, hop: usize, n: &mut [C]) {
     let chunks = n.len().div_ceil(CHUNK);
     for c in 0..chunks {
         let from = if c == 0 { chunks - 1 } else { c - 1 };
@@ -521,8 +547,8 @@ fn land_carry(lags: &[Lag], per_block: usize, hop: usize, n: &mut [u64]) {
     }
 }
 
-impl<D: Deposit> Stepper for Synchronous<D> {
-    fn step(&mut self, s: &mut State) {
+impl<D: Deposit, C: Lanes> Stepper<C> for Synchronous<D, C> {
+    fn step(&mut self, s: &mut State<C>) {
         let pool = self.pool.clone();
         let mut sweeps = || {
             let e = self.k.effects;
