@@ -107,7 +107,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     if a.list {
         for c in CASES {
             match c.kind {
-                Kind::Machine => say!("{:<30} reference loop (not the model), {} thread(s)", c.name, c.threads),
+                Kind::Machine => say!("{:<36} reference loop (not the model), {} thread(s)", c.name, c.threads),
                 _ => say!(
                     "{:<36} N = {:>7}, {} thread(s), {} bed{}",
                     c.name,
@@ -186,10 +186,10 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let timings = bench::timing::time(&cases, &fixtures, a.samples)?;
-    say!("{:<30} {:>8} {:>7} {:>10} {:>10} {:>10}", "case", "updates", "threads", "ns median", "ns best", "ms/step");
+    say!("{:<36} {:>8} {:>7} {:>10} {:>10} {:>10}", "case", "updates", "threads", "ns median", "ns best", "ms/step");
     for t in &timings {
         say!(
-            "{:<30} {:>8} {:>7} {:>10.2} {:>10.2} {:>10.3}",
+            "{:<36} {:>8} {:>7} {:>10.2} {:>10.2} {:>10.3}",
             t.case,
             t.site_updates_per_step,
             t.threads,

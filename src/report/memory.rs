@@ -66,7 +66,8 @@ impl std::fmt::Display for Memory {
 /// arithmetic: an absurd scene gets an absurd estimate, never a wrapped one.
 pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
     let n = scene.run.kernel.sites as u64;
-    let state = 16 * n;
+    // `h` and `n`, in the cells the engine will hold them in.
+    let state = 2 * crate::engine::cell_bytes(&scene.run) * n;
     let kernel = kernel_bytes(scene);
     let steps = scene.run.steps;
     let rows = |every: u64| (steps / every).saturating_add(2);
@@ -104,7 +105,7 @@ pub fn ensemble_memory(scene: &Loaded, replicas: u64, at_once: u64) -> Memory {
     let series = replicas.saturating_mul(rows.saturating_mul(8 + 8 * q + 24));
     let csv = rows.saturating_mul(8 + 72 * q).saturating_add(replicas.saturating_mul(64 + 24 * q));
     Memory {
-        state: at_once.saturating_mul(16 * n),
+        state: at_once.saturating_mul(2 * crate::engine::cell_bytes(&scene.run) * n),
         kernel: at_once.saturating_mul(kernel_bytes(scene) + observation_scratch(scene)),
         records: series.saturating_add(csv).saturating_add(64 << 10),
         checkpoint: 0,

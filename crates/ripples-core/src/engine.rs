@@ -69,14 +69,24 @@ enum Held {
 }
 
 impl Held {
+    /// `spec`'s initial state, built in the cells [`cell_bytes`] gives it.
+    fn build(spec: &RunSpec, pool: &Arc<rayon::ThreadPool>) -> Held {
+        let k = &spec.kernel;
+        if cell_bytes(spec) == 4
+            && let Some(stepper) = model::narrow_stepper(k, pool.clone())
+        {
+            return Held::Narrow(init::build_in(&spec.profile, spec.flowing, k.sites, k.seed), stepper);
+        }
+        Held::wide(init::build(&spec.profile, spec.flowing, k.sites, k.seed), k, pool)
+    }
+
     /// `state` in the narrowest cells `kernel` can step it in.
     fn new(state: State, kernel: &KernelSpec, pool: &Arc<rayon::ThreadPool>) -> Held {
-        if let Some(narrow) = state.narrow()
-            && let Some(stepper) = model::narrow_stepper(kernel, pool.clone())
-        {
-            return Held::Narrow(narrow, stepper);
+        let Some(stepper) = model::narrow_stepper(kernel, pool.clone()) else { return Held::wide(state, kernel, pool) };
+        match state.into_narrow() {
+            Ok(narrow) => Held::Narrow(narrow, stepper),
+            Err(state) => Held::wide(state, kernel, pool),
         }
-        Held::wide(state, kernel, pool)
     }
 
     fn wide(state: State, kernel: &KernelSpec, pool: &Arc<rayon::ThreadPool>) -> Held {
@@ -91,6 +101,17 @@ impl Held {
     }
 }
 
+/// Bytes per count of the cells [`Simulation::new`] holds `spec`'s run in:
+/// 4 (`u32`) for a BFS run without avalanches or tracers (tracers read the
+/// heights every step in `u64` cells) whose initial mass is bounded by
+/// `u32::MAX` ([`init::mass_bound`]; BFS conserves it), else 8.
+pub fn cell_bytes(spec: &RunSpec) -> u64 {
+    let k = &spec.kernel;
+    let bfs = matches!(k.model, model::ModelParams::Bfs(_)) && k.avalanche.is_none();
+    let light = init::mass_bound(&spec.profile, spec.flowing, k.sites) <= u32::MAX as u128;
+    if bfs && spec.tracers.is_none() && light { 4 } else { 8 }
+}
+
 /// How far tracers move per step: `hop mod N` with transport, else 0.
 pub fn tracer_hop(k: &KernelSpec) -> usize {
     if k.effects.transport { (k.hop % k.sites as u64) as usize } else { 0 }
@@ -102,11 +123,8 @@ impl Simulation {
     pub fn new(spec: &RunSpec, pool: Arc<rayon::ThreadPool>) -> Simulation {
         let k = &spec.kernel;
         let hop = tracer_hop(k);
-        let state = init::build(&spec.profile, spec.flowing, k.sites, k.seed);
+        let held = Held::build(spec, &pool);
         let tracers = spec.tracers.map(|t| Tracers::new(t, k.sites, hop, k.seed));
-        // Tracers read the heights and the stepper's acceptance every step,
-        // in `u64` cells.
-        let held = if tracers.is_some() { Held::wide(state, k, &pool) } else { Held::new(state, k, &pool) };
         Simulation { held, tracers, kernel: *k, pool, tracer_hop: hop, final_step: spec.steps, initial_pending: true }
     }
 

@@ -1,50 +1,52 @@
-//! A Fenwick (binary indexed) tree of u64 with wrapping range sums: the
-//! window sums of the `random` order, where sites are visited out of order
-//! and a sliding sum cannot be kept.
+//! A Fenwick (binary indexed) tree with wrapping range sums: the window
+//! sums of the `random` order, where sites are visited out of order and a
+//! sliding sum cannot be kept. It holds the state's own cells: every range
+//! sum is at most the mass, which the cells hold, so sums taken modulo the
+//! cells' width are exact.
 
-pub struct Fenwick {
-    t: Vec<u64>,
+use crate::lattice::Cell;
+
+pub struct Fenwick<C> {
+    t: Vec<C>,
 }
 
-impl Fenwick {
-    pub fn with_len(n: usize) -> Fenwick {
-        Fenwick { t: vec![0; n + 1] }
+impl<C: Cell> Fenwick<C> {
+    pub fn with_len(n: usize) -> Fenwick<C> {
+        Fenwick { t: vec![C::default(); n + 1] }
     }
 
     /// Rebuild from `values` in O(N) (no allocation: the length is fixed).
-    pub fn rebuild<C: crate::lattice::Cell>(&mut self, values: &[C]) {
+    pub fn rebuild(&mut self, values: &[C]) {
         debug_assert_eq!(values.len() + 1, self.t.len());
-        self.t[0] = 0;
-        for (t, &v) in self.t[1..].iter_mut().zip(values) {
-            *t = v.into();
-        }
+        self.t[0] = C::default();
+        self.t[1..].copy_from_slice(values);
         let n = values.len();
         for i in 1..=n {
             let j = i + (i & i.wrapping_neg());
             if j <= n {
-                self.t[j] = self.t[j].wrapping_add(self.t[i]);
+                self.t[j] = self.t[j].add_wrapping(self.t[i]);
             }
         }
     }
 
-    /// Add a signed change to element `i`. Wrapping arithmetic: sums are
-    /// bounded by the total mass, which the loader keeps far below 2^63.
+    /// Add a signed change to element `i` (modulo the cells' width).
     #[inline]
     pub fn add(&mut self, i: usize, delta: i64) {
+        let d = C::of_wrapping(delta as u64);
         let mut k = i + 1;
         while k < self.t.len() {
-            self.t[k] = self.t[k].wrapping_add(delta as u64);
+            self.t[k] = self.t[k].add_wrapping(d);
             k += k & k.wrapping_neg();
         }
     }
 
-    /// Sum of elements `[0, end)`.
+    /// Sum of elements `[0, end)`, modulo the cells' width.
     #[inline]
-    fn prefix(&self, end: usize) -> u64 {
-        let mut s = 0u64;
+    fn prefix(&self, end: usize) -> C {
+        let mut s = C::default();
         let mut k = end;
         while k > 0 {
-            s = s.wrapping_add(self.t[k]);
+            s = s.add_wrapping(self.t[k]);
             k &= k - 1;
         }
         s
@@ -56,12 +58,13 @@ impl Fenwick {
     pub fn wrapping_sum(&self, start: usize, len: usize) -> u64 {
         let n = self.t.len() - 1;
         let end = start + len;
-        if end <= n {
-            self.prefix(end).wrapping_sub(self.prefix(start))
+        let sum = if end <= n {
+            self.prefix(end).sub_wrapping(self.prefix(start))
         } else {
             let all = self.prefix(n);
-            all.wrapping_sub(self.prefix(start)).wrapping_add(self.prefix(end - n))
-        }
+            all.sub_wrapping(self.prefix(start)).add_wrapping(self.prefix(end - n))
+        };
+        sum.into()
     }
 }
 
@@ -69,21 +72,30 @@ impl Fenwick {
 mod tests {
     use super::*;
 
+    /// Range sums after changes of both signs, in both cells; in `u32`
+    /// cells with counts near `u32::MAX / 37`, where prefix sums of the
+    /// tree's nodes wrap.
     #[test]
     fn wrapping_sums_match_a_direct_loop() {
-        let v: Vec<u64> = (0..37).map(|i| (i * 7919 % 101) as u64).collect();
-        let mut f = Fenwick::with_len(v.len());
-        f.rebuild(&v);
-        f.add(5, 3);
-        f.add(30, -2);
-        let mut w = v.clone();
-        w[5] += 3;
-        w[30] -= 2;
-        for start in 0..w.len() {
-            for len in 0..=w.len() {
-                let direct: u64 = (0..len).map(|k| w[(start + k) % w.len()]).sum();
-                assert_eq!(f.wrapping_sum(start, len), direct, "start {start} len {len}");
+        fn check<C: Cell>(base: u64) {
+            let v: Vec<u64> = (0..37).map(|i| base + (i * 7919 % 101) as u64).collect();
+            let mut f = Fenwick::<C>::with_len(v.len());
+            f.rebuild(&v.iter().map(|&x| C::of(x)).collect::<Vec<_>>());
+            f.add(5, 3);
+            f.add(30, -2);
+            let mut w = v.clone();
+            w[5] += 3;
+            w[30] -= 2;
+            for start in 0..w.len() {
+                for len in 0..=w.len() {
+                    let direct: u64 = (0..len).map(|k| w[(start + k) % w.len()]).sum();
+                    assert_eq!(f.wrapping_sum(start, len), direct, "start {start} len {len}");
+                }
             }
         }
+        check::<u64>(0);
+        check::<u64>(1 << 56);
+        check::<u32>(0);
+        check::<u32>(u32::MAX as u64 / 37 - 200);
     }
 }

@@ -1,7 +1,7 @@
 //! Initial conditions in core form. Profiles read from files arrive here as
 //! values: this module does no I/O.
 
-use crate::lattice::State;
+use crate::lattice::{Cell, State};
 use crate::rng::{Lane, stream};
 use rand::RngExt;
 
@@ -67,32 +67,51 @@ impl Profile {
 /// site (or the profile's own flowing layer). Random profiles draw from the
 /// seed's `Initial` lane, in site order.
 pub fn build(profile: &Profile, flowing: u64, sites: usize, seed: u64) -> State {
+    build_in(profile, flowing, sites, seed)
+}
+
+/// [`build`] in cells `C`, which the caller has checked the mass fits
+/// ([`mass_bound`]): the same values, never held in wider cells first.
+pub fn build_in<C: Cell>(profile: &Profile, flowing: u64, sites: usize, seed: u64) -> State<C> {
+    let cells = |v: &[u64]| -> Vec<C> { v.iter().map(|&x| C::of(x)).collect() };
     if let Profile::State { heights, flowing } = profile {
-        return State::new(heights.clone(), flowing.clone());
+        return State::new(cells(heights), cells(flowing));
     }
     let mut g = stream(seed, 0, 0, Lane::Initial);
-    let h: Vec<u64> = match profile {
+    let h: Vec<C> = match profile {
         Profile::Flat { height, noise } => {
             let a = *noise as i128;
-            (0..sites).map(|_| (*height as i128 + g.random_range(-a..=a)).max(0) as u64).collect()
+            (0..sites).map(|_| C::of((*height as i128 + g.random_range(-a..=a)).max(0) as u64)).collect()
         }
-        Profile::Uniform { lo, hi } => (0..sites).map(|_| g.random_range(*lo..=*hi)).collect(),
+        Profile::Uniform { lo, hi } => (0..sites).map(|_| C::of(g.random_range(*lo..=*hi))).collect(),
         Profile::Sine { mean, amplitude, periods } => (0..sites)
             .map(|i| {
                 let x = 2.0 * core::f64::consts::PI * (*periods as f64) * i as f64 / sites as f64;
-                libm::round(*mean as f64 + *amplitude as f64 * libm::sin(x)).max(0.0) as u64
+                C::of(libm::round(*mean as f64 + *amplitude as f64 * libm::sin(x)).max(0.0) as u64)
             })
             .collect(),
         Profile::Bumps { base, bumps } => (0..sites)
             .map(|i| {
                 let extra: f64 = bumps.iter().map(|b| bump_at(b, i as f64, sites as f64)).sum();
-                base + libm::round(extra) as u64
+                C::of(base + libm::round(extra) as u64)
             })
             .collect(),
-        Profile::Heights(h) => h.clone(),
+        Profile::Heights(h) => cells(h),
         Profile::State { .. } => unreachable!("returned above"),
     };
-    State::new(h, vec![flowing; sites])
+    State::new(h, vec![C::of(flowing); sites])
+}
+
+/// An upper bound on the initial mass of [`build`]'s state: exact for
+/// profiles that list their heights, `N · (largest height + flowing)` for
+/// the others.
+pub fn mass_bound(profile: &Profile, flowing: u64, sites: usize) -> u128 {
+    let sum = |v: &[u64]| v.iter().map(|&x| x as u128).sum::<u128>();
+    match profile {
+        Profile::State { heights, flowing } => sum(heights) + sum(flowing),
+        Profile::Heights(h) => sum(h) + sites as u128 * flowing as u128,
+        _ => sites as u128 * (profile.max_height() as u128 + flowing as u128),
+    }
 }
 
 fn bump_at(b: &Bump, x: f64, n: f64) -> f64 {

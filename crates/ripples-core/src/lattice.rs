@@ -19,6 +19,27 @@ pub trait Cell:
     /// `Σ` of a run of counts: at most the mass, so it fits the cells
     /// themselves (summed in them, eight `u32` lanes to a vector).
     fn run_sum(run: &[Self]) -> u64;
+    /// `v` modulo the cells' width (a signed change as two's complement).
+    fn of_wrapping(v: u64) -> Self;
+    fn add_wrapping(self, other: Self) -> Self;
+    fn sub_wrapping(self, other: Self) -> Self;
+}
+
+macro_rules! wrapping {
+    ($t:ty) => {
+        #[inline(always)]
+        fn of_wrapping(v: u64) -> $t {
+            v as $t
+        }
+        #[inline(always)]
+        fn add_wrapping(self, other: $t) -> $t {
+            self.wrapping_add(other)
+        }
+        #[inline(always)]
+        fn sub_wrapping(self, other: $t) -> $t {
+            self.wrapping_sub(other)
+        }
+    };
 }
 
 impl Cell for u64 {
@@ -32,6 +53,7 @@ impl Cell for u64 {
     fn run_sum(run: &[u64]) -> u64 {
         run.iter().sum()
     }
+    wrapping!(u64);
 }
 
 impl Cell for u32 {
@@ -46,13 +68,14 @@ impl Cell for u32 {
     fn run_sum(run: &[u32]) -> u64 {
         run.iter().fold(0u32, |a, &v| a.wrapping_add(v)) as u64
     }
+    wrapping!(u32);
 }
 
 /// Two unsigned integers per site: `h` resting grains (0 is bedrock) and
 /// `n` flowing grains. The wind blows toward increasing index. `State` is
 /// the form every model, observable and output reads (16 bytes per site);
 /// `State<u32>` (8 bytes) is the form the engine steps a BFS run in when
-/// its mass allows ([`State::narrow`]).
+/// its mass allows ([`State::into_narrow`]).
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct State<C: Cell = u64> {
     pub step: u64,
@@ -100,17 +123,20 @@ impl<C: Cell> State<C> {
 }
 
 impl State {
-    /// The same state in `u32` cells, when its mass allows (`None` when
-    /// it does not).
-    pub fn narrow(&self) -> Option<State<u32>> {
+    /// The same state in `u32` cells when its mass allows, else itself.
+    /// Each half is freed as soon as it is copied, so the conversion holds
+    /// at most 20 bytes per site.
+    pub fn into_narrow(self) -> Result<State<u32>, State> {
         // Summed in u128: a state handed in whole (a checkpoint) need not
         // have passed the loader's bound.
         let mass: u128 = self.h.iter().chain(&self.n).map(|&v| v as u128).sum();
-        (mass <= u32::MAX as u128).then(|| State {
-            step: self.step,
-            h: self.h.iter().map(|&v| v as u32).collect(),
-            n: self.n.iter().map(|&v| v as u32).collect(),
-        })
+        if mass > u32::MAX as u128 {
+            return Err(self);
+        }
+        let narrow = |v: Vec<u64>| -> Vec<u32> { v.into_iter().map(|x| x as u32).collect() };
+        let step = self.step;
+        let h = narrow(self.h);
+        Ok(State { step, h, n: narrow(self.n) })
     }
 }
 
@@ -138,9 +164,9 @@ mod tests {
     /// digest in both cells.
     #[test]
     fn narrowing_keeps_values_and_digest() {
-        let s = State { step: 7, h: vec![0, 3, u32::MAX as u64 - 10], n: vec![4, 0, 6] };
-        let narrow = s.narrow().expect("the mass fits u32 cells");
-        assert_eq!(narrow.h, [0, 3, u32::MAX - 10]);
+        let s = State { step: 7, h: vec![0, 3, u32::MAX as u64 - 20], n: vec![4, 0, 6] };
+        let narrow = s.clone().into_narrow().expect("the mass fits u32 cells");
+        assert_eq!(narrow.h, [0, 3, u32::MAX - 20]);
         assert_eq!((narrow.step, narrow.digest(), narrow.mass()), (7, s.digest(), s.mass()));
         assert_eq!(narrow.widen(), s);
     }
@@ -150,9 +176,10 @@ mod tests {
     #[test]
     fn a_mass_above_u32_max_stays_in_u64_cells() {
         let at = State::new(vec![u32::MAX as u64 - 1, 0], vec![0, 1]);
-        assert!(at.narrow().is_some());
+        assert!(at.into_narrow().is_ok());
         let above = State::new(vec![u32::MAX as u64 - 1, 1], vec![0, 1]);
-        assert_eq!(above.narrow(), None);
-        assert_eq!(State::new(vec![u64::MAX, u64::MAX], vec![0, 0]).narrow(), None);
+        assert_eq!(above.clone().into_narrow(), Err(above));
+        let huge = State::new(vec![u64::MAX, u64::MAX], vec![0, 0]);
+        assert_eq!(huge.clone().into_narrow(), Err(huge));
     }
 }

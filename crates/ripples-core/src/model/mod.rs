@@ -226,7 +226,7 @@ pub fn stepper(spec: &KernelSpec, pool: Arc<rayon::ThreadPool>) -> Box<dyn Stepp
 
 /// The stepper for `spec` over `u32` cells, for a model that has one: BFS
 /// without avalanches (`None` otherwise). The caller keeps the state's mass
-/// within `u32::MAX` ([`State::narrow`]); every process of BFS conserves it.
+/// within `u32::MAX` ([`State::into_narrow`]); every process of BFS conserves it.
 pub fn narrow_stepper(spec: &KernelSpec, pool: Arc<rayon::ThreadPool>) -> Option<Box<dyn Stepper<u32>>> {
     match (spec.model, spec.avalanche) {
         (ModelParams::Bfs(p), None) => {

@@ -502,7 +502,7 @@ pub fn buffer_bytes(spec: &super::KernelSpec, p: &BfsParams) -> u64 {
         // static).
         Order::Ascending | Order::Descending => crate::rng::Draws::bytes(spec.sites),
         // The draws' streams, the permutation and, for wide windows, the
-        // Fenwick tree.
+        // Fenwick tree (in u64 cells: an upper estimate for u32 ones).
         Order::Random => {
             let tree = random_order_uses_tree(&geo);
             crate::rng::Draws::bytes(spec.sites) + 4 * n + if tree { 8 * (n + 1) } else { 0 }

@@ -33,7 +33,7 @@ pub struct Sequential<D, C, const DEP: bool, const ERO: bool> {
     draws: Draws,
     /// The random order's visit order (its active sites, shuffled).
     perm: Vec<u32>,
-    tree: Option<Fenwick>,
+    tree: Option<Fenwick<C>>,
     _d: PhantomData<(D, C)>,
 }
 
