@@ -323,3 +323,75 @@ mod tracer_tests {
         }
     }
 }
+
+#[cfg(test)]
+mod cell_tests {
+    use super::{RunSpec, Simulation, cell_bytes, pool};
+    use crate::init::Profile;
+    use crate::model::bfs::BfsParams;
+    use crate::model::{Avalanche, KernelSpec, ModelParams, NoParams};
+    use crate::tracers::TracerSpec;
+    use crate::update::{Effects, Order, Sampler};
+
+    fn spec(model: ModelParams, height: u64, flowing: u64) -> RunSpec {
+        RunSpec {
+            kernel: KernelSpec {
+                seed: 3,
+                sites: 1000,
+                model,
+                order: Order::Synchronous,
+                sampler: Sampler::Binomial,
+                effects: Effects::ALL,
+                hop: 1,
+                avalanche: None,
+            },
+            steps: 20,
+            profile: Profile::Flat { height, noise: 2 },
+            flowing,
+            tracers: None,
+        }
+    }
+
+    /// A light BFS run is held in u32 cells; a run whose mass bound passes
+    /// `u32::MAX` by one grain, one with tracers or avalanches, and the other
+    /// models in u64 cells. Each reaches the state of the same run held in
+    /// u64 cells, step for step.
+    #[test]
+    fn a_run_is_held_in_u32_cells_exactly_when_its_mass_allows() {
+        let bfs = ModelParams::Bfs(BfsParams {
+            window: 32,
+            shift: 8,
+            beta_erosion: 1.0,
+            beta_deposition: 1.0,
+            defect: Default::default(),
+        });
+        let no = ModelParams::NishimoriOuchi(NoParams { q: 1.0, l0: 20.0, b: 1.0, d: 0.1, saltation: true, creep: true });
+        // 1000 sites × (height + 2 + flowing) against u32::MAX.
+        let edge = u32::MAX as u64 / 1000 - 2 - 1;
+        let mut cases = vec![
+            (spec(bfs, 50, 1), 4),
+            (spec(bfs, edge, 1), 4),
+            (spec(bfs, edge, 2), 8),
+            (spec(no, 50, 0), 8),
+        ];
+        let mut traced = spec(bfs, 50, 1);
+        traced.tracers = Some(TracerSpec { count: 10, max_distance: 100 });
+        cases.push((traced, 8));
+        let mut avalanching = spec(bfs, 50, 1);
+        avalanching.kernel.avalanche = Some(Avalanche { slope: 3, lee_only: false });
+        cases.push((avalanching, 8));
+        for (i, (s, bytes)) in cases.iter().enumerate() {
+            assert_eq!(cell_bytes(s), *bytes, "case {i}");
+            let mut sim = Simulation::new(s, pool(1).unwrap());
+            assert_eq!(sim.cell_bytes(), *bytes, "case {i}");
+            let mut wide = Simulation::new(s, pool(1).unwrap()).widened();
+            assert_eq!(wide.cell_bytes(), 8);
+            for _ in 0..s.steps {
+                sim.step();
+                wide.step();
+            }
+            assert_eq!((sim.digest(), sim.mass()), (wide.digest(), wide.mass()), "case {i}");
+            assert_eq!(*sim.state(), wide.into_state(), "case {i}");
+        }
+    }
+}
