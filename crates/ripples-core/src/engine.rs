@@ -365,15 +365,12 @@ mod cell_tests {
             beta_deposition: 1.0,
             defect: Default::default(),
         });
-        let no = ModelParams::NishimoriOuchi(NoParams { q: 1.0, l0: 20.0, b: 1.0, d: 0.1, saltation: true, creep: true });
+        let no =
+            ModelParams::NishimoriOuchi(NoParams { q: 1.0, l0: 20.0, b: 1.0, d: 0.1, saltation: true, creep: true });
         // 1000 sites × (height + 2 + flowing) against u32::MAX.
         let edge = u32::MAX as u64 / 1000 - 2 - 1;
-        let mut cases = vec![
-            (spec(bfs, 50, 1), 4),
-            (spec(bfs, edge, 1), 4),
-            (spec(bfs, edge, 2), 8),
-            (spec(no, 50, 0), 8),
-        ];
+        let mut cases =
+            vec![(spec(bfs, 50, 1), 4), (spec(bfs, edge, 1), 4), (spec(bfs, edge, 2), 8), (spec(no, 50, 0), 8)];
         let mut traced = spec(bfs, 50, 1);
         traced.tracers = Some(TracerSpec { count: 10, max_distance: 100 });
         cases.push((traced, 8));
