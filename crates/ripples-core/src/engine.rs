@@ -75,7 +75,10 @@ impl Held {
         if cell_bytes(spec) == 4
             && let Some(stepper) = model::narrow_stepper(k, pool.clone())
         {
-            return Held::Narrow(init::build_in(&spec.profile, spec.flowing, k.sites, k.seed), stepper);
+            let state: State<u32> = init::build_in(&spec.profile, spec.flowing, k.sites, k.seed);
+            // The bound's proof, once per run: BFS conserves this mass.
+            assert!(state.mass() <= u32::MAX as u64, "an initial mass of {} beyond its bound", state.mass());
+            return Held::Narrow(state, stepper);
         }
         Held::wide(init::build(&spec.profile, spec.flowing, k.sites, k.seed), k, pool)
     }

@@ -73,7 +73,10 @@ pub fn build(profile: &Profile, flowing: u64, sites: usize, seed: u64) -> State 
 /// [`build`] in cells `C`, which the caller has checked the mass fits
 /// ([`mass_bound`]): the same values, never held in wider cells first.
 pub fn build_in<C: Cell>(profile: &Profile, flowing: u64, sites: usize, seed: u64) -> State<C> {
-    let cells = |v: &[u64]| -> Vec<C> { v.iter().map(|&x| C::of(x)).collect() };
+    // Checked even in release builds (once per count, at construction): a
+    // bound that failed to cover a profile must not truncate a height.
+    let cell = |x: u64| C::checked(x).unwrap_or_else(|| panic!("an initial count of {x} beyond the mass bound"));
+    let cells = |v: &[u64]| -> Vec<C> { v.iter().map(|&x| cell(x)).collect() };
     if let Profile::State { heights, flowing } = profile {
         return State::new(cells(heights), cells(flowing));
     }
@@ -81,25 +84,25 @@ pub fn build_in<C: Cell>(profile: &Profile, flowing: u64, sites: usize, seed: u6
     let h: Vec<C> = match profile {
         Profile::Flat { height, noise } => {
             let a = *noise as i128;
-            (0..sites).map(|_| C::of((*height as i128 + g.random_range(-a..=a)).max(0) as u64)).collect()
+            (0..sites).map(|_| cell((*height as i128 + g.random_range(-a..=a)).max(0) as u64)).collect()
         }
-        Profile::Uniform { lo, hi } => (0..sites).map(|_| C::of(g.random_range(*lo..=*hi))).collect(),
+        Profile::Uniform { lo, hi } => (0..sites).map(|_| cell(g.random_range(*lo..=*hi))).collect(),
         Profile::Sine { mean, amplitude, periods } => (0..sites)
             .map(|i| {
                 let x = 2.0 * core::f64::consts::PI * (*periods as f64) * i as f64 / sites as f64;
-                C::of(libm::round(*mean as f64 + *amplitude as f64 * libm::sin(x)).max(0.0) as u64)
+                cell(libm::round(*mean as f64 + *amplitude as f64 * libm::sin(x)).max(0.0) as u64)
             })
             .collect(),
         Profile::Bumps { base, bumps } => (0..sites)
             .map(|i| {
                 let extra: f64 = bumps.iter().map(|b| bump_at(b, i as f64, sites as f64)).sum();
-                C::of(base + libm::round(extra) as u64)
+                cell(base + libm::round(extra) as u64)
             })
             .collect(),
         Profile::Heights(h) => cells(h),
         Profile::State { .. } => unreachable!("returned above"),
     };
-    State::new(h, vec![C::of(flowing); sites])
+    State::new(h, vec![cell(flowing); sites])
 }
 
 /// An upper bound on the initial mass of [`build`]'s state: exact for

@@ -16,6 +16,8 @@ pub trait Cell:
     const MAX_MASS: u64;
     /// `v`, which the mass bound keeps in range (checked in debug builds).
     fn of(v: u64) -> Self;
+    /// `v` if the cells hold it (where the bound is not yet proven).
+    fn checked(v: u64) -> Option<Self>;
     /// `Σ` of a run of counts: at most the mass, so it fits the cells
     /// themselves (summed in them, eight `u32` lanes to a vector).
     fn run_sum(run: &[Self]) -> u64;
@@ -49,6 +51,9 @@ impl Cell for u64 {
     fn of(v: u64) -> u64 {
         v
     }
+    fn checked(v: u64) -> Option<u64> {
+        Some(v)
+    }
     #[inline]
     fn run_sum(run: &[u64]) -> u64 {
         run.iter().sum()
@@ -63,6 +68,9 @@ impl Cell for u32 {
     fn of(v: u64) -> u32 {
         debug_assert!(v <= u32::MAX as u64, "a count of {v} in a u32 cell");
         v as u32
+    }
+    fn checked(v: u64) -> Option<u32> {
+        u32::try_from(v).ok()
     }
     #[inline]
     fn run_sum(run: &[u32]) -> u64 {
