@@ -589,7 +589,8 @@ fn a_scene_above_the_cgroup_limit_is_refused_naming_it_by_run_and_check() {
         std::fs::write(p, text).unwrap();
     }
     let out = root.path().join("out");
-    // 2^23 sites: 128 MiB of state, above the 64 MiB cgroup limit.
+    // 2^23 sites: 64 MiB of state in u32 cells and its 128 MiB u64 view,
+    // above the 64 MiB cgroup limit.
     let big = ["--set", "lattice.sites=8388608", "--set", "steps=1"];
     for cmd in [
         vec!["run", "ripple-evolution", "--out", s(&out)],

@@ -66,8 +66,10 @@ impl std::fmt::Display for Memory {
 /// arithmetic: an absurd scene gets an absurd estimate, never a wrapped one.
 pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
     let n = scene.run.kernel.sites as u64;
-    // `h` and `n`, in the cells the engine will hold them in.
+    // `h` and `n`, in the cells the engine will hold them in; a run held
+    // in u32 cells hands probes, the checkpoint and final.csv a u64 copy.
     let state = 2 * crate::engine::cell_bytes(&scene.run) * n;
+    let view = u64_view(scene);
     let kernel = kernel_bytes(scene);
     let steps = scene.run.steps;
     let rows = |every: u64| (steps / every).saturating_add(2);
@@ -85,10 +87,11 @@ pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
         .saturating_add(spacetime)
         .saturating_add(drawing)
         .saturating_add(tracers)
-        .saturating_add(observation_scratch(scene) + 40 * n + (64 << 10));
-    // A checkpoint clones the state and records, then encodes them.
+        .saturating_add(observation_scratch(scene) + view + 40 * n + (64 << 10));
+    // A checkpoint clones the state (in u64 cells) and records, then
+    // encodes them.
     let checkpoint = if checkpoints {
-        (state + tracers).saturating_add(observables).saturating_add(spacetime).saturating_mul(3)
+        (16 * n + tracers).saturating_add(observables).saturating_add(spacetime).saturating_mul(3)
     } else {
         0
     };
@@ -106,10 +109,18 @@ pub fn ensemble_memory(scene: &Loaded, replicas: u64, at_once: u64) -> Memory {
     let csv = rows.saturating_mul(8 + 72 * q).saturating_add(replicas.saturating_mul(64 + 24 * q));
     Memory {
         state: at_once.saturating_mul(2 * crate::engine::cell_bytes(&scene.run) * n),
-        kernel: at_once.saturating_mul(kernel_bytes(scene) + observation_scratch(scene)),
+        kernel: at_once.saturating_mul(kernel_bytes(scene) + observation_scratch(scene) + u64_view(scene)),
         records: series.saturating_add(csv).saturating_add(64 << 10),
         checkpoint: 0,
     }
+}
+
+/// The `u64` copy of a state held in `u32` cells that a recorded step
+/// hands its probes (`Simulation::state`): 16 bytes per site while they
+/// record; none for a run held in `u64` cells, which they borrow.
+fn u64_view(scene: &Loaded) -> u64 {
+    let narrow = crate::engine::cell_bytes(&scene.run) == 4;
+    if narrow { 16 * scene.run.kernel.sites as u64 } else { 0 }
 }
 
 /// The stepper's buffers and tables, as the model layer states them.
