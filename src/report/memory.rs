@@ -66,10 +66,7 @@ impl std::fmt::Display for Memory {
 /// arithmetic: an absurd scene gets an absurd estimate, never a wrapped one.
 pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
     let n = scene.run.kernel.sites as u64;
-    // `h` and `n`, in the cells the engine will hold them in; a run held
-    // in u32 cells hands probes, the checkpoint and final.csv a u64 copy.
-    let state = 2 * crate::engine::cell_bytes(&scene.run) * n;
-    let view = u64_view(scene);
+    let (state, view) = state_bytes(scene);
     let kernel = kernel_bytes(scene);
     let steps = scene.run.steps;
     let rows = |every: u64| (steps / every).saturating_add(2);
@@ -102,25 +99,27 @@ pub fn memory(scene: &Loaded, checkpoints: bool) -> Memory {
 /// (state, kernel buffers, observation scratch), and every replica's
 /// series until the last one finishes, then the two CSV files.
 pub fn ensemble_memory(scene: &Loaded, replicas: u64, at_once: u64) -> Memory {
-    let n = scene.run.kernel.sites as u64;
+    let (state, view) = state_bytes(scene);
     let q = scene.output.quantities.len() as u64;
     let rows = (scene.run.steps / scene.output.observe_every).saturating_add(2);
     let series = replicas.saturating_mul(rows.saturating_mul(8 + 8 * q + 24));
     let csv = rows.saturating_mul(8 + 72 * q).saturating_add(replicas.saturating_mul(64 + 24 * q));
     Memory {
-        state: at_once.saturating_mul(2 * crate::engine::cell_bytes(&scene.run) * n),
-        kernel: at_once.saturating_mul(kernel_bytes(scene) + observation_scratch(scene) + u64_view(scene)),
+        state: at_once.saturating_mul(state),
+        kernel: at_once.saturating_mul(kernel_bytes(scene) + observation_scratch(scene) + view),
         records: series.saturating_add(csv).saturating_add(64 << 10),
         checkpoint: 0,
     }
 }
 
-/// The `u64` copy of a state held in `u32` cells that a recorded step
-/// hands its probes (`Simulation::state`): 16 bytes per site while they
-/// record; none for a run held in `u64` cells, which they borrow.
-fn u64_view(scene: &Loaded) -> u64 {
-    let narrow = crate::engine::cell_bytes(&scene.run) == 4;
-    if narrow { 16 * scene.run.kernel.sites as u64 } else { 0 }
+/// `h` and `n` in the cells the engine will hold them in, and the `u64`
+/// copy of a state held in `u32` cells that a recorded step hands its
+/// probes, the checkpoint and `final.csv` (`Simulation::state`; none for a
+/// run held in `u64` cells, which they borrow).
+fn state_bytes(scene: &Loaded) -> (u64, u64) {
+    let (n, cell) = (scene.run.kernel.sites as u64, crate::engine::cell_bytes(&scene.run));
+    let held = 2 * cell * n;
+    (held, if cell < 8 { 16 * n } else { 0 })
 }
 
 /// The stepper's buffers and tables, as the model layer states them.

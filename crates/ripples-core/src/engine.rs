@@ -3,7 +3,7 @@
 //! write files live in `report`.
 
 use crate::init::{self, Profile};
-use crate::lattice::State;
+use crate::lattice::{Cell, State};
 use crate::model::{self, KernelSpec, Stepper};
 use crate::observe::Quantity;
 use crate::tracers::{TracerSpec, Tracers};
@@ -72,12 +72,12 @@ impl Held {
     /// `spec`'s initial state, built in the cells [`cell_bytes`] gives it.
     fn build(spec: &RunSpec, pool: &Arc<rayon::ThreadPool>) -> Held {
         let k = &spec.kernel;
-        if cell_bytes(spec) == 4
+        if cell_bytes(spec) == u32::BYTES
             && let Some(stepper) = model::narrow_stepper(k, pool.clone())
         {
             let state: State<u32> = init::build_in(&spec.profile, spec.flowing, k.sites, k.seed);
             // The bound's proof, once per run: BFS conserves this mass.
-            assert!(state.mass() <= u32::MAX as u64, "an initial mass of {} beyond its bound", state.mass());
+            assert!(state.mass() <= u32::MAX_MASS, "an initial mass of {} beyond its bound", state.mass());
             return Held::Narrow(state, stepper);
         }
         Held::wide(init::build(&spec.profile, spec.flowing, k.sites, k.seed), k, pool)
@@ -110,9 +110,8 @@ impl Held {
 /// `u32::MAX` ([`init::mass_bound`]; BFS conserves it), else 8.
 pub fn cell_bytes(spec: &RunSpec) -> u64 {
     let k = &spec.kernel;
-    let bfs = matches!(k.model, model::ModelParams::Bfs(_)) && k.avalanche.is_none();
-    let light = init::mass_bound(&spec.profile, spec.flowing, k.sites) <= u32::MAX as u128;
-    if bfs && spec.tracers.is_none() && light { 4 } else { 8 }
+    let light = init::mass_bound(&spec.profile, spec.flowing, k.sites) <= u32::MAX_MASS as u128;
+    if model::has_narrow_stepper(k) && spec.tracers.is_none() && light { u32::BYTES } else { u64::BYTES }
 }
 
 /// How far tracers move per step: `hop mod N` with transport, else 0.
@@ -167,8 +166,8 @@ impl Simulation {
     /// Bytes per count of the cells the run is held in (4 or 8).
     pub fn cell_bytes(&self) -> u64 {
         match self.held {
-            Held::Wide(..) => 8,
-            Held::Narrow(..) => 4,
+            Held::Wide(..) => u64::BYTES,
+            Held::Narrow(..) => u32::BYTES,
         }
     }
 

@@ -72,9 +72,10 @@ impl<C: Cell> Fenwick<C> {
 mod tests {
     use super::*;
 
-    /// Range sums after changes of both signs, in both cells; in `u32`
-    /// cells with counts near `u32::MAX / 37`, where prefix sums of the
-    /// tree's nodes wrap.
+    /// Range sums after changes of both signs, in both cells, with counts
+    /// near zero and with counts whose total is near the cells' width (in
+    /// `u32` cells just below `u32::MAX`); a negative change is added
+    /// modulo the width.
     #[test]
     fn wrapping_sums_match_a_direct_loop() {
         fn check<C: Cell>(base: u64) {

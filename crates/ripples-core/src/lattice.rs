@@ -17,7 +17,9 @@ pub trait Cell:
     /// `v`, which the mass bound keeps in range (checked in debug builds).
     fn of(v: u64) -> Self;
     /// `v` if the cells hold it (where the bound is not yet proven).
-    fn checked(v: u64) -> Option<Self>;
+    fn checked(v: u64) -> Option<Self> {
+        (v <= Self::MAX_MASS).then(|| Self::of(v))
+    }
     /// `Σ` of a run of counts: at most the mass, so it fits the cells
     /// themselves (summed in them, eight `u32` lanes to a vector).
     fn run_sum(run: &[Self]) -> u64;
@@ -51,9 +53,6 @@ impl Cell for u64 {
     fn of(v: u64) -> u64 {
         v
     }
-    fn checked(v: u64) -> Option<u64> {
-        Some(v)
-    }
     #[inline]
     fn run_sum(run: &[u64]) -> u64 {
         run.iter().sum()
@@ -66,11 +65,8 @@ impl Cell for u32 {
     const MAX_MASS: u64 = u32::MAX as u64;
     #[inline(always)]
     fn of(v: u64) -> u32 {
-        debug_assert!(v <= u32::MAX as u64, "a count of {v} in a u32 cell");
+        debug_assert!(v <= Self::MAX_MASS, "a count of {v} in a u32 cell");
         v as u32
-    }
-    fn checked(v: u64) -> Option<u32> {
-        u32::try_from(v).ok()
     }
     #[inline]
     fn run_sum(run: &[u32]) -> u64 {
@@ -138,7 +134,7 @@ impl State {
         // Summed in u128: a state handed in whole (a checkpoint) need not
         // have passed the loader's bound.
         let mass: u128 = self.h.iter().chain(&self.n).map(|&v| v as u128).sum();
-        if mass > u32::MAX as u128 {
+        if mass > <u32 as Cell>::MAX_MASS as u128 {
             return Err(self);
         }
         let narrow = |v: Vec<u64>| -> Vec<u32> { v.into_iter().map(|x| x as u32).collect() };

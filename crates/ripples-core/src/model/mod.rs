@@ -236,3 +236,8 @@ pub fn narrow_stepper(spec: &KernelSpec, pool: Arc<rayon::ThreadPool>) -> Option
         _ => None,
     }
 }
+
+/// Whether [`narrow_stepper`] has a stepper for `spec` (without building it).
+pub fn has_narrow_stepper(spec: &KernelSpec) -> bool {
+    matches!((spec.model, spec.avalanche), (ModelParams::Bfs(_), None))
+}
